@@ -1,0 +1,214 @@
+//! Continuous-time LTI systems $\dot x = Ax + Bu$, $y = Cx + Du$.
+//!
+//! * Stability: $A$ is Hurwitz when every eigenvalue has real part below
+//!   $-$[`IMAG_AXIS_RTOL`]$\cdot\|A\|$.
+//! * Frequency response $G(j\omega) = C(j\omega I - A)^{-1}B + D$, by one complex LU solve.
+//! * Exact zero-order-hold discretization on a step $h$ through the block exponential
+//!   $\exp\!\left(\begin{bmatrix} A & B \\ 0 & 0\end{bmatrix} h\right) =
+//!   \begin{bmatrix} A_d & B_d \\ 0 & I\end{bmatrix}$ (Van Loan), so that a piecewise-constant
+//!   input is simulated without any ODE integration error.
+
+use nalgebra::{Complex, DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use crate::linalg::{all_finite, max_abs, CMatrix};
+use crate::tolerance::{scaled, IMAG_AXIS_RTOL};
+
+/// Errors of the LTI layer.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum LtiError {
+    /// A matrix has a NaN or infinite entry.
+    #[error("{name} has a non-finite entry (NaN or infinity)")]
+    NonFinite { name: &'static str },
+    /// A matrix has the wrong shape.
+    #[error("{name} must be {expected_rows}×{expected_cols}, got {rows}×{cols}")]
+    Shape { name: &'static str, expected_rows: usize, expected_cols: usize, rows: usize, cols: usize },
+    /// A dimension is zero.
+    #[error("{name} must have at least one {what}")]
+    Empty { name: &'static str, what: &'static str },
+    /// $j\omega$ is (numerically) an eigenvalue of $A$.
+    #[error("G(jω) is undefined at ω = {omega}: jω is an eigenvalue of A")]
+    PoleOnAxis { omega: f64 },
+    /// Bad simulation input.
+    #[error("simulation input {name}: {reason}")]
+    Signal { name: &'static str, reason: String },
+}
+
+/// A state-space realization $(A, B, C, D)$.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StateSpace {
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    c: DMatrix<f64>,
+    d: DMatrix<f64>,
+}
+
+/// Sampled trajectory of a simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    /// $x(t_k)$, $k = 0..K$.
+    pub states: Vec<DVector<f64>>,
+    /// $y(t_k)$ with the input held on $[t_k, t_{k+1})$ ($u_K$ repeats $u_{K-1}$).
+    pub outputs: Vec<DVector<f64>>,
+}
+
+impl StateSpace {
+    /// Validate and build. $A$ is $n\times n$ with $n \ge 1$, $B$ is $n\times n_u$, $C$ is
+    /// $n_y\times n$, $D$ is $n_y\times n_u$, all finite, $n_u, n_y \ge 1$.
+    pub fn new(a: DMatrix<f64>, b: DMatrix<f64>, c: DMatrix<f64>, d: DMatrix<f64>) -> Result<Self, LtiError> {
+        for (name, m) in [("A", &a), ("B", &b), ("C", &c), ("D", &d)] {
+            if !all_finite(m) {
+                return Err(LtiError::NonFinite { name });
+            }
+        }
+        let n = a.nrows();
+        if n == 0 {
+            return Err(LtiError::Empty { name: "A", what: "state" });
+        }
+        if a.ncols() != n {
+            return Err(LtiError::Shape { name: "A", expected_rows: n, expected_cols: n, rows: a.nrows(), cols: a.ncols() });
+        }
+        if b.nrows() != n {
+            return Err(LtiError::Shape { name: "B", expected_rows: n, expected_cols: b.ncols(), rows: b.nrows(), cols: b.ncols() });
+        }
+        if b.ncols() == 0 {
+            return Err(LtiError::Empty { name: "B", what: "input (column)" });
+        }
+        if c.ncols() != n {
+            return Err(LtiError::Shape { name: "C", expected_rows: c.nrows(), expected_cols: n, rows: c.nrows(), cols: c.ncols() });
+        }
+        if c.nrows() == 0 {
+            return Err(LtiError::Empty { name: "C", what: "output (row)" });
+        }
+        if d.nrows() != c.nrows() || d.ncols() != b.ncols() {
+            return Err(LtiError::Shape { name: "D", expected_rows: c.nrows(), expected_cols: b.ncols(), rows: d.nrows(), cols: d.ncols() });
+        }
+        Ok(Self { a, b, c, d })
+    }
+
+    /// $A$.
+    pub fn a(&self) -> &DMatrix<f64> {
+        &self.a
+    }
+    /// $B$.
+    pub fn b(&self) -> &DMatrix<f64> {
+        &self.b
+    }
+    /// $C$.
+    pub fn c(&self) -> &DMatrix<f64> {
+        &self.c
+    }
+    /// $D$.
+    pub fn d(&self) -> &DMatrix<f64> {
+        &self.d
+    }
+    /// State dimension $n_x$.
+    pub fn n_x(&self) -> usize {
+        self.a.nrows()
+    }
+    /// Input dimension $n_u$.
+    pub fn n_u(&self) -> usize {
+        self.b.ncols()
+    }
+    /// Output dimension $n_y$.
+    pub fn n_y(&self) -> usize {
+        self.c.nrows()
+    }
+
+    /// Largest absolute entry over $A, B, C, D$.
+    pub fn scale(&self) -> f64 {
+        max_abs(&self.a).max(max_abs(&self.b)).max(max_abs(&self.c)).max(max_abs(&self.d))
+    }
+
+    /// Eigenvalues of $A$.
+    pub fn poles(&self) -> Vec<Complex<f64>> {
+        self.a.complex_eigenvalues().iter().copied().collect()
+    }
+
+    /// Largest real part of the eigenvalues of $A$ (the spectral abscissa).
+    pub fn spectral_abscissa(&self) -> f64 {
+        self.poles().iter().fold(f64::NEG_INFINITY, |m, z| m.max(z.re))
+    }
+
+    /// $A$ Hurwitz, with the margin [`IMAG_AXIS_RTOL`] relative to $\|A\|$.
+    pub fn is_hurwitz(&self) -> bool {
+        self.spectral_abscissa() < -scaled(IMAG_AXIS_RTOL, max_abs(&self.a), 1)
+    }
+
+    /// $G(j\omega) = C(j\omega I - A)^{-1}B + D$. `omega = ∞` gives $D$.
+    pub fn freq_response(&self, omega: f64) -> Result<CMatrix, LtiError> {
+        if omega.is_infinite() {
+            return Ok(crate::linalg::to_complex(&self.d));
+        }
+        if omega.is_nan() {
+            return Err(LtiError::Signal { name: "omega", reason: "is NaN".into() });
+        }
+        let n = self.n_x();
+        let mut m: CMatrix = self.a.map(|v| Complex::new(-v, 0.0));
+        for i in 0..n {
+            m[(i, i)] += Complex::new(0.0, omega);
+        }
+        let rhs = crate::linalg::to_complex(&self.b);
+        let lu = m.lu();
+        let x = lu.solve(&rhs).ok_or(LtiError::PoleOnAxis { omega })?;
+        if !x.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+            return Err(LtiError::PoleOnAxis { omega });
+        }
+        Ok(crate::linalg::to_complex(&self.c) * x + crate::linalg::to_complex(&self.d))
+    }
+
+    /// Exact zero-order-hold discretization $(A_d, B_d)$ on step $h > 0$.
+    pub fn zoh(&self, h: f64) -> Result<(DMatrix<f64>, DMatrix<f64>), LtiError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(LtiError::Signal { name: "h", reason: format!("step must be finite and > 0, got {h}") });
+        }
+        let (n, m) = (self.n_x(), self.n_u());
+        let mut blk = DMatrix::zeros(n + m, n + m);
+        blk.view_mut((0, 0), (n, n)).copy_from(&(&self.a * h));
+        blk.view_mut((0, n), (n, m)).copy_from(&(&self.b * h));
+        let e = blk.exp();
+        Ok((e.view((0, 0), (n, n)).into_owned(), e.view((0, n), (n, m)).into_owned()))
+    }
+
+    /// Simulate with the input held constant on each interval $[t_k, t_{k+1})$ of `times`
+    /// (`inputs[k]` is $u$ on interval $k$; there are `times.len() - 1` of them), exactly.
+    pub fn simulate_piecewise_constant(&self, times: &[f64], inputs: &[DVector<f64>], x0: &DVector<f64>) -> Result<Trajectory, LtiError> {
+        if times.len() < 2 {
+            return Err(LtiError::Signal { name: "times", reason: "needs at least two instants".into() });
+        }
+        if times.windows(2).any(|w| !(w[1] > w[0]) || !w[1].is_finite()) || !times[0].is_finite() {
+            return Err(LtiError::Signal { name: "times", reason: "must be finite and strictly increasing".into() });
+        }
+        if inputs.len() != times.len() - 1 {
+            return Err(LtiError::Signal { name: "inputs", reason: format!("needs one input per interval ({}), got {}", times.len() - 1, inputs.len()) });
+        }
+        if x0.len() != self.n_x() || !x0.iter().all(|v| v.is_finite()) {
+            return Err(LtiError::Signal { name: "x0", reason: format!("must be a finite vector of length n_x = {}", self.n_x()) });
+        }
+        if let Some(k) = inputs.iter().position(|u| u.len() != self.n_u() || !u.iter().all(|v| v.is_finite())) {
+            return Err(LtiError::Signal { name: "inputs", reason: format!("input {k} must be a finite vector of length n_u = {}", self.n_u()) });
+        }
+        let mut states = Vec::with_capacity(times.len());
+        let mut outputs = Vec::with_capacity(times.len());
+        let mut x = x0.clone();
+        let mut cache: Option<(f64, DMatrix<f64>, DMatrix<f64>)> = None;
+        for k in 0..times.len() - 1 {
+            let h = times[k + 1] - times[k];
+            // Uniform grids reuse one exponential.
+            let reuse = matches!(&cache, Some((hc, _, _)) if (hc - h).abs() <= 1e-14 * h.abs());
+            if !reuse {
+                let (ad, bd) = self.zoh(h)?;
+                cache = Some((h, ad, bd));
+            }
+            let (_, ad, bd) = cache.as_ref().expect("set above");
+            states.push(x.clone());
+            outputs.push(&self.c * &x + &self.d * &inputs[k]);
+            x = ad * &x + bd * &inputs[k];
+        }
+        let last = inputs.last().expect("at least one interval");
+        outputs.push(&self.c * &x + &self.d * last);
+        states.push(x);
+        Ok(Trajectory { states, outputs })
+    }
+}

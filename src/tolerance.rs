@@ -1,0 +1,42 @@
+//! Named numerical tolerances.
+//!
+//! Every comparison of floating-point data in the crate goes through one of these constants,
+//! scaled by the norm and the dimension of the data it is applied to (see [`scaled`]), so that
+//! a decision does not change when the user rescales their model.
+
+/// Relative asymmetry accepted in a matrix that must be symmetric (Q, R, P, LMI blocks) before
+/// it is symmetrized: $\|M - M^\top\|_{\max} \le$ `SYMMETRY_RTOL` $\cdot \|M\|_{\max} \cdot n$.
+pub const SYMMETRY_RTOL: f64 = 1e-9;
+
+/// Relative size below which an eigenvalue or singular value counts as zero (rank decisions,
+/// null spaces of $\hat R$, definiteness of supply blocks).
+pub const RANK_RTOL: f64 = 1e-9;
+
+/// Relative margin below which an independent eigenvalue check of a certificate is declared
+/// to sit on the boundary (the verdict is then *inconclusive* rather than a yes or a no).
+pub const CERTIFICATE_RTOL: f64 = 1e-9;
+
+/// Rounding-level slack of the independent check: a matrix built from a certificate in double
+/// precision may show eigenvalues of size `ROUNDING_RTOL`$\cdot\|M\|\cdot n$ of the wrong sign
+/// although it is exactly semidefinite (for instance the exact zero block of a lossless system).
+pub const ROUNDING_RTOL: f64 = 1e-11;
+
+/// Relative size of a negative Popov eigenvalue that is accepted as a witness of
+/// non-dissipativity.
+pub const WITNESS_RTOL: f64 = 1e-7;
+
+/// Relative tolerance of the Hamiltonian $\mathcal{H}_\infty$-norm iteration.
+pub const HINF_RTOL: f64 = 1e-10;
+
+/// Relative distance to the imaginary axis below which an eigenvalue of a Hamiltonian matrix
+/// counts as imaginary, and a pole counts as marginal.
+pub const IMAG_AXIS_RTOL: f64 = 1e-8;
+
+/// Scale a base tolerance by the data's norm and dimension.
+///
+/// A zero norm gives a zero tolerance only when the data are exactly zero, which is what the
+/// callers want (a zero matrix is exactly symmetric, exactly singular, …).
+#[inline]
+pub fn scaled(base: f64, norm: f64, dim: usize) -> f64 {
+    base * norm.abs() * (dim.max(1) as f64)
+}
