@@ -15,15 +15,14 @@
 //! solver which produced it (Cholesky for $P \succ 0$, a symmetric eigenvalue computation for
 //! the LMI), against tolerances from [`tolerance`] scaled by the data's norm and dimension.
 
-
-
+pub mod generators;
+pub mod kyp;
 pub(crate) mod linalg;
-
 pub mod lmi;
 pub mod lti;
 pub mod supply;
 pub mod tolerance;
 
-
+pub use kyp::{verify, Verdict};
 pub use lti::StateSpace;
 pub use supply::SupplyRate;

@@ -168,6 +168,43 @@ impl AffExpr {
         m
     }
 
+    /// $\operatorname{tr} E$ as a $1\times1$ expression (square $E$).
+    pub fn trace(&self) -> Result<AffExpr, LmiError> {
+        let (r, c) = self.shape();
+        if r != c {
+            return Err(LmiError::Dimension { op: "trace", left: (r, c), right: (c, r) });
+        }
+        let terms = self.terms.iter().filter(|t| t.row == t.col).map(|t| Term { row: 0, col: 0, ..*t }).collect();
+        Ok(Self { constant: DMatrix::from_element(1, 1, self.constant.trace()), terms })
+    }
+
+    /// $\langle C, E\rangle = \sum_{ij} C_{ij}E_{ij}$ as a $1\times1$ expression.
+    pub fn inner(&self, c: &DMatrix<f64>) -> Result<AffExpr, LmiError> {
+        dims_match("inner", self.shape(), c.shape())?;
+        let terms = self
+            .terms
+            .iter()
+            .filter(|t| c[(t.row, t.col)] != 0.0)
+            .map(|t| Term { row: 0, col: 0, coef: t.coef * c[(t.row, t.col)], var: t.var })
+            .collect();
+        Ok(Self { constant: DMatrix::from_element(1, 1, self.constant.dot(c)), terms })
+    }
+
+    /// The sub-block of `rows`×`cols` starting at `(r0, c0)`.
+    pub fn sub_block(&self, r0: usize, c0: usize, rows: usize, cols: usize) -> Result<AffExpr, LmiError> {
+        let (r, c) = self.shape();
+        if r0 + rows > r || c0 + cols > c {
+            return Err(LmiError::Dimension { op: "sub_block", left: (r, c), right: (r0 + rows, c0 + cols) });
+        }
+        let terms = self
+            .terms
+            .iter()
+            .filter(|t| t.row >= r0 && t.row < r0 + rows && t.col >= c0 && t.col < c0 + cols)
+            .map(|t| Term { row: t.row - r0, col: t.col - c0, ..*t })
+            .collect();
+        Ok(Self { constant: self.constant.view((r0, c0), (rows, cols)).into_owned(), terms })
+    }
+
     pub(crate) fn max_var(&self) -> Option<usize> {
         self.terms.iter().map(|t| t.var).max()
     }

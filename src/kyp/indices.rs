@@ -1,0 +1,305 @@
+//! Best QSR indices as certified brackets.
+//!
+//! Each index is the extreme value of a parameter $\theta$ for which the system is dissipative
+//! with a supply affine in $\theta$, $(Q_0 + \theta Q_1, S_0 + \theta S_1, R_0 + \theta R_1)$:
+//!
+//! | index | $\theta$ | supply | sense |
+//! |---|---|---|---|
+//! | OSP $\varepsilon$ | $\varepsilon$ | $(-\varepsilon I, \tfrac12 I, 0)$ | max |
+//! | ISP $\delta$ | $\delta$ | $(0, \tfrac12 I, -\delta I)$ | max |
+//! | $\mathcal L_2$ gain $\gamma$ | $\gamma^2$ | $(-I, 0, \gamma^2 I)$ | min |
+//! | conic radius $r$ about $c$ | $r^2$ | $(-I, cI, (r^2 - c^2)I)$ | min |
+//! | smallest $R = \rho I$ for $(Q, S)$ | $\rho$ | $(Q, S, \rho I)$ | min |
+//! | most negative $Q = -\varepsilon I$ for $(S, R)$ | $\varepsilon$ | $(-\varepsilon I, S, R)$ | max |
+//!
+//! **Certified side.** The SDP optimum $\theta^\star$ is backed off by a small relative step and
+//! the backed-off supply is passed to [`super::verify`], whose certificate is re-checked without
+//! the solver. **Other side.** Dissipativity implies $\Pi_0(\omega) + \theta\Pi_1(\omega) \succeq 0$
+//! at every frequency, so any $\omega$ and $v$ with $v^*\Pi_1 v \ne 0$ bound $\theta$ by
+//! $-v^*\Pi_0 v / v^*\Pi_1 v$; the bound is minimised (maximised) over a grid refined by
+//! golden-section search. For the $\mathcal L_2$ gain and the conic radius (an
+//! $\mathcal H_\infty$ norm of $G - cI$) the Hamiltonian iteration of [`super::hinf`] gives the
+//! lower side instead, to its own tolerance.
+
+use nalgebra::DMatrix;
+use serde::Serialize;
+
+use super::hinf::{hinf_norm, HinfBracket};
+use super::lmi::{build, SupplyFamily};
+use super::{popov, verify, Certificate, KypError, KypSettings, Verdict};
+use crate::linalg::{hermitian_embedding, sym_eig};
+use crate::lmi::Problem;
+use crate::lti::{LtiError, StateSpace};
+use crate::supply::SupplyRate;
+use crate::tolerance::RANK_RTOL;
+
+/// Which index.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum IndexKind {
+    /// Output-feedback passivity $\varepsilon$.
+    Osp,
+    /// Input-feedforward passivity $\delta$.
+    Isp,
+    /// Finite $\mathcal L_2$ gain $\gamma$.
+    L2Gain,
+    /// Conic radius $r$ about a given centre $c$.
+    Conic { center: f64 },
+    /// Smallest $\rho$ with $(Q, S, \rho I)$.
+    MinR { q: DMatrix<f64>, s: DMatrix<f64> },
+    /// Largest $\varepsilon$ with $(-\varepsilon I, S, R)$.
+    MaxQ { s: DMatrix<f64>, r: DMatrix<f64> },
+}
+
+impl IndexKind {
+    /// Short name used in reports.
+    pub fn name(&self) -> &'static str {
+        match self {
+            IndexKind::Osp => "osp",
+            IndexKind::Isp => "isp",
+            IndexKind::L2Gain => "l2",
+            IndexKind::Conic { .. } => "conic",
+            IndexKind::MinR { .. } => "min_r",
+            IndexKind::MaxQ { .. } => "max_q",
+        }
+    }
+}
+
+/// Which side of the bracket carries the certificate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CertifiedSide {
+    Lower,
+    Upper,
+}
+
+/// A certified bracket $[\text{lower}, \text{upper}]$ of an index.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct IndexBracket {
+    pub kind: &'static str,
+    pub lower: f64,
+    pub upper: f64,
+    /// The certified value (the side named by `certified_side`).
+    pub value: f64,
+    pub certified_side: CertifiedSide,
+    /// The certificate of `value`.
+    pub certificate: Certificate,
+    /// Frequency where the frequency-domain side is attained (∞ as `null`).
+    pub omega: f64,
+    /// The Hamiltonian bracket, for the $\mathcal L_2$ gain and the conic radius.
+    pub hinf: Option<HinfBracket>,
+}
+
+/// Relative back-off steps tried, in order, when certifying the SDP optimum.
+const BACKOFF_STEPS: [f64; 7] = [1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3];
+
+/// Golden-section iterations used to refine the frequency bound around the best grid point.
+const FREQUENCY_REFINEMENT_ITERS: usize = 40;
+
+/// Eigenvalues of $\Pi_1$ below this fraction of its norm are treated as its null space (where
+/// it constrains nothing); any direction kept still yields a valid bound, so this only affects
+/// tightness, never correctness.
+const PENCIL_RANGE_RTOL: f64 = 1e-9;
+
+struct Family {
+    fam: SupplyFamily,
+    maximize: bool,
+}
+
+fn family(sys: &StateSpace, kind: &IndexKind) -> Result<Family, KypError> {
+    let (nu, ny) = (sys.n_u(), sys.n_y());
+    let square = || -> Result<usize, KypError> {
+        if nu == ny {
+            Ok(nu)
+        } else {
+            Err(KypError::Parameter { name: "kind", reason: format!("index '{}' needs a square system (n_u = n_y), got n_u = {nu}, n_y = {ny}", kind.name()) })
+        }
+    };
+    let z = |r, c| DMatrix::<f64>::zeros(r, c);
+    let eye = |n| DMatrix::<f64>::identity(n, n);
+    Ok(match kind {
+        IndexKind::Osp => {
+            let n = square()?;
+            Family { fam: SupplyFamily { q0: z(n, n), q1: -eye(n), s0: eye(n) * 0.5, s1: z(n, n), r0: z(n, n), r1: z(n, n) }, maximize: true }
+        }
+        IndexKind::Isp => {
+            let n = square()?;
+            Family { fam: SupplyFamily { q0: z(n, n), q1: z(n, n), s0: eye(n) * 0.5, s1: z(n, n), r0: z(n, n), r1: -eye(n) }, maximize: true }
+        }
+        IndexKind::L2Gain => Family { fam: SupplyFamily { q0: -eye(ny), q1: z(ny, ny), s0: z(ny, nu), s1: z(ny, nu), r0: z(nu, nu), r1: eye(nu) }, maximize: false },
+        IndexKind::Conic { center } => {
+            let n = square()?;
+            if !center.is_finite() {
+                return Err(KypError::Parameter { name: "center", reason: "must be finite".into() });
+            }
+            Family { fam: SupplyFamily { q0: -eye(n), q1: z(n, n), s0: eye(n) * *center, s1: z(n, n), r0: -eye(n) * (center * center), r1: eye(n) }, maximize: false }
+        }
+        IndexKind::MinR { q, s } => {
+            let sr = SupplyRate::new(q.clone(), s.clone(), z(s.ncols(), s.ncols()))?;
+            super::check_dims(sys, &sr)?;
+            Family { fam: SupplyFamily { q0: sr.q().clone(), q1: z(ny, ny), s0: sr.s().clone(), s1: z(ny, nu), r0: z(nu, nu), r1: eye(nu) }, maximize: false }
+        }
+        IndexKind::MaxQ { s, r } => {
+            let sr = SupplyRate::new(z(s.nrows(), s.nrows()), s.clone(), r.clone())?;
+            super::check_dims(sys, &sr)?;
+            Family { fam: SupplyFamily { q0: z(ny, ny), q1: -eye(ny), s0: sr.s().clone(), s1: z(ny, nu), r0: sr.r().clone(), r1: z(nu, nu) }, maximize: true }
+        }
+    })
+}
+
+fn supply_at(fam: &SupplyFamily, theta: f64) -> Result<SupplyRate, KypError> {
+    Ok(SupplyRate::new(&fam.q0 + &fam.q1 * theta, &fam.s0 + &fam.s1 * theta, &fam.r0 + &fam.r1 * theta)?)
+}
+
+/// Frequency-domain bound on $\theta$ at one frequency (`None`: no constraint there).
+fn bound_at(sys: &StateSpace, f: &Family, omega: f64) -> Result<Option<f64>, KypError> {
+    let g = match sys.freq_response(omega) {
+        Ok(g) => g,
+        Err(LtiError::PoleOnAxis { .. }) => return Ok(None),
+        Err(e) => return Err(e.into()),
+    };
+    let pi0 = hermitian_embedding(&popov::popov_from_g(&g, &f.fam.q0, &f.fam.s0, &f.fam.r0));
+    let pi1 = hermitian_embedding(&popov::popov_from_g(&g, &f.fam.q1, &f.fam.s1, &f.fam.r1));
+    // maximize: θ ≤ v*Π0v / v*(−Π1)v ; minimize: θ ≥ −v*Π0v / v*Π1v.
+    let h2 = if f.maximize { -&pi1 } else { pi1.clone() };
+    // Restrict to the range of H2 = UΛUᵀ: for v = U_r Λ^{-1/2} w with |w| = 1, v*H2v = 1 exactly,
+    // so the Rayleigh quotient is λ_min(Λ^{-1/2} U_rᵀ Π0 U_r Λ^{-1/2}) and is a valid bound.
+    let (vals, vecs) = sym_eig(&h2);
+    let s2 = vals.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+    let keep: Vec<usize> = (0..vals.len()).filter(|&i| vals[i] > PENCIL_RANGE_RTOL * s2).collect();
+    if keep.is_empty() {
+        return Ok(None);
+    }
+    let mut basis = DMatrix::zeros(h2.nrows(), keep.len());
+    for (k, &i) in keep.iter().enumerate() {
+        basis.set_column(k, &(vecs.column(i) / vals[i].sqrt()));
+    }
+    let reduced = basis.transpose() * &pi0 * &basis;
+    let ratio = crate::linalg::lambda_min(&reduced);
+    Ok(Some(if f.maximize { ratio } else { -ratio }))
+}
+
+/// Best frequency bound: min over ω (maximize) or max over ω (minimize), with refinement.
+fn frequency_bound(sys: &StateSpace, f: &Family, points: usize) -> Result<(f64, f64), KypError> {
+    let better = |a: f64, b: f64| if f.maximize { a < b } else { a > b };
+    let mut best = if f.maximize { f64::INFINITY } else { f64::NEG_INFINITY };
+    let mut best_w = f64::INFINITY;
+    let grid = popov::frequency_grid(sys, points.max(120));
+    let mut best_k = None;
+    for (k, &w) in grid.iter().enumerate() {
+        if let Some(b) = bound_at(sys, f, w)? {
+            if better(b, best) {
+                best = b;
+                best_w = w;
+                best_k = Some(k);
+            }
+        }
+    }
+    // Golden-section refinement on log ω between the neighbours of the best finite grid point.
+    if let Some(k) = best_k {
+        if best_w.is_finite() && best_w > 0.0 && k > 0 && k + 1 < grid.len() && grid[k + 1].is_finite() {
+            let lo0 = if grid[k - 1] > 0.0 { grid[k - 1] } else { best_w * 0.5 };
+            let (mut lo, mut hi) = (lo0.ln(), grid[k + 1].ln());
+            let phi = 0.5 * (5f64.sqrt() - 1.0);
+            let eval = |x: f64| -> Result<f64, KypError> {
+                Ok(bound_at(sys, f, x.exp())?.unwrap_or(if f.maximize { f64::INFINITY } else { f64::NEG_INFINITY }))
+            };
+            let key = |v: f64| if f.maximize { v } else { -v };
+            let (mut x1, mut x2) = (hi - phi * (hi - lo), lo + phi * (hi - lo));
+            let (mut f1, mut f2) = (eval(x1)?, eval(x2)?);
+            for _ in 0..FREQUENCY_REFINEMENT_ITERS {
+                if key(f1) < key(f2) {
+                    hi = x2;
+                    x2 = x1;
+                    f2 = f1;
+                    x1 = hi - phi * (hi - lo);
+                    f1 = eval(x1)?;
+                } else {
+                    lo = x1;
+                    x1 = x2;
+                    f1 = f2;
+                    x2 = lo + phi * (hi - lo);
+                    f2 = eval(x2)?;
+                }
+                for (fv, xv) in [(f1, x1), (f2, x2)] {
+                    if better(fv, best) {
+                        best = fv;
+                        best_w = xv.exp();
+                    }
+                }
+            }
+        }
+    }
+    Ok((best, best_w))
+}
+
+/// Compute an index of `sys` as a certified bracket.
+pub fn index(sys: &StateSpace, kind: &IndexKind, settings: &KypSettings) -> Result<IndexBracket, KypError> {
+    settings.validate()?;
+    let f = family(sys, kind)?;
+    let needs_stability = matches!(kind, IndexKind::L2Gain | IndexKind::Conic { .. });
+    if needs_stability && !sys.is_hurwitz() {
+        return Err(KypError::NotStable { spectral_abscissa: sys.spectral_abscissa() });
+    }
+    let (freq, omega) = frequency_bound(sys, &f, settings.frequency_points)?;
+    // For gains the Hamiltonian gives a sharper lower side than the grid.
+    let hinf = match kind {
+        IndexKind::L2Gain => Some(hinf_norm(sys)?),
+        IndexKind::Conic { center } => {
+            let n = sys.n_u();
+            let shifted = StateSpace::new(sys.a().clone(), sys.b().clone(), sys.c().clone(), sys.d() - DMatrix::identity(n, n) * *center)?;
+            Some(hinf_norm(&shifted)?)
+        }
+        _ => None,
+    };
+    let freq = match &hinf {
+        Some(h) => freq.max(h.lower * h.lower),
+        None => freq,
+    };
+
+    // The optimum over the LMI.
+    let mut prob = Problem::new();
+    let theta = prob.scalar();
+    let k = build(&mut prob, sys, &f.fam, Some(theta), RANK_RTOL)?;
+    prob.psd("P ⪰ 0", k.p.expr(), 0.0)?;
+    prob.nsd("reduced KYP LMI ⪯ 0", k.reduced.clone(), 0.0)?;
+    if let Some(eq) = &k.equality {
+        prob.equal("(PB − Ŝ)W = 0", eq.clone())?;
+    }
+    if f.maximize {
+        if freq.is_finite() {
+            prob.scalar_ge("θ ≤ frequency bound", theta.expr().scale(-1.0), -freq)?;
+        }
+        prob.maximize(&theta.expr())?;
+    } else {
+        if freq.is_finite() {
+            prob.scalar_ge("θ ≥ frequency bound", theta.expr(), freq)?;
+        }
+        prob.minimize(&theta.expr())?;
+    }
+    let sol = prob.solve(&settings.lmi)?;
+    if !sol.status.has_solution() {
+        return Err(KypError::Numerical { step: "index SDP", reason: format!("no supply of the family '{}' is certifiable (solver status {:?})", kind.name(), sol.status) });
+    }
+    let theta_star = sol.scalar(theta);
+    let data_scale = sys.scale().max(f.fam.s0.iter().fold(0.0_f64, |a, v| a.max(v.abs()))).max(1e-300);
+    let mut certified = None;
+    for beta in BACKOFF_STEPS {
+        let step = beta * theta_star.abs().max(data_scale * 1e-3);
+        let th = if f.maximize { theta_star - step } else { theta_star + step };
+        if let Verdict::Dissipative(c) = verify(sys, &supply_at(&f.fam, th)?, settings)? {
+            certified = Some((th, c));
+            break;
+        }
+    }
+    let Some((th, cert)) = certified else {
+        return Err(KypError::Numerical { step: "index certification", reason: format!("the SDP optimum θ* = {theta_star:e} of '{}' could not be certified after backing off by up to 1e-3", kind.name()) });
+    };
+    // Report in the index's own units (γ and r are square roots of θ).
+    let to_index = |v: f64| match kind {
+        IndexKind::L2Gain | IndexKind::Conic { .. } => v.max(0.0).sqrt(),
+        _ => v,
+    };
+    let (lower, upper, side) = if f.maximize { (to_index(th), to_index(freq), CertifiedSide::Lower) } else { (to_index(freq), to_index(th), CertifiedSide::Upper) };
+    Ok(IndexBracket { kind: kind.name(), lower, upper, value: to_index(th), certified_side: side, certificate: cert, omega, hinf })
+}

@@ -1,0 +1,171 @@
+//! The KYP matrix of Lemma `eqn:QSR_LMI_Lemma` as an affine expression, with the reduction of
+//! its singular case.
+//!
+//! $$M(P) = \begin{bmatrix} PA + A^\top P - \hat Q & PB - \hat S \\ (PB - \hat S)^\top & -\hat R \end{bmatrix},
+//! \quad \hat Q = C^\top Q C,\ \hat S = C^\top S + C^\top Q D,\ \hat R = D^\top Q D + D^\top S + S^\top D + R.$$
+//!
+//! **Singular case.** If $\hat R w = 0$ then $M(P) \preceq 0$ forces $(PB - \hat S)w = 0$ (a zero
+//! diagonal entry of a negative semidefinite matrix has a zero row). With $W$ an orthonormal
+//! basis of the null space of $\hat R$ and $W_\perp$ of its complement, $M(P) \preceq 0$ iff
+//! $(PB - \hat S)W = 0$ and the *reduced* matrix
+//! $M_r(P) = \begin{bmatrix} PA + A^\top P - \hat Q & (PB - \hat S)W_\perp \\ \cdot & -W_\perp^\top \hat R W_\perp\end{bmatrix} \preceq 0$
+//! (congruence by the orthogonal $[I, 0; 0, [W_\perp\ W]]$). The reduced matrix can be
+//! strictly negative, so a margin can be imposed on it and the equality kept exact.
+
+use nalgebra::DMatrix;
+
+use crate::lmi::{AffExpr, LmiError, Problem, Scalar, SymVar};
+use crate::lti::StateSpace;
+use crate::supply::SupplyRate;
+
+/// A family of supply rates affine in one parameter $\theta$:
+/// $(Q_0 + \theta Q_1,\ S_0 + \theta S_1,\ R_0 + \theta R_1)$.
+#[derive(Debug, Clone)]
+pub(crate) struct SupplyFamily {
+    pub q0: DMatrix<f64>,
+    pub q1: DMatrix<f64>,
+    pub s0: DMatrix<f64>,
+    pub s1: DMatrix<f64>,
+    pub r0: DMatrix<f64>,
+    pub r1: DMatrix<f64>,
+}
+
+impl SupplyFamily {
+    pub fn fixed(s: &SupplyRate) -> Self {
+        let (ny, nu) = (s.n_y(), s.n_u());
+        Self {
+            q0: s.q().clone(),
+            q1: DMatrix::zeros(ny, ny),
+            s0: s.s().clone(),
+            s1: DMatrix::zeros(ny, nu),
+            r0: s.r().clone(),
+            r1: DMatrix::zeros(nu, nu),
+        }
+    }
+}
+
+/// $(\hat Q, \hat S, \hat R)$ of a fixed supply.
+pub(crate) fn hats(sys: &StateSpace, q: &DMatrix<f64>, s: &DMatrix<f64>, r: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    let (c, d) = (sys.c(), sys.d());
+    let qh = c.transpose() * q * c;
+    let sh = c.transpose() * s + c.transpose() * q * d;
+    let rh = d.transpose() * q * d + d.transpose() * s + s.transpose() * d + r;
+    (crate::linalg::symmetrize(&qh), sh, crate::linalg::symmetrize(&rh))
+}
+
+/// The KYP matrix $M(P)$ at a given $P$ (no solver involved).
+pub fn kyp_matrix(sys: &StateSpace, supply: &SupplyRate, p: &DMatrix<f64>) -> DMatrix<f64> {
+    let (qh, sh, rh) = hats(sys, supply.q(), supply.s(), supply.r());
+    let m11 = p * sys.a() + sys.a().transpose() * p - qh;
+    let m12 = p * sys.b() - sh;
+    crate::linalg::symmetrize(&crate::linalg::block2(&m11, &m12, &m12.transpose(), &(-rh)))
+}
+
+/// The pieces of a KYP LMI in a problem: the storage variable and the constraint expressions.
+pub(crate) struct KypLmi {
+    pub p: SymVar,
+    /// Reduced matrix $M_r(P, \theta)$ (must be $\preceq 0$).
+    pub reduced: AffExpr,
+    /// $(PB - \hat S(\theta))W$ (must be $0$), `None` when $\hat R$ has no common null space.
+    pub equality: Option<AffExpr>,
+    /// $W_\perp$, $W$.
+    pub w_perp: DMatrix<f64>,
+    pub w: DMatrix<f64>,
+}
+
+/// Add the variable $P$ and build the reduced KYP LMI for a supply family, with $\theta$ either
+/// a decision variable or absent (fixed supply).
+pub(crate) fn build(problem: &mut Problem, sys: &StateSpace, fam: &SupplyFamily, theta: Option<Scalar>, null_rtol: f64) -> Result<KypLmi, LmiError> {
+    let n = sys.n_x();
+    let nu = sys.n_u();
+    let p = problem.symmetric(n);
+    let pe = p.expr();
+    let (qh0, sh0, rh0) = hats(sys, &fam.q0, &fam.s0, &fam.r0);
+    // The θ-parts are linear (no constant): hats of (Q1, S1, R1).
+    let (qh1, sh1, rh1) = hats(sys, &fam.q1, &fam.s1, &fam.r1);
+    let with_theta = |c0: &DMatrix<f64>, c1: &DMatrix<f64>| -> Result<AffExpr, LmiError> {
+        let base = AffExpr::constant(c0.clone());
+        match theta {
+            Some(t) if crate::linalg::max_abs(c1) > 0.0 => base.add(&t.times(c1)),
+            _ => Ok(base),
+        }
+    };
+    let qh = with_theta(&qh0, &qh1)?;
+    let sh = with_theta(&sh0, &sh1)?;
+    let rh = with_theta(&rh0, &rh1)?;
+    // Common null space of R̂0 and R̂1: directions in which R̂(θ) vanishes for every θ.
+    let stacked = if theta.is_some() { &rh0 * &rh0 + &rh1 * &rh1 } else { &rh0 * &rh0 };
+    let scale = crate::linalg::max_abs(&rh0).max(crate::linalg::max_abs(&rh1)).max(crate::linalg::max_abs(&sh0)).max(crate::linalg::max_abs(&qh0)).max(sys.scale());
+    let w = null_space_with_scale(&stacked, null_rtol, scale * scale);
+    let w_perp = crate::linalg::orthogonal_complement(&w, nu);
+    let m11 = pe.rmul(sys.a())?.he()?.sub(&qh)?;
+    let pb_s = pe.rmul(sys.b())?.sub(&sh)?;
+    let reduced = if w_perp.ncols() == 0 {
+        m11
+    } else {
+        let m12 = pb_s.rmul(&w_perp)?;
+        let m22 = rh.lmul(&w_perp.transpose())?.rmul(&w_perp)?.scale(-1.0);
+        AffExpr::block(&[vec![m11, m12.clone()], vec![m12.transpose(), m22]])?
+    };
+    let equality = if w.ncols() == 0 { None } else { Some(pb_s.rmul(&w)?) };
+    Ok(KypLmi { p, reduced, equality, w_perp, w })
+}
+
+fn null_space_with_scale(m: &DMatrix<f64>, rtol: f64, scale: f64) -> DMatrix<f64> {
+    let n = m.nrows();
+    if n == 0 {
+        return DMatrix::zeros(0, 0);
+    }
+    let (vals, vecs) = crate::linalg::sym_eig(m);
+    let tol = crate::tolerance::scaled(rtol, scale, n);
+    let cols: Vec<usize> = (0..n).filter(|&i| vals[i].abs() <= tol).collect();
+    let mut out = DMatrix::zeros(n, cols.len());
+    for (k, &i) in cols.iter().enumerate() {
+        out.set_column(k, &vecs.column(i));
+    }
+    out
+}
+
+/// Least-norm symmetric correction making $P B W = \hat S W$ hold to rounding: the solver's
+/// point satisfies the equality only to its own tolerance, and an exactly zero block is what
+/// makes the full $M(P)$ negative semidefinite rather than nearly so.
+pub(crate) fn repair_equality(p: &DMatrix<f64>, bw: &DMatrix<f64>, target: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = p.nrows();
+    let k = bw.ncols();
+    if k == 0 {
+        return p.clone();
+    }
+    let resid = target - p * bw; // n×k
+    let nv = crate::lmi::svec::triangular_number(n);
+    // Matrix of the linear map svec-coordinates(ΔP) ↦ vec(ΔP·BW), with ΔP = Σ v_ij E_ij.
+    let mut l = DMatrix::zeros(n * k, nv);
+    for j in 0..n {
+        for i in 0..=j {
+            let col = crate::lmi::svec::svec_index(i, j);
+            let mut e = DMatrix::zeros(n, n);
+            e[(i, j)] = 1.0;
+            e[(j, i)] = 1.0;
+            let img = e * bw;
+            for c in 0..k {
+                for r in 0..n {
+                    l[(c * n + r, col)] = img[(r, c)];
+                }
+            }
+        }
+    }
+    let rhs = nalgebra::DVector::from_iterator(n * k, (0..k).flat_map(|c| (0..n).map(move |r| (c, r))).map(|(c, r)| resid[(r, c)]));
+    let svd = l.svd(true, true);
+    let eps = 1e-12 * svd.singular_values.max().max(f64::MIN_POSITIVE);
+    let Ok(v) = svd.solve(&rhs, eps) else {
+        return p.clone();
+    };
+    let mut dp = DMatrix::zeros(n, n);
+    for j in 0..n {
+        for i in 0..=j {
+            let val = v[crate::lmi::svec::svec_index(i, j)];
+            dp[(i, j)] = val;
+            dp[(j, i)] = val;
+        }
+    }
+    p + dp
+}

@@ -1,0 +1,211 @@
+//! KYP certificates and best indices: exact answers worked out by hand, and property tests.
+
+use approx::relative_eq;
+use nalgebra::{dmatrix, DMatrix};
+use proptest::prelude::*;
+use qsr_sched::generators;
+use qsr_sched::kyp::hinf::hinf_norm;
+use qsr_sched::kyp::indices::{index, CertifiedSide, IndexKind};
+use qsr_sched::kyp::{check_certificate, popov_matrix, verify, KypError, KypSettings, Verdict, Witness};
+use qsr_sched::{StateSpace, SupplyRate};
+
+/// Relative agreement demanded of an index against its closed form.
+const INDEX_RTOL: f64 = 1e-6;
+
+fn ss(a: DMatrix<f64>, b: DMatrix<f64>, c: DMatrix<f64>, d: DMatrix<f64>) -> StateSpace {
+    StateSpace::new(a, b, c, d).unwrap()
+}
+
+/// $G(s) = 1/(s+1)$.
+fn first_order_lag() -> StateSpace {
+    ss(dmatrix![-1.0], dmatrix![1.0], dmatrix![1.0], dmatrix![0.0])
+}
+
+/// $m\ddot x + b\dot x + kx = u$, $y = \dot x$: $G(s) = s/(ms^2 + bs + k)$ with m = 2, b = 0.5, k = 3.
+fn mass_spring_damper() -> StateSpace {
+    let (m, b, k) = (2.0, 0.5, 3.0);
+    ss(dmatrix![0.0, 1.0; -k / m, -b / m], dmatrix![0.0; 1.0 / m], dmatrix![0.0, 1.0], dmatrix![0.0])
+}
+
+/// Lossless oscillator plus feedthrough: $G(s) = d + s/(s^2 + 1)$, d = 0.3.
+fn lossless_plus_feedthrough() -> StateSpace {
+    ss(dmatrix![0.0, 1.0; -1.0, 0.0], dmatrix![0.0; 1.0], dmatrix![0.0, 1.0], dmatrix![0.3])
+}
+
+/// Non-square (one input, two outputs): $G(s) = [1/(s+1);\ 2/(s+2)]$.
+fn non_square() -> StateSpace {
+    ss(dmatrix![-1.0, 0.0; 0.0, -2.0], dmatrix![1.0; 1.0], dmatrix![1.0, 0.0; 0.0, 2.0], dmatrix![0.0; 0.0])
+}
+
+fn bracket_contains(lower: f64, upper: f64, exact: f64) -> bool {
+    let tol = INDEX_RTOL * exact.abs().max(1e-12);
+    lower <= exact + tol && upper >= exact - tol && (upper - lower) <= 2.0 * tol + 1e-12
+}
+
+#[test]
+fn first_order_lag_indices() {
+    let s = KypSettings::default();
+    let sys = first_order_lag();
+    // He G(jω) = |G(jω)|² = 1/(1+ω²): OSP ε = 1 exactly (the ratio is 1 at every ω).
+    let osp = index(&sys, &IndexKind::Osp, &s).unwrap();
+    assert!(bracket_contains(osp.lower, osp.upper, 1.0), "{osp:?}");
+    assert_eq!(osp.certified_side, CertifiedSide::Lower);
+    // min_ω He G(jω) = 0 (as ω → ∞): ISP δ = 0.
+    let isp = index(&sys, &IndexKind::Isp, &s).unwrap();
+    assert!(isp.lower <= 1e-6 && isp.upper >= -1e-9 && isp.upper <= 1e-6, "{isp:?}");
+    // ‖G‖∞ = |G(0)| = 1.
+    let l2 = index(&sys, &IndexKind::L2Gain, &s).unwrap();
+    assert!(bracket_contains(l2.lower, l2.upper, 1.0), "{l2:?}");
+    // G(jω) lies on the circle of centre ½ and radius ½: conic radius about c = ½ is ½.
+    let conic = index(&sys, &IndexKind::Conic { center: 0.5 }, &s).unwrap();
+    assert!(bracket_contains(conic.lower, conic.upper, 0.5), "{conic:?}");
+}
+
+#[test]
+fn mass_spring_damper_indices() {
+    let s = KypSettings::default();
+    let sys = mass_spring_damper();
+    // He G / |G|² = b at every ω: OSP ε = b = 0.5.
+    let osp = index(&sys, &IndexKind::Osp, &s).unwrap();
+    assert!(bracket_contains(osp.lower, osp.upper, 0.5), "{osp:?}");
+    // |G(jω)| peaks at ω = √(k/m) with value 1/b = 2.
+    let l2 = index(&sys, &IndexKind::L2Gain, &s).unwrap();
+    assert!(bracket_contains(l2.lower, l2.upper, 2.0), "{l2:?}");
+    let h = hinf_norm(&sys).unwrap();
+    assert!(relative_eq!(h.lower, 2.0, epsilon = 1e-12, max_relative = 1e-8), "{h:?}");
+    assert!(relative_eq!(h.omega_peak, (1.5f64).sqrt(), epsilon = 1e-12, max_relative = 1e-4), "{h:?}");
+}
+
+#[test]
+fn lossless_system_isp_index_is_the_feedthrough() {
+    let s = KypSettings::default();
+    let sys = lossless_plus_feedthrough();
+    // He G(jω) = d for every ω (the oscillator is lossless): ISP δ = d = 0.3.
+    let isp = index(&sys, &IndexKind::Isp, &s).unwrap();
+    assert!(bracket_contains(isp.lower, isp.upper, 0.3), "{isp:?}");
+    // It is passive; the certificate cannot be strict in the oscillator's directions.
+    match verify(&sys, &SupplyRate::passive(1).unwrap(), &s).unwrap() {
+        Verdict::Dissipative(c) => assert!(c.p_min_eig > 0.0 && c.lmi_max_eig <= c.tolerance),
+        other => panic!("lossless + d > 0 is passive: {other:?}"),
+    }
+    // A pole on the imaginary axis: the L2 gain is infinite.
+    assert!(matches!(index(&sys, &IndexKind::L2Gain, &s), Err(KypError::NotStable { .. })));
+}
+
+#[test]
+fn non_square_l2_gain() {
+    let s = KypSettings::default();
+    let sys = non_square();
+    // |G(jω)|² = 1/(1+ω²) + 4/(4+ω²) is largest at ω = 0: ‖G‖∞ = √2.
+    let l2 = index(&sys, &IndexKind::L2Gain, &s).unwrap();
+    assert!(bracket_contains(l2.lower, l2.upper, 2f64.sqrt()), "{l2:?}");
+    // OSP needs a square system.
+    assert!(matches!(index(&sys, &IndexKind::Osp, &s), Err(KypError::Parameter { .. })));
+}
+
+#[test]
+fn strictly_proper_passive_system_is_certified_not_inconclusive() {
+    // D = 0 and R = 0: R̂ = 0, so PB = ½Cᵀ is forced. 1/(s+1) is comfortably OSP.
+    let sys = first_order_lag();
+    let v = verify(&sys, &SupplyRate::passive(1).unwrap(), &KypSettings::default()).unwrap();
+    let c = v.certificate().expect("passive");
+    assert!(c.strict, "{c:?}");
+    assert!(c.equality_residual <= 1e-12, "{c:?}");
+}
+
+#[test]
+fn not_passive_system_gets_a_checkable_frequency_witness() {
+    // G(s) = (1 − s)/(s + 1)²... realised with a right-half-plane zero: not passive.
+    let sys = ss(dmatrix![0.0, 1.0; -1.0, -2.0], dmatrix![0.0; 1.0], dmatrix![1.0, -1.0], dmatrix![0.0]);
+    let supply = SupplyRate::passive(1).unwrap();
+    match verify(&sys, &supply, &KypSettings::default()).unwrap() {
+        Verdict::NotDissipative(Witness::Frequency { omega, eigenvalue, .. }) => {
+            // Re-check the witness from the frequency alone.
+            let pi = popov_matrix(&sys, &supply, omega).unwrap();
+            assert!(pi[(0, 0)].re < 0.0 && eigenvalue < 0.0);
+        }
+        other => panic!("expected a frequency witness, got {other:?}"),
+    }
+}
+
+#[test]
+fn imaginary_axis_zero_is_handled_by_the_lmi() {
+    // G(s) = s/(s+1): a zero at s = 0. He G(jω) = ω²/(1+ω²) vanishes at ω = 0 and
+    // |G|² = He G, so it is OSP with ε = 1 although G(0) = 0.
+    let sys = ss(dmatrix![-1.0], dmatrix![1.0], dmatrix![-1.0], dmatrix![1.0]);
+    let osp = index(&sys, &IndexKind::Osp, &KypSettings::default()).unwrap();
+    assert!(bracket_contains(osp.lower, osp.upper, 1.0), "{osp:?}");
+}
+
+#[test]
+fn zero_at_infinity_relative_degree_two_is_not_passive() {
+    // G(s) = 1/(s+1)²: relative degree 2, phase below −90° at high frequency: not passive.
+    let sys = ss(dmatrix![0.0, 1.0; -1.0, -2.0], dmatrix![0.0; 1.0], dmatrix![1.0, 0.0], dmatrix![0.0]);
+    let v = verify(&sys, &SupplyRate::passive(1).unwrap(), &KypSettings::default()).unwrap();
+    assert!(matches!(v, Verdict::NotDissipative(_)), "{v:?}");
+}
+
+
+proptest! {
+    #![proptest_config(generators::proptest_config(24, "proptest-regressions/kyp.txt"))]
+
+    /// Every certificate passes the independent check, and no negative Popov eigenvalue shows
+    /// on a frequency grid for a certified system.
+    #[test]
+    fn certificates_pass_the_independent_check(
+        inst in (1usize..=5, 1usize..=3, 1usize..=3).prop_flat_map(|(n, nu, ny)| generators::dissipative_instance(n, nu, ny)),
+    ) {
+        let chk = check_certificate(&inst.system, &inst.supply, &inst.certificate.p).unwrap();
+        prop_assert!(chk.accepted, "{chk:?}");
+        for k in 0..50 {
+            let w = 10f64.powf(-3.0 + 6.0 * k as f64 / 49.0);
+            let pi = popov_matrix(&inst.system, &inst.supply, w).unwrap();
+            let emb = qsr_sched::kyp::popov::hermitian_min_eigenvalue(&pi);
+            prop_assert!(emb >= -1e-9 * inst.supply.scale() * (1.0 + w.recip()).min(1e3), "ω = {w}: λ_min Π = {emb}");
+        }
+    }
+
+    /// An OSP system with index ε has L2 gain ≤ 1/ε.
+    #[test]
+    fn osp_index_bounds_the_l2_gain(sys in (1usize..=4, 1usize..=3).prop_flat_map(|(n, m)| generators::passive_system(n, m, true))) {
+        let s = KypSettings::default();
+        let osp = index(&sys, &IndexKind::Osp, &s).unwrap();
+        let l2 = index(&sys, &IndexKind::L2Gain, &s).unwrap();
+        prop_assert!(osp.lower > 0.0);
+        prop_assert!(l2.lower <= 1.0 / osp.lower * (1.0 + 1e-7), "γ = {} > 1/ε = {}", l2.lower, 1.0 / osp.lower);
+    }
+
+    /// The LMI and the Hamiltonian L2 gains agree to 1e-6 relative.
+    #[test]
+    fn lmi_and_hamiltonian_l2_gains_agree(sys in (1usize..=5, 1usize..=3, 1usize..=3).prop_flat_map(|(n, nu, ny)| generators::stable_system(n, nu, ny))) {
+        let l2 = index(&sys, &IndexKind::L2Gain, &KypSettings::default()).unwrap();
+        let h = hinf_norm(&sys).unwrap();
+        prop_assert!(relative_eq!(l2.upper, h.lower, epsilon = 1e-12, max_relative = 1e-6), "LMI {} vs Hamiltonian {}", l2.upper, h.lower);
+    }
+}
+
+/// Shrunk by proptest (H∞ iteration): the peak sits at ω = ∞ (σ_max(D) = ‖G‖∞), where the
+/// Hamiltonian is ill-conditioned just above the norm.
+#[test]
+fn hinf_peak_at_infinity_regression() {
+    let a = DMatrix::from_vec(3, 3, vec![-0.49272703720303107, -1.3965965895665735, 0.2278477620273588, 1.3965965895665735, -1.4551092356142168, -0.6991378963496011, -0.2278477620273588, -0.6991378963496011, -1.5233563110659538]);
+    let b = DMatrix::from_vec(3, 2, vec![0.0, 0.6342658561926363, 0.7975000418079778, 0.0, 0.0, 0.0]);
+    let c = DMatrix::from_vec(3, 3, vec![0.0, 0.0, 0.0, 0.9932515484492065, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let d = DMatrix::from_vec(3, 2, vec![-0.5117390041368215, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let sys = ss(a, b, c, d);
+    let h = hinf_norm(&sys).unwrap();
+    assert!(h.lower >= 0.5117390041368215 * (1.0 - 1e-12) && h.upper <= h.lower * (1.0 + 1e-6), "{h:?}");
+    let l2 = index(&sys, &IndexKind::L2Gain, &KypSettings::default()).unwrap();
+    assert!(relative_eq!(l2.upper, h.lower, epsilon = 1e-12, max_relative = 1e-6), "{l2:?} vs {h:?}");
+}
+
+/// Shrunk by proptest (OSP index): G = BᵀB/(s + 0.1) is rank deficient, so Π₁ = −G*G is
+/// singular at every ω. With P = ½ forced by PB = ½Cᵀ, M₁₁ = −0.1 + ε|B|² gives ε = 0.1/|B|².
+#[test]
+fn osp_index_of_rank_deficient_system_regression() {
+    let bv = [1.5, -0.5190745713659063];
+    let sys = ss(dmatrix![-0.1], DMatrix::from_row_slice(1, 2, &bv), DMatrix::from_column_slice(2, 1, &bv), DMatrix::zeros(2, 2));
+    let exact = 0.1 / (bv[0] * bv[0] + bv[1] * bv[1]);
+    let osp = index(&sys, &IndexKind::Osp, &KypSettings::default()).unwrap();
+    assert!(bracket_contains(osp.lower, osp.upper, exact), "{osp:?} vs {exact}");
+}
