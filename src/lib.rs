@@ -15,6 +15,7 @@
 //! solver which produced it (Cholesky for $P \succ 0$, a symmetric eigenvalue computation for
 //! the LMI), against tolerances from [`tolerance`] scaled by the data's norm and dimension.
 
+pub mod cli;
 pub mod generators;
 pub mod kyp;
 pub(crate) mod linalg;

@@ -5,7 +5,7 @@
 //! is that of $H$ with every eigenvalue doubled; this keeps every eigenvalue computation on
 //! nalgebra's real symmetric solver.
 
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{Complex, DMatrix};
 
 pub(crate) type CMatrix = DMatrix<Complex<f64>>;
 
@@ -104,23 +104,6 @@ pub(crate) fn hermitian_min_eig(h: &CMatrix) -> (f64, Vec<Complex<f64>>) {
     (vals[0], v)
 }
 
-/// Orthonormal basis of the null space of a symmetric matrix, decided with a relative tolerance.
-pub(crate) fn sym_null_space(m: &DMatrix<f64>, rtol: f64) -> DMatrix<f64> {
-    let n = m.nrows();
-    if n == 0 {
-        return DMatrix::zeros(0, 0);
-    }
-    let (vals, vecs) = sym_eig(m);
-    let scale = vals.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
-    let tol = crate::tolerance::scaled(rtol, scale, n);
-    let cols: Vec<usize> = (0..n).filter(|&i| vals[i].abs() <= tol).collect();
-    let mut out = DMatrix::zeros(n, cols.len());
-    for (k, &i) in cols.iter().enumerate() {
-        out.set_column(k, &vecs.column(i));
-    }
-    out
-}
-
 /// Orthonormal complement of the columns of an orthonormal `w` in $\mathbb{R}^n$.
 pub(crate) fn orthogonal_complement(w: &DMatrix<f64>, n: usize) -> DMatrix<f64> {
     if w.ncols() == 0 {
@@ -140,21 +123,12 @@ pub(crate) fn to_complex(m: &DMatrix<f64>) -> CMatrix {
     m.map(|v| Complex::new(v, 0.0))
 }
 
-/// Conjugate transpose.
-pub(crate) fn adjoint(m: &CMatrix) -> CMatrix {
-    m.adjoint()
-}
-
 /// Cholesky succeeds iff the symmetric matrix is positive definite in floating point.
 pub(crate) fn is_positive_definite(m: &DMatrix<f64>) -> bool {
     if m.is_empty() {
         return true;
     }
     nalgebra::Cholesky::new(symmetrize(m)).is_some()
-}
-
-pub(crate) fn dvec(v: &[f64]) -> DVector<f64> {
-    DVector::from_column_slice(v)
 }
 
 /// Block diagonal matrix of the arguments.

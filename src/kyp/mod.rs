@@ -30,7 +30,7 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 
 use crate::linalg::{is_positive_definite, lambda_max, lambda_min, max_abs, sym_eig};
-use crate::lmi::{AffExpr, LmiError, LmiSettings, Problem, SolveStatus};
+use crate::lmi::{AffExpr, LmiError, LmiSettings, Problem};
 use crate::lti::{LtiError, StateSpace};
 use crate::supply::{SupplyError, SupplyRate};
 use crate::tolerance::{scaled, CERTIFICATE_RTOL, RANK_RTOL, ROUNDING_RTOL, WITNESS_RTOL};
@@ -368,8 +368,3 @@ fn dual_witness(sys: &StateSpace, qh: &DMatrix<f64>, sh: &DMatrix<f64>, rh: &DMa
 
 /// Relative margin imposed on the gradient block of the dual SDP.
 const DUAL_GRADIENT_RTOL: f64 = 1e-7;
-
-/// Solve-status passthrough used by the index computations.
-pub(crate) fn status_ok(s: SolveStatus) -> bool {
-    s.has_solution()
-}

@@ -272,6 +272,16 @@ impl Problem {
     pub fn n_vars(&self) -> usize {
         self.n_vars
     }
+    /// Names of the constraints, in the order they were added (for logs and error reports).
+    pub fn constraint_names(&self) -> Vec<&str> {
+        self.constraints
+            .iter()
+            .map(|c| match c {
+                Constraint::Psd { name, .. } | Constraint::Eq { name, .. } | Constraint::Ge { name, .. } => name.as_str(),
+            })
+            .collect()
+    }
+
     /// A new scalar variable.
     pub fn scalar(&mut self) -> Scalar {
         self.n_vars += 1;

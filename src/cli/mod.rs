@@ -1,0 +1,189 @@
+//! The `qsr-sched` command line.
+//!
+//! Exit status: 0 whenever the question was answered (whatever the verdict), 2 for bad input
+//! (the message names the field), 1 for an internal or solver failure.
+
+mod input;
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use serde_json::{json, Value};
+
+use crate::kyp::indices::{index, IndexKind};
+use crate::kyp::{verify, KypError, KypSettings, Verdict, Witness};
+
+/// Errors of the command line.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CliError {
+    /// Bad input: exit status 2.
+    #[error("bad input: {0}")]
+    Input(String),
+    /// Solver or internal failure: exit status 1.
+    #[error("failure: {0}")]
+    Internal(String),
+}
+
+impl CliError {
+    /// The process exit status for this error.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Input(_) => 2,
+            CliError::Internal(_) => 1,
+        }
+    }
+}
+
+fn kyp_error(e: KypError) -> CliError {
+    match e {
+        KypError::Lmi(_) | KypError::Numerical { .. } => CliError::Internal(e.to_string()),
+        _ => CliError::Input(e.to_string()),
+    }
+}
+
+/// Certificates for matrix-scheduled QSR-dissipative systems (Moalemi & Forbes).
+#[derive(Debug, Parser)]
+#[command(name = "qsr-sched", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Kind {
+    Osp,
+    Isp,
+    L2,
+    Conic,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Decide QSR-dissipativity of an LTI system (KYP LMI, independently re-checked).
+    /// FILE: {"system": {"A","B","C","D"}, "supply": {"Q","S","R"}}, matrices as arrays of rows.
+    Verify {
+        file: PathBuf,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// A best QSR index of an LTI system as a certified bracket. FILE: {"system": {...}}.
+    Index {
+        file: PathBuf,
+        #[arg(long, value_enum)]
+        kind: Kind,
+        /// Centre c of the cone (for --kind conic).
+        #[arg(long)]
+        center: Option<f64>,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Run the command line; returns the text to print on stdout.
+pub fn run(cli: Cli) -> Result<String, CliError> {
+    match cli.command {
+        Command::Verify { file, json } => run_verify(&file, json),
+        Command::Index { file, kind, center, json } => run_index(&file, kind, center, json),
+    }
+}
+
+fn finite_or_null(x: f64) -> Value {
+    if x.is_finite() {
+        json!(x)
+    } else {
+        Value::Null
+    }
+}
+
+fn matrix_json(m: &nalgebra::DMatrix<f64>) -> Value {
+    Value::Array((0..m.nrows()).map(|i| Value::Array((0..m.ncols()).map(|j| json!(m[(i, j)])).collect())).collect())
+}
+
+fn witness_json(w: &Witness) -> Value {
+    match w {
+        Witness::Frequency { omega, eigenvalue, direction_re, direction_im, scale } => json!({
+            "kind": "frequency", "omega": finite_or_null(*omega), "omega_is_infinite": omega.is_infinite(),
+            "eigenvalue": eigenvalue, "direction_re": direction_re, "direction_im": direction_im, "scale": scale,
+        }),
+        Witness::Dual { z, inner_product, z_min_eig, gradient_min_eig } => json!({
+            "kind": "dual", "Z": matrix_json(z), "inner_product": inner_product, "z_min_eig": z_min_eig, "gradient_min_eig": gradient_min_eig,
+        }),
+    }
+}
+
+fn run_verify(file: &std::path::Path, as_json: bool) -> Result<String, CliError> {
+    let v = input::read_json(file)?;
+    let sys = input::system(input::field(&v, "system", "")?, "system")?;
+    let supply = input::supply(input::field(&v, "supply", "")?, "supply")?;
+    let verdict = verify(&sys, &supply, &KypSettings::default()).map_err(kyp_error)?;
+    let out = match &verdict {
+        Verdict::Dissipative(c) => json!({
+            "verdict": "dissipative", "p_min_eig": c.p_min_eig, "lmi_max_eig": c.lmi_max_eig, "strict": c.strict,
+            "tolerance": c.tolerance, "reduced_max_eig": c.reduced_max_eig, "equality_residual": c.equality_residual, "P": matrix_json(&c.p),
+        }),
+        Verdict::NotDissipative(w) => json!({"verdict": "not_dissipative", "p_min_eig": Value::Null, "lmi_max_eig": Value::Null, "witness": witness_json(w)}),
+        Verdict::Inconclusive { reason, p_min_eig, lmi_max_eig } => json!({"verdict": "inconclusive", "reason": reason, "p_min_eig": p_min_eig, "lmi_max_eig": lmi_max_eig}),
+    };
+    if as_json {
+        return Ok(out.to_string());
+    }
+    Ok(match &verdict {
+        Verdict::Dissipative(c) => format!(
+            "dissipative{}: storage V(x) = xᵀPx with λ_min(P) = {:.6e}, λ_max(M(P)) = {:.3e} (tolerance {:.1e}), checked without the solver\n",
+            if c.strict { "" } else { " (non-strict: M(P) ⪯ ηI with η the tolerance)" },
+            c.p_min_eig,
+            c.lmi_max_eig,
+            c.tolerance
+        ),
+        Verdict::NotDissipative(Witness::Frequency { omega, eigenvalue, .. }) => {
+            format!("not dissipative: the Popov matrix at ω = {omega} has the eigenvalue {eigenvalue:.6e} < 0\n")
+        }
+        Verdict::NotDissipative(Witness::Dual { inner_product, .. }) => {
+            format!("not dissipative: a dual (Farkas) certificate Z ⪰ 0 with ⟨Z, M₀⟩ = {inner_product:.6e} > 0 rules out every P ⪰ 0\n")
+        }
+        Verdict::Inconclusive { reason, .. } => format!("inconclusive: {reason}\n"),
+    })
+}
+
+fn run_index(file: &std::path::Path, kind: Kind, center: Option<f64>, as_json: bool) -> Result<String, CliError> {
+    let v = input::read_json(file)?;
+    let sys = input::system(input::field(&v, "system", "")?, "system")?;
+    let kind = match (kind, center) {
+        (Kind::Conic, Some(c)) if c.is_finite() => IndexKind::Conic { center: c },
+        (Kind::Conic, Some(_)) => return Err(CliError::Input("--center must be finite".into())),
+        (Kind::Conic, None) => return Err(CliError::Input("--kind conic needs --center c".into())),
+        (_, Some(_)) => return Err(CliError::Input("--center is only for --kind conic".into())),
+        (Kind::Osp, None) => IndexKind::Osp,
+        (Kind::Isp, None) => IndexKind::Isp,
+        (Kind::L2, None) => IndexKind::L2Gain,
+    };
+    let out = match index(&sys, &kind, &KypSettings::default()) {
+        Ok(b) => json!({
+            "kind": b.kind, "lower": finite_or_null(b.lower), "upper": finite_or_null(b.upper), "upper_is_infinite": b.upper.is_infinite(),
+            "value": b.value, "certified_side": b.certified_side, "omega": finite_or_null(b.omega),
+            "certificate": {"P": matrix_json(&b.certificate.p), "p_min_eig": b.certificate.p_min_eig, "lmi_max_eig": b.certificate.lmi_max_eig},
+            "hinf": b.hinf.map(|h| json!({"lower": h.lower, "upper": h.upper, "omega_peak": finite_or_null(h.omega_peak)})),
+        }),
+        Err(KypError::NotStable { spectral_abscissa }) => json!({
+            "kind": kind.name(), "lower": Value::Null, "upper": Value::Null, "value": Value::Null, "infinite": true,
+            "reason": format!("A is not Hurwitz (spectral abscissa {spectral_abscissa:e}): the index is infinite"),
+        }),
+        Err(e) => return Err(kyp_error(e)),
+    };
+    if as_json {
+        return Ok(out.to_string());
+    }
+    Ok(match (out.get("lower"), out.get("upper"), out.get("value")) {
+        (Some(l), Some(u), Some(val)) if !val.is_null() => format!(
+            "{}: [{}, {}], certified value {} ({} side, re-checked without the solver)\n",
+            kind.name(),
+            l,
+            if u.is_null() { "∞".to_string() } else { u.to_string() },
+            val,
+            out["certified_side"].as_str().unwrap_or("?")
+        ),
+        _ => format!("{}: infinite ({})\n", kind.name(), out["reason"].as_str().unwrap_or("")),
+    })
+}

@@ -1,0 +1,155 @@
+//! The command line: the JSON contract of `verify` and `index`, exit statuses, and malformed
+//! input that must end in exit status 2 with a message naming the field, never a panic.
+
+use std::process::Command;
+
+use proptest::prelude::*;
+use qsr_sched::generators;
+use serde_json::{json, Value};
+
+fn run(args: &[&str], input: &Value) -> (i32, String, String) {
+    let dir = std::env::temp_dir().join(format!("qsr-sched-cli-{}-{}", std::process::id(), rand_suffix()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("in.json");
+    std::fs::write(&file, input.to_string()).unwrap();
+    let out = run_file(args, file.to_str().unwrap());
+    let _ = std::fs::remove_dir_all(&dir);
+    out
+}
+
+fn rand_suffix() -> u64 {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static N: AtomicU64 = AtomicU64::new(0);
+    N.fetch_add(1, Ordering::Relaxed)
+}
+
+fn run_file(args: &[&str], file: &str) -> (i32, String, String) {
+    let mut full: Vec<&str> = vec![args[0], file];
+    full.extend_from_slice(&args[1..]);
+    let out = Command::new(env!("CARGO_BIN_EXE_qsr-sched")).args(&full).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+fn lag() -> Value {
+    json!({"A": [[-1.0]], "B": [[1.0]], "C": [[1.0]], "D": [[0.0]]})
+}
+
+#[test]
+fn verify_json_contract() {
+    let (code, out, _) = run(&["verify", "--json"], &json!({"system": lag(), "supply": {"Q": [[0.0]], "S": [[0.5]], "R": [[0.0]]}}));
+    assert_eq!(code, 0);
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["verdict"], "dissipative");
+    assert!(v["p_min_eig"].as_f64().unwrap() > 0.0);
+    assert!(v["lmi_max_eig"].as_f64().is_some());
+    assert!(v["P"].is_array());
+    // G(s) = 1/(s+1)² is not passive: a witness, and still exit status 0.
+    let sys = json!({"A": [[0.0, 1.0], [-1.0, -2.0]], "B": [[0.0], [1.0]], "C": [[1.0, 0.0]], "D": [[0.0]]});
+    let (code, out, _) = run(&["verify", "--json"], &json!({"system": sys, "supply": {"Q": [[0.0]], "S": [[0.5]], "R": [[0.0]]}}));
+    assert_eq!(code, 0);
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["verdict"], "not_dissipative");
+    assert!(v["witness"].is_object());
+}
+
+#[test]
+fn index_json_contract() {
+    let (code, out, err) = run(&["index", "--kind", "l2", "--json"], &json!({"system": lag()}));
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["kind"], "l2");
+    let (lo, up, val) = (v["lower"].as_f64().unwrap(), v["upper"].as_f64().unwrap(), v["value"].as_f64().unwrap());
+    assert!(lo <= 1.0 + 1e-9 && up >= 1.0 - 1e-9 && up - lo < 1e-6 && val == up);
+    let (code, out, _) = run(&["index", "--kind", "conic", "--center", "0.5", "--json"], &json!({"system": lag()}));
+    assert_eq!(code, 0);
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert!((v["value"].as_f64().unwrap() - 0.5).abs() < 1e-6);
+    let (code, _, err) = run(&["index", "--kind", "conic"], &json!({"system": lag()}));
+    assert_eq!(code, 2);
+    assert!(err.contains("--center"));
+}
+
+#[test]
+fn malformed_files_name_the_field() {
+    let cases = [
+        (json!({"system": {"A": [[1.0, 2.0], [3.0]], "B": [[1.0]], "C": [[1.0]]}, "supply": {}}), "system.A"),
+        (json!({"system": lag(), "supply": {"Q": [[0.0, 1.0], [0.0, 0.0]], "S": [[0.5], [0.0]], "R": [[0.0]]}}), "supply"),
+        (json!({"system": lag()}), "supply"),
+        (json!({"system": {"A": [], "B": [], "C": []}, "supply": {"Q": [[0.0]], "S": [[0.5]], "R": [[0.0]]}}), "system"),
+        (json!({"system": {"A": [["x"]], "B": [[1.0]], "C": [[1.0]]}, "supply": {}}), "system.A[0][0]"),
+        (json!({"system": lag(), "supply": {"Q": [[0.0, 0.0], [0.0, 0.0]], "S": [[0.5, 0.0], [0.0, 0.5]], "R": [[0.0, 0.0], [0.0, 0.0]]}}), "supply"),
+        (json!([1, 2, 3]), "must be a JSON object"),
+    ];
+    for (input, needle) in cases {
+        let (code, _, err) = run(&["verify"], &input);
+        assert_eq!(code, 2, "input {input}: {err}");
+        assert!(err.contains(needle), "input {input}: message {err:?} should name {needle}");
+    }
+    let dir = std::env::temp_dir().join(format!("qsr-sched-cli-notjson-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("x.json");
+    std::fs::write(&f, "{ not json ").unwrap();
+    let (code, _, err) = run_file(&["verify"], f.to_str().unwrap());
+    assert_eq!(code, 2);
+    assert!(err.contains("not valid JSON"));
+    let (code, _, err) = run_file(&["index", "--kind", "osp"], "/nonexistent/file.json");
+    assert_eq!(code, 2);
+    assert!(err.contains("cannot read"));
+}
+
+fn json_value() -> impl Strategy<Value = Value> {
+    let leaf = prop_oneof![
+        Just(Value::Null),
+        any::<bool>().prop_map(Value::Bool),
+        (-1e3..1e3f64).prop_map(|x| json!(x)),
+        Just(json!(1e308)),
+        "[a-z]{0,3}".prop_map(Value::String),
+    ];
+    leaf.prop_recursive(3, 24, 4, |inner| {
+        prop_oneof![
+            proptest::collection::vec(inner.clone(), 0..4).prop_map(Value::Array),
+            proptest::collection::vec(proptest::collection::vec(inner.clone(), 0..3).prop_map(Value::Array), 0..3).prop_map(Value::Array),
+        ]
+    })
+}
+
+proptest! {
+    #![proptest_config(generators::proptest_config(48, "proptest-regressions/cli.txt"))]
+
+    /// Random, mostly malformed matrices in every field: the program answers (0) or rejects the
+    /// input (2), never panics (101) or fails internally.
+    #[test]
+    fn malformed_input_never_panics(a in json_value(), b in json_value(), c in json_value(), d in json_value(), q in json_value(), s in json_value(), r in json_value()) {
+        let input = json!({"system": {"A": a, "B": b, "C": c, "D": d}, "supply": {"Q": q, "S": s, "R": r}});
+        let (code, _, err) = run(&["verify", "--json"], &input);
+        prop_assert!(code == 0 || code == 2, "exit {code}: {err}");
+        prop_assert!(!err.contains("panicked"));
+        let (code, _, err) = run(&["index", "--kind", "isp", "--json"], &input);
+        prop_assert!(code == 0 || code == 2, "exit {code}: {err}");
+    }
+
+    /// The same through the library: random shapes and values give typed errors, not panics.
+    #[test]
+    fn malformed_matrices_through_the_api(dims in proptest::collection::vec(0usize..4, 10), vals in proptest::collection::vec(prop_oneof![Just(f64::NAN), Just(f64::INFINITY), -2.0..2.0f64], 64)) {
+        let m = |r: usize, c: usize, k: usize| nalgebra::DMatrix::from_fn(r, c, |i, j| vals[(k + i * 3 + j) % vals.len()]);
+        let (a, b, c, d) = (m(dims[0], dims[1], 0), m(dims[2], dims[3], 7), m(dims[4], dims[5], 13), m(dims[6], dims[7], 19));
+        let finite = |x: &nalgebra::DMatrix<f64>| x.iter().all(|v| v.is_finite());
+        // An independent statement of what a valid realization is.
+        let valid_sys = dims[0] >= 1 && dims[1] == dims[0] && dims[2] == dims[0] && dims[3] >= 1 && dims[5] == dims[0] && dims[4] >= 1
+            && dims[6] == dims[4] && dims[7] == dims[3] && [&a, &b, &c, &d].iter().all(|x| finite(x));
+        let sys = qsr_sched::StateSpace::new(a, b, c, d);
+        prop_assert_eq!(sys.is_ok(), valid_sys, "{:?}", sys);
+        let (q, s, r) = (m(dims[8], dims[8], 23), m(dims[8], dims[9], 29), m(dims[9], dims[9], 31));
+        let all_finite = [&q, &s, &r].iter().all(|x| finite(x));
+        let sup = qsr_sched::SupplyRate::new(q, s, r);
+        if !all_finite || dims[8] == 0 || dims[9] == 0 {
+            prop_assert!(sup.is_err());
+        }
+        if let (Ok(sys), Ok(sup)) = (sys, sup) {
+            let res = qsr_sched::verify(&sys, &sup, &qsr_sched::kyp::KypSettings::default());
+            let fits = sys.n_u() == sup.n_u() && sys.n_y() == sup.n_y();
+            let dimension_error = matches!(res, Err(qsr_sched::kyp::KypError::Dimension { .. }));
+            prop_assert!(fits || dimension_error, "{:?}", res);
+        }
+    }
+}

@@ -1,0 +1,107 @@
+//! The LMI modelling layer: vectorization conventions and small SDPs with known optima.
+
+use approx::relative_eq;
+use nalgebra::{dmatrix, DMatrix};
+use proptest::prelude::*;
+use qsr_sched::generators::{self, matrix, spd};
+use qsr_sched::lmi::svec::{smat, svec, triangular_number};
+use qsr_sched::lmi::{AffExpr, LmiError, LmiSettings, Problem, SolveStatus};
+
+fn sym(m: DMatrix<f64>) -> DMatrix<f64> {
+    (&m + m.transpose()) * 0.5
+}
+
+proptest! {
+    #![proptest_config(generators::proptest_config(64, "proptest-regressions/lmi.txt"))]
+
+    /// smat(svec(X)) = X for symmetric X.
+    #[test]
+    fn svec_round_trip(x in (1usize..=7).prop_flat_map(|n| matrix(n, n))) {
+        let x = sym(x);
+        let back = smat(&svec(&x)).unwrap();
+        prop_assert!(relative_eq!(back, x, epsilon = 1e-14, max_relative = 1e-14));
+        prop_assert_eq!(svec(&x).len(), triangular_number(x.nrows()));
+    }
+
+    /// ⟨svec X, svec Y⟩ = tr(XY).
+    #[test]
+    fn svec_preserves_the_trace_inner_product((x, y) in (1usize..=7).prop_flat_map(|n| (matrix(n, n), matrix(n, n)))) {
+        let (x, y) = (sym(x), sym(y));
+        let lhs: f64 = svec(&x).iter().zip(svec(&y)).map(|(a, b)| a * b).sum();
+        let rhs = (&x * &y).trace();
+        prop_assert!(relative_eq!(lhs, rhs, epsilon = 1e-12, max_relative = 1e-12));
+    }
+
+    /// min tr(CX) s.t. X ⪰ I has the optimum tr(C) at X = I for C ≻ 0: checks the sign and the
+    /// √2 scaling of every off-diagonal entry in the compiled cone.
+    #[test]
+    fn psd_constraint_with_margin_has_the_known_optimum(c in (1usize..=5).prop_flat_map(spd)) {
+        let n = c.nrows();
+        let mut p = Problem::new();
+        let x = p.symmetric(n);
+        p.psd("X ⪰ I", x.expr(), 1.0).unwrap();
+        p.minimize(&x.expr().inner(&c).unwrap()).unwrap();
+        let sol = p.solve(&LmiSettings::default()).unwrap();
+        prop_assert_eq!(sol.status, SolveStatus::Solved);
+        prop_assert!(relative_eq!(sol.objective, c.trace(), epsilon = 1e-7, max_relative = 1e-7));
+        prop_assert!(relative_eq!(sol.sym(&x), DMatrix::identity(n, n), epsilon = 1e-5, max_relative = 1e-5));
+    }
+}
+
+#[test]
+fn largest_eigenvalue_by_sdp() {
+    // min t s.t. tI − A ⪰ 0 gives t = λ_max(A) = 3 for A = [[2, 1], [1, 2]].
+    let a = dmatrix![2.0, 1.0; 1.0, 2.0];
+    let mut p = Problem::new();
+    let t = p.scalar();
+    p.psd("tI − A ⪰ 0", t.times(&DMatrix::identity(2, 2)).sub(&AffExpr::constant(a)).unwrap(), 0.0).unwrap();
+    p.minimize(&t.expr()).unwrap();
+    let sol = p.solve(&LmiSettings::default()).unwrap();
+    assert!(relative_eq!(sol.scalar(t), 3.0, epsilon = 1e-8, max_relative = 1e-8));
+}
+
+#[test]
+fn equality_and_block_expressions() {
+    // X symmetric 2×2 with X₁₂ = 0.3 (via a block equality), X ⪰ 0, minimise X₁₁ + X₂₂:
+    // the optimum is X = [[0.3, 0.3], [0.3, 0.3]] with value 0.6.
+    let mut p = Problem::new();
+    let x = p.symmetric(2);
+    let x12 = x.expr().sub_block(0, 1, 1, 1).unwrap();
+    p.equal("X12 = 0.3", x12.add_constant(&dmatrix![-0.3]).unwrap()).unwrap();
+    p.psd("X ⪰ 0", x.expr(), 0.0).unwrap();
+    p.minimize(&x.expr().trace().unwrap()).unwrap();
+    let sol = p.solve(&LmiSettings::default()).unwrap();
+    assert!(relative_eq!(sol.objective, 0.6, epsilon = 1e-7, max_relative = 1e-7));
+    let blk = AffExpr::block(&[vec![x.expr(), AffExpr::zeros(2, 1)], vec![AffExpr::zeros(1, 2), AffExpr::constant(dmatrix![1.0])]]).unwrap();
+    assert_eq!(blk.shape(), (3, 3));
+    assert!(relative_eq!(sol.value(&blk)[(2, 2)], 1.0, epsilon = 1e-12, max_relative = 1e-12));
+}
+
+#[test]
+fn infeasible_status_is_carried_through() {
+    // X ⪰ I and X ⪯ 0 cannot both hold.
+    let mut p = Problem::new();
+    let x = p.symmetric(2);
+    p.psd("X ⪰ I", x.expr(), 1.0).unwrap();
+    p.nsd("X ⪯ 0", x.expr(), 0.0).unwrap();
+    let sol = p.solve(&LmiSettings::default()).unwrap();
+    assert!(sol.status.is_infeasible(), "{:?}", sol.status);
+}
+
+#[test]
+fn bad_constraints_are_errors() {
+    let mut p = Problem::new();
+    let f = p.matrix(2, 3);
+    assert!(matches!(p.psd("non-square", f.expr(), 0.0), Err(LmiError::NotSquare { .. })));
+    let g = p.matrix(2, 2);
+    assert!(matches!(p.psd("asymmetric", g.expr(), 0.0), Err(LmiError::NotSymmetric { .. })));
+    let x = p.symmetric(2);
+    assert!(matches!(p.psd("negative margin", x.expr(), -1.0), Err(LmiError::Margin { .. })));
+    assert!(matches!(p.psd("nan", AffExpr::constant(dmatrix![f64::NAN]), 0.0), Err(LmiError::NonFinite { .. })));
+    assert!(matches!(x.expr().add(&f.expr()), Err(LmiError::Dimension { .. })));
+    let mut other = Problem::new();
+    assert!(matches!(other.psd("foreign", x.expr(), 0.0), Err(LmiError::UnknownVariable { .. })));
+    let bad = LmiSettings { tol_feas: -1.0, ..LmiSettings::default() };
+    assert!(matches!(bad.validate(), Err(LmiError::Settings { field: "tol_feas", .. })));
+    assert_eq!(p.constraint_names(), Vec::<&str>::new());
+}

@@ -1,0 +1,58 @@
+//! LTI systems: validation, frequency response, exact ZOH simulation.
+
+use approx::relative_eq;
+use nalgebra::{dmatrix, DMatrix, DVector};
+use proptest::prelude::*;
+use qsr_sched::generators::{self, stable_system};
+use qsr_sched::lti::{LtiError, StateSpace};
+
+#[test]
+fn first_order_lag_step_response_is_exact() {
+    // ẋ = −x + u, y = x, u = 1, x(0) = 0: x(t) = 1 − e^{−t}.
+    let sys = StateSpace::new(dmatrix![-1.0], dmatrix![1.0], dmatrix![1.0], dmatrix![0.0]).unwrap();
+    let times: Vec<f64> = (0..=10).map(|k| 0.3 * k as f64).collect();
+    let u = vec![DVector::from_element(1, 1.0); 10];
+    let traj = sys.simulate_piecewise_constant(&times, &u, &DVector::zeros(1)).unwrap();
+    for (k, t) in times.iter().enumerate() {
+        assert!(relative_eq!(traj.outputs[k][0], 1.0 - (-t).exp(), epsilon = 1e-14, max_relative = 1e-13));
+    }
+    let g = sys.freq_response(1.0).unwrap()[(0, 0)];
+    assert!(relative_eq!(g.re, 0.5, epsilon = 1e-15) && relative_eq!(g.im, -0.5, epsilon = 1e-15));
+    assert!(sys.is_hurwitz());
+}
+
+#[test]
+fn invalid_systems_are_named_errors() {
+    let z = |r, c| DMatrix::<f64>::zeros(r, c);
+    assert!(matches!(StateSpace::new(z(0, 0), z(0, 1), z(1, 0), z(1, 1)), Err(LtiError::Empty { name: "A", .. })));
+    assert!(matches!(StateSpace::new(z(2, 3), z(2, 1), z(1, 2), z(1, 1)), Err(LtiError::Shape { name: "A", .. })));
+    assert!(matches!(StateSpace::new(z(2, 2), z(3, 1), z(1, 2), z(1, 1)), Err(LtiError::Shape { name: "B", .. })));
+    assert!(matches!(StateSpace::new(z(2, 2), z(2, 1), z(1, 3), z(1, 1)), Err(LtiError::Shape { name: "C", .. })));
+    assert!(matches!(StateSpace::new(z(2, 2), z(2, 1), z(1, 2), z(2, 1)), Err(LtiError::Shape { name: "D", .. })));
+    assert!(matches!(StateSpace::new(dmatrix![f64::NAN], z(1, 1), z(1, 1), z(1, 1)), Err(LtiError::NonFinite { name: "A" })));
+    let osc = StateSpace::new(dmatrix![0.0, 1.0; -1.0, 0.0], dmatrix![0.0; 1.0], dmatrix![1.0, 0.0], dmatrix![0.0]).unwrap();
+    assert!(!osc.is_hurwitz());
+    assert!(matches!(osc.freq_response(1.0), Err(LtiError::PoleOnAxis { .. })));
+}
+
+proptest! {
+    #![proptest_config(generators::proptest_config(48, "proptest-regressions/lti.txt"))]
+
+    /// Simulating K steps of h equals one step of Kh for a constant input (semigroup property
+    /// of the exact discretization), and the steady state of a constant input is −CA⁻¹Bu + Du.
+    #[test]
+    fn zoh_is_exact(sys in (1usize..=5, 1usize..=3, 1usize..=3).prop_flat_map(|(n, nu, ny)| stable_system(n, nu, ny)), h in 0.01..0.5f64) {
+        let (ad1, bd1) = sys.zoh(4.0 * h).unwrap();
+        let times: Vec<f64> = (0..=4).map(|k| h * k as f64).collect();
+        let u = DVector::from_element(sys.n_u(), 1.0);
+        let x0 = DVector::from_element(sys.n_x(), 0.5);
+        let traj = sys.simulate_piecewise_constant(&times, &vec![u.clone(); 4], &x0).unwrap();
+        let direct = &ad1 * &x0 + &bd1 * &u;
+        prop_assert!(relative_eq!(traj.states[4], direct, epsilon = 1e-12, max_relative = 1e-10));
+        let (ad, bd) = sys.zoh(200.0).unwrap();
+        let xs = &ad * &x0 + &bd * &u;
+        let ainv = sys.a().clone().try_inverse().unwrap();
+        let expected = -(&ainv * sys.b() * &u);
+        prop_assert!(relative_eq!(xs, expected, epsilon = 1e-8, max_relative = 1e-8));
+    }
+}
