@@ -27,3 +27,6 @@ pub mod tolerance;
 
 pub use lti::StateSpace;
 pub use supply::SupplyRate;
+pub mod scheduling;
+pub mod theorems;
+pub mod checker;

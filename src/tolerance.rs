@@ -40,3 +40,20 @@ pub const IMAG_AXIS_RTOL: f64 = 1e-8;
 pub fn scaled(base: f64, norm: f64, dim: usize) -> f64 {
     base * norm.abs() * (dim.max(1) as f64)
 }
+
+/// Relative residual accepted in the pseudo-commutation condition
+/// $\|\Phi_y^\top S - S\Phi_u\|_F \le$ `PSEUDO_COMMUTE_RTOL`$\cdot(\|\Phi_y\|_2 + \|\Phi_u\|_2)\|S\|_2\cdot n$.
+pub const PSEUDO_COMMUTE_RTOL: f64 = 1e-9;
+
+/// Relative size below which a singular value of a scheduling matrix counts as zero (the rank
+/// in $\mathcal{F}_j(t)$, active / strongly active), relative to $\max(\|\Phi\|_2, 1)$: an
+/// absolute floor of one keeps a tiny but nonzero schedule (e.g. $10^{-14}\mathbf{1}$) from
+/// counting as full rank.
+pub const SCHEDULE_RANK_RTOL: f64 = 1e-10;
+
+/// Relative slack of the exact dissipation checker: $J_k \succeq 0$ is accepted when
+/// $\lambda_{\min}(J_k) \ge -$`CHECKER_RTOL`$\cdot\mathrm{scale}(J_k)\cdot\dim$.
+pub const CHECKER_RTOL: f64 = 1e-9;
+
+/// Relative slack of the pointwise (per-sample) matrix inequalities of Lemmas 2 and 3.
+pub const POINTWISE_RTOL: f64 = 1e-10;

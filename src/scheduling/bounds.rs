@@ -1,0 +1,235 @@
+//! The suprema and infima of singular values of scheduling matrices used by the theorems:
+//! $\bar\sigma_{y,i} = \sup_t\sigma_{\max}(\Phi_{y,i}(t))$ (eq. `eqn:QSR_bar_sigma_y`),
+//! $\bar\sigma_{u,i}$ and $\bar\nu_{u,i} = \inf_t\sigma_{\min}(\Phi_{u,i}(t))$ (after
+//! `eqn:QSR_delta_i`), $\bar\sigma_\Psi = \sup_t\sigma_{\max}([\Phi_{y,1}\cdots\Phi_{y,N}])$
+//! (eq. `eqn:Q_epsilon`), $\bar\sigma_u = \sup_t\sum_{i\in\mathcal{R}_{>0}}\sigma_{u,i}^2(t)$ and
+//! $\bar\nu_u = \inf_t\sum_{i\in\mathcal{R}_{<0}}\nu_{u,i}^2(t)$ (eq. `eqn:QSR_R`).
+//!
+//! **Certification.** On sampled (piecewise-constant) schedules the sup / inf is a max / min
+//! over the samples: exact. On polynomial and closure schedules each piece is cut into
+//! [`BoundSettings::cells_per_piece`] cells $[a, b]$; because $\sigma_{\max}$ and $\sigma_{\min}$
+//! are 1-Lipschitz in the matrix w.r.t. the spectral norm (Weyl), every $t$ in a cell is within
+//! $h/2$ of an end point $e$ and
+//! $|\sigma(\Phi(t)) - \sigma(\Phi(e))| \le L h/2$ with $L \ge \sup_{[a,b]}\|\Phi'\|_2$
+//! (from the polynomial coefficients, or the closure's Lipschitz constant). Hence the returned
+//! `value` is $\max(\sigma(a), \sigma(b)) + Lh/2$ (sup, never underestimated) or
+//! $\max(0, \min(\nu(a),\nu(b)) - Lh/2)$ (inf, never overestimated); for
+//! $\Psi = [\Phi_1\cdots\Phi_N]$, $\|\Psi'\|_2 \le (\sum_i\|\Phi_i'\|_2^2)^{1/2}$.
+//! Memory is independent of the number of samples for sampled schedules on one grid.
+
+use nalgebra::DMatrix;
+
+use super::pseudo_commute::union_grid;
+use super::schedule::Schedule;
+use super::ScheduleError;
+use crate::linalg::{norm2, singular_values};
+
+/// A certified bound.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bound {
+    /// The certified bound: an upper bound for a supremum, a lower bound for an infimum.
+    pub value: f64,
+    /// Distance between `value` and the best value seen on the evaluation points (0 when exact).
+    pub certified_margin: f64,
+    /// The sup / inf was computed exactly (all schedules piecewise constant).
+    pub exact: bool,
+}
+
+impl Bound {
+    pub(crate) fn exact(value: f64) -> Self {
+        Self { value, certified_margin: 0.0, exact: true }
+    }
+}
+
+/// Resolution of the certified bounds over non-constant schedules.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundSettings {
+    /// Cells per piece (interval of the union of break points); the margin shrinks like $1/m$.
+    pub cells_per_piece: usize,
+}
+
+impl Default for BoundSettings {
+    fn default() -> Self {
+        Self { cells_per_piece: 64 }
+    }
+}
+
+/// One cell of a scan: the schedules at both ends (as limits from inside the cell) and
+/// derivative bounds on it.
+pub(crate) struct Cell {
+    pub a: f64,
+    pub b: f64,
+    pub at_a: Vec<DMatrix<f64>>,
+    pub at_b: Vec<DMatrix<f64>>,
+    pub lips: Vec<f64>,
+    /// Every schedule is constant on the cell.
+    pub exact: bool,
+}
+
+impl Cell {
+    fn half(&self) -> f64 {
+        0.5 * (self.b - self.a)
+    }
+}
+
+/// Visit the cells of schedules sharing one horizon.
+pub(crate) fn scan(schedules: &[&Schedule], settings: &BoundSettings, mut visit: impl FnMut(&Cell) -> Result<(), ScheduleError>) -> Result<(), ScheduleError> {
+    if schedules.is_empty() {
+        return Ok(());
+    }
+    if settings.cells_per_piece == 0 {
+        return Err(ScheduleError::Parameter { name: "cells_per_piece", reason: "must be ≥ 1".into() });
+    }
+    // Fast path: sampled schedules on one grid, streamed without allocating a grid.
+    if let Some(first) = sampled_common_grid(schedules) {
+        let k = first.len() - 1;
+        for idx in 0..k {
+            let vals: Vec<DMatrix<f64>> = schedules
+                .iter()
+                .map(|s| match s {
+                    Schedule::Sampled(x) => x.values()[idx].clone(),
+                    _ => unreachable!("checked by sampled_common_grid"),
+                })
+                .collect();
+            visit(&Cell { a: first[idx], b: first[idx + 1], at_a: vals.clone(), at_b: vals, lips: vec![0.0; schedules.len()], exact: true })?;
+        }
+        return Ok(());
+    }
+    let grid = union_grid(schedules)?;
+    for w in grid.windows(2) {
+        let constant = schedules.iter().all(|s| s.is_piecewise_constant());
+        let m = if constant { 1 } else { settings.cells_per_piece };
+        for c in 0..m {
+            let a = w[0] + (w[1] - w[0]) * c as f64 / m as f64;
+            let b = if c + 1 == m { w[1] } else { w[0] + (w[1] - w[0]) * (c + 1) as f64 / m as f64 };
+            let mid = 0.5 * (a + b);
+            let at_a = schedules.iter().map(|s| s.eval_in_cell(a, mid)).collect::<Result<Vec<_>, _>>()?;
+            let at_b = schedules.iter().map(|s| s.eval_in_cell(b, mid)).collect::<Result<Vec<_>, _>>()?;
+            let lips: Vec<f64> = schedules.iter().map(|s| s.derivative_bound(a, b)).collect();
+            let exact = lips.iter().all(|&l| l == 0.0);
+            visit(&Cell { a, b, at_a, at_b, lips, exact })?;
+        }
+    }
+    Ok(())
+}
+
+fn sampled_common_grid<'a>(schedules: &[&'a Schedule]) -> Option<&'a [f64]> {
+    let mut grid: Option<&'a [f64]> = None;
+    for s in schedules {
+        match s {
+            Schedule::Sampled(x) => match grid {
+                None => grid = Some(x.times()),
+                Some(g) if g == x.times() => {}
+                Some(_) => return None,
+            },
+            _ => return None,
+        }
+    }
+    grid
+}
+
+fn smin(m: &DMatrix<f64>) -> f64 {
+    singular_values(m).last().copied().unwrap_or(0.0)
+}
+
+struct Acc {
+    value: f64,
+    seen: f64,
+    exact: bool,
+}
+
+fn finish(acc: Acc) -> Bound {
+    Bound { value: acc.value, certified_margin: (acc.value - acc.seen).abs(), exact: acc.exact }
+}
+
+/// $\sup_t \sigma_{\max}(\Phi(t))$, never underestimated.
+pub fn sigma_bar(schedule: &Schedule, settings: &BoundSettings) -> Result<Bound, ScheduleError> {
+    sigma_bar_psi(&[schedule], settings)
+}
+
+/// $\inf_t \sigma_{\min}(\Phi(t))$, never overestimated.
+pub fn nu_bar(schedule: &Schedule, settings: &BoundSettings) -> Result<Bound, ScheduleError> {
+    let mut acc = Acc { value: f64::INFINITY, seen: f64::INFINITY, exact: true };
+    scan(&[schedule], settings, |c| {
+        let lo = smin(&c.at_a[0]).min(smin(&c.at_b[0]));
+        acc.seen = acc.seen.min(lo);
+        acc.value = acc.value.min((lo - c.lips[0] * c.half()).max(0.0));
+        acc.exact &= c.exact;
+        Ok(())
+    })?;
+    Ok(finish(acc))
+}
+
+/// $\sup_t\sigma_{\max}([\Phi_1(t)\cdots\Phi_N(t)])$ for matrices with a common row count
+/// ($\bar\sigma_\Psi$ of eq. `eqn:Q_epsilon`), never underestimated.
+pub fn sigma_bar_psi(schedules: &[&Schedule], settings: &BoundSettings) -> Result<Bound, ScheduleError> {
+    if schedules.is_empty() {
+        return Err(ScheduleError::Parameter { name: "schedules", reason: "needs at least one schedule".into() });
+    }
+    let n = schedules[0].n();
+    if let Some(s) = schedules.iter().find(|s| s.n() != n) {
+        return Err(ScheduleError::Incompatible { reason: format!("Ψ needs equal sizes, got {n} and {}", s.n()) });
+    }
+    let hcat = |ms: &[DMatrix<f64>]| {
+        let mut out = DMatrix::zeros(n, n * ms.len());
+        for (i, m) in ms.iter().enumerate() {
+            out.view_mut((0, i * n), (n, n)).copy_from(m);
+        }
+        out
+    };
+    let mut acc = Acc { value: 0.0, seen: 0.0, exact: true };
+    scan(schedules, settings, |c| {
+        let hi = norm2(&hcat(&c.at_a)).max(norm2(&hcat(&c.at_b)));
+        let l = c.lips.iter().map(|v| v * v).sum::<f64>().sqrt();
+        acc.seen = acc.seen.max(hi);
+        acc.value = acc.value.max(hi + l * c.half());
+        acc.exact &= c.exact;
+        Ok(())
+    })?;
+    Ok(finish(acc))
+}
+
+/// $\sup_t\sum_i\sigma_{\max}^2(\Phi_i(t))$ ($\bar\sigma_u$ of eq. `eqn:sigma_bar_u` when the
+/// schedules are $\Phi_{u,i}$, $i \in \mathcal{R}_{>0}$); 0 for an empty family.
+pub fn sigma_bar_sum(schedules: &[&Schedule], settings: &BoundSettings) -> Result<Bound, ScheduleError> {
+    let mut acc = Acc { value: 0.0, seen: 0.0, exact: true };
+    scan(schedules, settings, |c| {
+        let (mut seen_a, mut seen_b, mut cert) = (0.0, 0.0, 0.0);
+        for i in 0..c.at_a.len() {
+            let (sa, sb) = (norm2(&c.at_a[i]), norm2(&c.at_b[i]));
+            seen_a += sa * sa;
+            seen_b += sb * sb;
+            let up = sa.max(sb) + c.lips[i] * c.half();
+            cert += up * up;
+        }
+        acc.seen = acc.seen.max(f64::max(seen_a, seen_b));
+        acc.value = acc.value.max(cert);
+        acc.exact &= c.exact;
+        Ok(())
+    })?;
+    Ok(finish(acc))
+}
+
+/// $\inf_t\sum_i\sigma_{\min}^2(\Phi_i(t))$ ($\bar\nu_u$ of eq. `eqn:QSR_R` when the schedules
+/// are $\Phi_{u,i}$, $i\in\mathcal{R}_{<0}$); 0 for an empty family (an empty sum).
+pub fn nu_bar_sum(schedules: &[&Schedule], settings: &BoundSettings) -> Result<Bound, ScheduleError> {
+    if schedules.is_empty() {
+        return Ok(Bound::exact(0.0));
+    }
+    let mut acc = Acc { value: f64::INFINITY, seen: f64::INFINITY, exact: true };
+    scan(schedules, settings, |c| {
+        let (mut seen_a, mut seen_b, mut cert) = (0.0, 0.0, 0.0);
+        for i in 0..c.at_a.len() {
+            let (na, nb) = (smin(&c.at_a[i]), smin(&c.at_b[i]));
+            seen_a += na * na;
+            seen_b += nb * nb;
+            let lo = (na.min(nb) - c.lips[i] * c.half()).max(0.0);
+            cert += lo * lo;
+        }
+        acc.seen = acc.seen.min(f64::min(seen_a, seen_b));
+        acc.value = acc.value.min(cert);
+        acc.exact &= c.exact;
+        Ok(())
+    })?;
+    Ok(finish(acc))
+}

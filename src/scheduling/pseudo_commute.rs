@@ -1,0 +1,124 @@
+//! Definition `def:pseudo_commutativity`: $\Phi_y^\top(t) S = S\Phi_u(t)$ for all $t$.
+
+use nalgebra::DMatrix;
+
+use super::schedule::Schedule;
+use super::{check_finite, ScheduleError};
+use crate::linalg::norm2;
+use crate::tolerance::{scaled, PSEUDO_COMMUTE_RTOL};
+
+/// The residual $\|\Phi_y^\top S - S\Phi_u\|_F$ of one pair, its scaled tolerance, the verdict.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PseudoCommutation {
+    /// $\|\Phi_y^\top S - S\Phi_u\|_F$.
+    pub residual: f64,
+    /// `PSEUDO_COMMUTE_RTOL`$\cdot(\|\Phi_y\|_2 + \|\Phi_u\|_2)\|S\|_2\cdot\max(n_u, n_y)$.
+    pub tolerance: f64,
+    /// `residual <= tolerance`.
+    pub holds: bool,
+}
+
+/// Check $\Phi_y^\top S = S\Phi_u$ for $\Phi_u$ ($n_u\times n_u$), $\Phi_y$ ($n_y\times n_y$), $S$ ($n_y\times n_u$).
+pub fn pseudo_commutes(phi_u: &DMatrix<f64>, phi_y: &DMatrix<f64>, s: &DMatrix<f64>) -> Result<PseudoCommutation, ScheduleError> {
+    check_finite("phi_u", phi_u)?;
+    check_finite("phi_y", phi_y)?;
+    check_finite("S", s)?;
+    let (ny, nu) = (s.nrows(), s.ncols());
+    if phi_u.nrows() != nu || phi_u.ncols() != nu {
+        return Err(ScheduleError::Shape { name: "phi_u", expected_rows: nu, expected_cols: nu, rows: phi_u.nrows(), cols: phi_u.ncols() });
+    }
+    if phi_y.nrows() != ny || phi_y.ncols() != ny {
+        return Err(ScheduleError::Shape { name: "phi_y", expected_rows: ny, expected_cols: ny, rows: phi_y.nrows(), cols: phi_y.ncols() });
+    }
+    Ok(residual_unchecked(phi_u, phi_y, s))
+}
+
+pub(crate) fn residual_unchecked(phi_u: &DMatrix<f64>, phi_y: &DMatrix<f64>, s: &DMatrix<f64>) -> PseudoCommutation {
+    let residual = (phi_y.transpose() * s - s * phi_u).norm();
+    let tolerance = scaled(PSEUDO_COMMUTE_RTOL, (norm2(phi_y) + norm2(phi_u)) * norm2(s), s.nrows().max(s.ncols()));
+    PseudoCommutation { residual, tolerance, holds: residual <= tolerance }
+}
+
+/// Pseudo-commutation of two schedules over their whole horizon.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScheduleCommutation {
+    /// The worst pair (largest residual / tolerance ratio).
+    pub worst: PseudoCommutation,
+    /// A time at which the worst pair occurs.
+    pub worst_time: f64,
+    /// Decided for every $t$ (samples on a common grid, or coefficient-wise for polynomials on
+    /// common break points: $\Phi_y^\top S - S\Phi_u$ is then a polynomial, zero iff its
+    /// coefficients are), rather than on an evaluation grid only.
+    pub exact: bool,
+    /// Every pair checked holds.
+    pub holds: bool,
+}
+
+/// Check Definition `def:pseudo_commutativity` for a pair of schedules. Exact for two sampled
+/// schedules on one grid and for two polynomial schedules on one set of break points;
+/// otherwise evaluated at `resolution` points per interval of the union of break points
+/// (then `exact = false`).
+pub fn schedules_pseudo_commute(phi_u: &Schedule, phi_y: &Schedule, s: &DMatrix<f64>, resolution: usize) -> Result<ScheduleCommutation, ScheduleError> {
+    check_finite("S", s)?;
+    if phi_u.n() != s.ncols() || phi_y.n() != s.nrows() {
+        return Err(ScheduleError::Shape { name: "S", expected_rows: phi_y.n(), expected_cols: phi_u.n(), rows: s.nrows(), cols: s.ncols() });
+    }
+    let mut worst: Option<(PseudoCommutation, f64)> = None;
+    let mut all = true;
+    let mut push = |pc: PseudoCommutation, t: f64| {
+        all &= pc.holds;
+        let ratio = |p: &PseudoCommutation| if p.tolerance > 0.0 { p.residual / p.tolerance } else if p.residual > 0.0 { f64::INFINITY } else { 0.0 };
+        if worst.as_ref().map_or(true, |(w, _)| ratio(&pc) > ratio(w)) {
+            worst = Some((pc, t));
+        }
+    };
+    let exact = match (phi_u, phi_y) {
+        (Schedule::Sampled(a), Schedule::Sampled(b)) if a.times() == b.times() => {
+            for (k, (pu, py)) in a.values().iter().zip(b.values()).enumerate() {
+                push(residual_unchecked(pu, py, s), a.times()[k]);
+            }
+            true
+        }
+        (Schedule::Polynomial(a), Schedule::Polynomial(b)) if a.breaks() == b.breaks() => {
+            for (k, (pa, pb)) in a.pieces().iter().zip(b.pieces()).enumerate() {
+                let deg = pa.len().max(pb.len());
+                for j in 0..deg {
+                    let cu = pa.get(j).cloned().unwrap_or_else(|| DMatrix::zeros(s.ncols(), s.ncols()));
+                    let cy = pb.get(j).cloned().unwrap_or_else(|| DMatrix::zeros(s.nrows(), s.nrows()));
+                    push(residual_unchecked(&cu, &cy, s), a.breaks()[k]);
+                }
+            }
+            true
+        }
+        _ => {
+            let grid = union_grid(&[phi_u, phi_y])?;
+            let m = resolution.max(1);
+            for w in grid.windows(2) {
+                for p in 0..=m {
+                    let t = w[0] + (w[1] - w[0]) * p as f64 / m as f64;
+                    let mid = 0.5 * (w[0] + w[1]);
+                    push(residual_unchecked(&phi_u.eval_in_cell(t, mid)?, &phi_y.eval_in_cell(t, mid)?, s), t);
+                }
+            }
+            false
+        }
+    };
+    let (worst, worst_time) = worst.expect("at least one interval");
+    Ok(ScheduleCommutation { worst, worst_time, exact, holds: all })
+}
+
+/// Sorted union of the break points of schedules that share one horizon.
+pub(crate) fn union_grid(schedules: &[&Schedule]) -> Result<Vec<f64>, ScheduleError> {
+    let (t0, t1) = schedules[0].horizon();
+    let mut g: Vec<f64> = Vec::new();
+    for s in schedules {
+        let (a, b) = s.horizon();
+        if (a - t0).abs() > 1e-12 * (1.0 + t0.abs()) || (b - t1).abs() > 1e-12 * (1.0 + t1.abs()) {
+            return Err(ScheduleError::Incompatible { reason: format!("horizons [{t0}, {t1}] and [{a}, {b}] differ") });
+        }
+        g.extend(s.breakpoints());
+    }
+    g.sort_by(f64::total_cmp);
+    g.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * (1.0 + b.abs()));
+    Ok(g)
+}
