@@ -1,1 +1,160 @@
+//! Certificates for the results of Sections IV and V.
+//!
+//! Every result is a function returning a struct with: the hypotheses, each checked
+//! ([`Hypothesis`]), the failing ones named in `failed` (then `applies = false` and no
+//! conclusion); the conclusion $(Q, S, R)$ as a [`SupplyRate`]; every intermediate quantity;
+//! and the storage of the conclusion as weights $w_i$ on the subsystem storages,
+//! $\tilde V = \sum_i w_i V_i$.
+//!
+//! Suprema of singular values enter only through upper bounds and infima through lower bounds
+//! (see [`crate::scheduling::bounds`]); every proof below stays valid when $\bar\sigma$'s are
+//! replaced by upper bounds and $\bar\nu$'s by lower bounds, so certified (non-exact) bounds
+//! give valid, slightly more conservative, conclusions.
 
+pub mod corollary1;
+pub mod lemma1;
+pub mod lemma2;
+pub mod lemma3;
+pub mod literature;
+pub mod special_cases;
+pub mod theorem1;
+pub mod theorem2;
+
+pub use corollary1::{corollary1, Corollary1, CorollaryCase};
+pub use lemma1::{lemma1, Lemma1};
+pub use lemma2::{lemma2, Lemma2};
+pub use lemma3::{lemma3, Lemma3, RSign};
+pub use special_cases::{special_cases, SpecialCaseKind, SpecialCases};
+pub use theorem1::{theorem1, NuReading, Theorem1};
+pub use theorem2::{theorem2, Theorem2};
+
+use nalgebra::DMatrix;
+
+use crate::linalg::{lambda_max, max_abs};
+use crate::scheduling::pseudo_commute::schedules_pseudo_commute;
+use crate::scheduling::{BoundSettings, Schedule, ScheduleError};
+use crate::supply::{SupplyError, SupplyRate};
+use crate::tolerance::{scaled, RANK_RTOL};
+
+/// Errors of the theorem layer.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TheoremError {
+    /// No subsystems were given.
+    #[error("subsystems: at least one is needed")]
+    Empty,
+    /// Subsystem `index` has an input or output schedule, or a supply rate, of the wrong size.
+    #[error("subsystem {index}: {what} must be {expected}×{expected}, got {got}×{got}")]
+    Dimension { index: usize, what: &'static str, expected: usize, got: usize },
+    /// A scheduling computation failed.
+    #[error("scheduling: {0}")]
+    Schedule(#[from] ScheduleError),
+    /// A supply rate could not be built.
+    #[error("supply rate: {0}")]
+    Supply(#[from] SupplyError),
+    /// A parameter is invalid.
+    #[error("parameter {name}: {reason}")]
+    Parameter { name: &'static str, reason: String },
+}
+
+/// A subsystem $\mathcal{G}_i$, QSR-dissipative with `supply` $(Q_i, S_i, R_i)$, scheduled by
+/// $u_i = \Phi_{u,i}u$, $\bar y_i = \Phi_{y,i}y_i$ (eq. `eq:GS_QSR_io`).
+#[derive(Debug, Clone)]
+pub struct ScheduledSubsystem {
+    /// $(Q_i, S_i, R_i)$.
+    pub supply: SupplyRate,
+    /// $\Phi_{u,i}(t)$, $n_u\times n_u$.
+    pub phi_u: Schedule,
+    /// $\Phi_{y,i}(t)$, $n_y\times n_y$.
+    pub phi_y: Schedule,
+}
+
+/// One hypothesis of a result, checked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hypothesis {
+    /// Short name, e.g. `"Q_i negative definite"`.
+    pub name: &'static str,
+    /// Which subsystem, when it concerns one.
+    pub subsystem: Option<usize>,
+    /// Verdict.
+    pub holds: bool,
+    /// Decided for all $t$ (not only on an evaluation grid).
+    pub exact: bool,
+    /// Numbers behind the verdict.
+    pub detail: String,
+}
+
+/// Settings shared by the results.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TheoremSettings {
+    /// Resolution of certified bounds on non-constant schedules.
+    pub bounds: BoundSettings,
+    /// Evaluation points per interval for pseudo-commutation of non-matching representations.
+    pub commute_resolution: usize,
+}
+
+impl Default for TheoremSettings {
+    fn default() -> Self {
+        Self { bounds: BoundSettings::default(), commute_resolution: 32 }
+    }
+}
+
+pub(crate) fn dims(subsystems: &[ScheduledSubsystem]) -> Result<(usize, usize), TheoremError> {
+    let first = subsystems.first().ok_or(TheoremError::Empty)?;
+    let (nu, ny) = (first.supply.n_u(), first.supply.n_y());
+    for (i, s) in subsystems.iter().enumerate() {
+        for (what, expected, got) in [
+            ("S_i columns (n_u)", nu, s.supply.n_u()),
+            ("S_i rows (n_y)", ny, s.supply.n_y()),
+            ("Φ_u,i", nu, s.phi_u.n()),
+            ("Φ_y,i", ny, s.phi_y.n()),
+        ] {
+            if expected != got {
+                return Err(TheoremError::Dimension { index: i, what, expected, got });
+            }
+        }
+    }
+    Ok((nu, ny))
+}
+
+pub(crate) fn sign_tol(m: &DMatrix<f64>) -> f64 {
+    scaled(RANK_RTOL, max_abs(m), m.nrows())
+}
+
+pub(crate) fn hyp_q_negative_definite(i: usize, q: &DMatrix<f64>) -> (Hypothesis, f64) {
+    let l = lambda_max(q);
+    let h = Hypothesis { name: "Q_i negative definite", subsystem: Some(i), holds: l < -sign_tol(q), exact: true, detail: format!("λ_max(Q_{i}) = {l:e}") };
+    (h, l)
+}
+
+pub(crate) fn hyp_q_negative_semidefinite(i: usize, q: &DMatrix<f64>) -> (Hypothesis, f64) {
+    let l = lambda_max(q);
+    // Soundness: a positive λ_max above rounding is a failure; ε_i = max(0, -λ_max).
+    let h = Hypothesis { name: "Q_i negative semidefinite", subsystem: Some(i), holds: l <= sign_tol(q), exact: true, detail: format!("λ_max(Q_{i}) = {l:e}") };
+    (h, l)
+}
+
+pub(crate) fn hyp_pseudo_commute(i: usize, sub: &ScheduledSubsystem, s: &DMatrix<f64>, settings: &TheoremSettings) -> Result<Hypothesis, TheoremError> {
+    let c = schedules_pseudo_commute(&sub.phi_u, &sub.phi_y, s, settings.commute_resolution)?;
+    Ok(Hypothesis {
+        name: "schedules pseudo-commute with S_i",
+        subsystem: Some(i),
+        holds: c.holds,
+        exact: c.exact,
+        detail: format!("worst residual {:e} (tolerance {:e}) at t = {}", c.worst.residual, c.worst.tolerance, c.worst_time),
+    })
+}
+
+pub(crate) fn failed(h: &[Hypothesis]) -> Vec<String> {
+    h.iter()
+        .filter(|h| !h.holds)
+        .map(|h| match h.subsystem {
+            Some(i) => format!("{} (subsystem {i})", h.name),
+            None => h.name.to_string(),
+        })
+        .collect()
+}
+
+pub(crate) fn scalar_supply(ny: usize, nu: usize, q: f64, s: DMatrix<f64>, r: f64) -> Result<SupplyRate, TheoremError> {
+    Ok(SupplyRate::new(DMatrix::identity(ny, ny) * q, s, DMatrix::identity(nu, nu) * r)?)
+}

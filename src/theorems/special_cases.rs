@@ -1,0 +1,237 @@
+//! Section V (`Discussion`): the special cases of Definition `def:QSR-Dissipativity` through
+//! whichever theorem applies, with the simplified formulas computed on their own code path
+//! (so that tests can compare them with the general theorems).
+//!
+//! * Passive ($0, \tfrac12\mathbf{1}, 0$), Theorem 2: $\bar{\mathcal{G}}$ passive.
+//! * ISP ($R_i = -\delta_i\mathbf{1}$), Theorem 2: $R = -\delta\mathbf{1}$,
+//!   $\delta = \delta_{\min}\inf_t\sum_i\nu_{u,i}^2(t)$ (`eqn:QSR_delta_ISP_not_strictly_active`,
+//!   equal to `eqn:QSR_delta_ISP_fully_active` since $\nu_{u,i} = 0$ off $\mathcal{F}_u(t)$).
+//! * OSP ($Q_i = -\varepsilon_i\mathbf{1}$), Theorem 2: $\varepsilon = \varepsilon_{\min}/\bar\sigma_\Psi^2$
+//!   (`eqn:QSR_epsilon_OSP`); Theorem 1: $Q = -\varepsilon_{\min}\mathbf{1}$,
+//!   $S = \varepsilon_{\min}\sum_i\frac{\bar\sigma_{y,i}^2}{2\varepsilon_i}\mathbf{1}$,
+//!   $R = \big(N\sum_i\frac{\bar\sigma_{y,i}^4}{4\varepsilon_i} - \varepsilon_{\min}(\sum_i\frac{\bar\sigma_{y,i}^2}{2\varepsilon_i})^2\big)\mathbf{1}\succeq 0$.
+//!   **The paper's "$R = 0$ iff $\bar\sigma_{y,i}^2/\sqrt{\varepsilon_i} = k$" is false**: the
+//!   second inequality of its chain, $\sum_i\sqrt{\varepsilon_i}b_i\ge\min_i\sqrt{\varepsilon_i}\sum_ib_i$
+//!   with $b_i > 0$, is an equality only when every $\varepsilon_i$ is equal. Correct: $R = 0$ iff all
+//!   $\varepsilon_i$ are equal *and* all $\bar\sigma_{y,i}$ are equal (for $N\ge2$). Counterexample:
+//!   $\varepsilon = (1, 4)$, $\bar\sigma_y^2 = (1, 2)$ gives $\bar\sigma_{y,i}^2/\sqrt{\varepsilon_i} = 1$ for
+//!   both and $R = 1 - 0.5625 = 0.4375$ (see [`osp_theorem1_r`]).
+//! * $\mathcal{L}_2$ ($-\mathbf{1}, 0, \gamma_i^2\mathbf{1}$), Theorem 2: $Q = -\mathbf{1}/\bar\sigma_\Psi^2$,
+//!   $R = \bar\sigma_u\max_i\gamma_i^2\mathbf{1}$ (`eqn:QSR_finite_L2_pre_scaling`), i.e. gain
+//!   $\gamma = \bar\sigma_\Psi\sqrt{\bar\sigma_u}\max_i\gamma_i$ (`eqn:QSR_finite_L2_after_scaling`);
+//!   Theorem 1: $R = N\sum_i\gamma_i^2\bar\sigma_{y,i}^2\bar\sigma_{u,i}^2$ (`eqn:QSR_finite_L2_using_theorem_1_general`).
+//! * VSP, Theorem 2: $\varepsilon$ as OSP, $\delta$ as ISP.
+//! * Conic ($-\mathbf{1}, c_i\mathbf{1}, (r_i^2-c_i^2)\mathbf{1}$), Theorem 1: $c = \sum_ic_i\bar\sigma_{y,i}^2$,
+//!   $r^2 = N\sum_i\bar r_i^2$, $\bar r_i$ by `eqn:QSR_conic_r_bar`, and by `eqn:QSR_conic_r_bar_2`
+//!   (valid when $\Phi_{u,i} = \Phi_{y,i}^\top$, i.e. $c_i\ne0$; then $\bar\sigma_{u,i} = \bar\sigma_{y,i}$,
+//!   $\bar\nu_{u,i} = \bar\nu_{y,i}$).
+
+use nalgebra::DMatrix;
+
+use super::theorem1::{theorem1, NuReading, Theorem1};
+use super::theorem2::{theorem2, Theorem2};
+use super::{dims, ScheduledSubsystem, TheoremError, TheoremSettings};
+use crate::linalg::max_abs;
+use crate::scheduling::{nu_bar, nu_bar_sum, sigma_bar, sigma_bar_psi, sigma_bar_sum, Schedule};
+use crate::supply::SupplyRate;
+use crate::tolerance::{scaled, RANK_RTOL};
+
+/// The special case shared by every subsystem, with its parameters per subsystem.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SpecialCaseKind {
+    /// All passive.
+    Passive,
+    /// All ISP with $\delta_i$.
+    Isp { deltas: Vec<f64> },
+    /// All OSP with $\varepsilon_i$.
+    Osp { epsilons: Vec<f64> },
+    /// All VSP.
+    Vsp { epsilons: Vec<f64>, deltas: Vec<f64> },
+    /// All finite $\mathcal{L}_2$ gain $\gamma_i$.
+    L2 { gammas: Vec<f64> },
+    /// All conic with centre $c_i$ and radius $r_i$.
+    Conic { centres: Vec<f64>, radii: Vec<f64> },
+    /// Not all of one special case (in the exact, unscaled form of the definition).
+    None,
+}
+
+/// Section V for the given subsystems.
+#[derive(Debug, Clone)]
+pub struct SpecialCases {
+    /// The shared case.
+    pub kind: SpecialCaseKind,
+    /// Theorem 2 on the data (when the case is one where the paper uses it).
+    pub theorem2: Option<Theorem2>,
+    /// Theorem 1 on the data (OSP, $\mathcal{L}_2$, conic).
+    pub theorem1: Option<Theorem1>,
+    /// The simplified formula of Theorem 2's conclusion.
+    pub simplified_theorem2: Option<SupplyRate>,
+    /// The simplified formula of Theorem 1's conclusion.
+    pub simplified_theorem1: Option<SupplyRate>,
+    /// Conic: $\bar r_i$ by `eqn:QSR_conic_r_bar`.
+    pub conic_r_bar: Vec<f64>,
+    /// Conic: $\bar r_i$ by `eqn:QSR_conic_r_bar_2` (`None` for an $i$ where it does not apply).
+    pub conic_r_bar_2: Vec<Option<f64>>,
+    /// $\mathcal{L}_2$ via Theorem 2: the gain $\gamma = \bar\sigma_\Psi\sqrt{\bar\sigma_u}\max_i\gamma_i$.
+    pub l2_gain_theorem2: Option<f64>,
+}
+
+fn scalar_of(m: &DMatrix<f64>, tol: f64) -> Option<f64> {
+    if m.nrows() != m.ncols() {
+        return if max_abs(m) <= tol { Some(0.0) } else { None };
+    }
+    let c = m[(0, 0)];
+    (max_abs(&(m - DMatrix::identity(m.nrows(), m.nrows()) * c)) <= tol).then_some(c)
+}
+
+fn classify(s: &SupplyRate) -> Vec<SpecialCaseKind> {
+    let tol = scaled(RANK_RTOL, s.scale().max(1.0), s.n_u().max(s.n_y()));
+    let (q, sv, r) = (scalar_of(s.q(), tol), scalar_of(s.s(), tol), scalar_of(s.r(), tol));
+    let near = |a: f64, b: f64| (a - b).abs() <= tol;
+    let mut out = Vec::new();
+    if let (Some(q), Some(sv), Some(r)) = (q, sv, r) {
+        let square = s.n_u() == s.n_y();
+        if square && near(sv, 0.5) {
+            match (near(q, 0.0), near(r, 0.0)) {
+                (true, true) => out.push(SpecialCaseKind::Passive),
+                (true, false) if r < 0.0 => out.push(SpecialCaseKind::Isp { deltas: vec![-r] }),
+                (false, true) if q < 0.0 => out.push(SpecialCaseKind::Osp { epsilons: vec![-q] }),
+                (false, false) if q < 0.0 && r < 0.0 => out.push(SpecialCaseKind::Vsp { epsilons: vec![-q], deltas: vec![-r] }),
+                _ => {}
+            }
+        }
+        if near(q, -1.0) && near(sv, 0.0) && r > 0.0 {
+            out.push(SpecialCaseKind::L2 { gammas: vec![r.sqrt()] });
+        }
+        if square && near(q, -1.0) && r + sv * sv > tol {
+            out.push(SpecialCaseKind::Conic { centres: vec![sv], radii: vec![(r + sv * sv).sqrt()] });
+        }
+    }
+    out
+}
+
+fn merge(kinds: Vec<Vec<SpecialCaseKind>>) -> SpecialCaseKind {
+    use SpecialCaseKind as K;
+    let templates = [K::Passive, K::Isp { deltas: vec![] }, K::Osp { epsilons: vec![] }, K::Vsp { epsilons: vec![], deltas: vec![] }, K::L2 { gammas: vec![] }, K::Conic { centres: vec![], radii: vec![] }];
+    'outer: for t in templates {
+        let mut acc = t.clone();
+        for ks in &kinds {
+            let Some(k) = ks.iter().find(|k| std::mem::discriminant(*k) == std::mem::discriminant(&t)) else { continue 'outer };
+            match (&mut acc, k) {
+                (K::Passive, K::Passive) => {}
+                (K::Isp { deltas }, K::Isp { deltas: d }) => deltas.extend(d),
+                (K::Osp { epsilons }, K::Osp { epsilons: e }) => epsilons.extend(e),
+                (K::Vsp { epsilons, deltas }, K::Vsp { epsilons: e, deltas: d }) => {
+                    epsilons.extend(e);
+                    deltas.extend(d);
+                }
+                (K::L2 { gammas }, K::L2 { gammas: g }) => gammas.extend(g),
+                (K::Conic { centres, radii }, K::Conic { centres: c, radii: r }) => {
+                    centres.extend(c);
+                    radii.extend(r);
+                }
+                _ => continue 'outer,
+            }
+        }
+        return acc;
+    }
+    K::None
+}
+
+/// Theorem 1's $R$ for OSP subsystems: $N\sum\frac{\bar\sigma_{y,i}^4}{4\varepsilon_i} - \varepsilon_{\min}(\sum\frac{\bar\sigma_{y,i}^2}{2\varepsilon_i})^2$
+/// from $\varepsilon_i$ and $\bar\sigma_{y,i}^2$.
+pub fn osp_theorem1_r(epsilons: &[f64], sigma_bar_y_sq: &[f64]) -> f64 {
+    let n = epsilons.len() as f64;
+    let emin = epsilons.iter().copied().fold(f64::INFINITY, f64::min);
+    let a: f64 = epsilons.iter().zip(sigma_bar_y_sq).map(|(e, s)| s * s / (4.0 * e)).sum();
+    let b: f64 = epsilons.iter().zip(sigma_bar_y_sq).map(|(e, s)| s / (2.0 * e)).sum();
+    n * a - emin * b * b
+}
+
+/// $\bar r_i$ by `eqn:QSR_conic_r_bar`.
+pub fn conic_r_bar(c: f64, r: f64, sigma_y: f64, sigma_u: f64, nu_u: f64) -> f64 {
+    let g = if r > c.abs() { sigma_u } else { nu_u };
+    sigma_y * (g * g * (r * r - c * c) + sigma_y * sigma_y * c * c).max(0.0).sqrt()
+}
+
+/// $\bar r_i$ by `eqn:QSR_conic_r_bar_2` ($\bar\sigma_i$, $\bar\nu_i$ shared by $\Phi_{u,i}$, $\Phi_{y,i}$
+/// when $c\ne0$; for $c = 0$ the first case uses $\bar\sigma_{y,i}\bar\sigma_{u,i}$).
+pub fn conic_r_bar_2(c: f64, r: f64, sigma_y: f64, sigma_u: f64, nu: f64) -> f64 {
+    if r > c.abs() && c == 0.0 {
+        sigma_y * sigma_u * r
+    } else if r > c.abs() {
+        sigma_y * sigma_y * r
+    } else {
+        sigma_y * (nu * nu * r * r + (sigma_y * sigma_y - nu * nu) * c * c).max(0.0).sqrt()
+    }
+}
+
+/// Section V for `subsystems`.
+pub fn special_cases(subsystems: &[ScheduledSubsystem], settings: &TheoremSettings) -> Result<SpecialCases, TheoremError> {
+    let (nu, ny) = dims(subsystems)?;
+    let kind = merge(subsystems.iter().map(|s| classify(&s.supply)).collect());
+    let n = subsystems.len() as f64;
+    let eye_u = DMatrix::<f64>::identity(nu, nu);
+    let eye_y = DMatrix::<f64>::identity(ny, ny);
+    let us: Vec<&Schedule> = subsystems.iter().map(|s| &s.phi_u).collect();
+    let ys: Vec<&Schedule> = subsystems.iter().map(|s| &s.phi_y).collect();
+    let b = &settings.bounds;
+    let sy: Vec<f64> = ys.iter().map(|s| sigma_bar(s, b).map(|x| x.value)).collect::<Result<_, _>>()?;
+    let su: Vec<f64> = us.iter().map(|s| sigma_bar(s, b).map(|x| x.value)).collect::<Result<_, _>>()?;
+    let mut out = SpecialCases { kind: kind.clone(), theorem2: None, theorem1: None, simplified_theorem2: None, simplified_theorem1: None, conic_r_bar: vec![], conic_r_bar_2: vec![], l2_gain_theorem2: None };
+    let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let half = &eye_u * 0.5;
+    match &kind {
+        SpecialCaseKind::Passive => {
+            out.theorem2 = Some(theorem2(subsystems, settings)?);
+            out.simplified_theorem2 = Some(SupplyRate::passive(nu)?);
+        }
+        SpecialCaseKind::Isp { deltas } => {
+            out.theorem2 = Some(theorem2(subsystems, settings)?);
+            let d = min(deltas) * nu_bar_sum(&us, b)?.value;
+            out.simplified_theorem2 = Some(SupplyRate::new(DMatrix::zeros(ny, ny), half, -&eye_u * d)?);
+        }
+        SpecialCaseKind::Osp { epsilons } | SpecialCaseKind::Vsp { epsilons, .. } => {
+            out.theorem2 = Some(theorem2(subsystems, settings)?);
+            let eps = min(epsilons) / sigma_bar_psi(&ys, b)?.value.powi(2);
+            let delta = match &kind {
+                SpecialCaseKind::Vsp { deltas, .. } => min(deltas) * nu_bar_sum(&us, b)?.value,
+                _ => 0.0,
+            };
+            out.simplified_theorem2 = Some(SupplyRate::new(-&eye_y * eps, half.clone(), -&eye_u * delta)?);
+            if matches!(kind, SpecialCaseKind::Osp { .. }) {
+                out.theorem1 = Some(theorem1(subsystems, NuReading::InducedLowerBound, settings)?);
+                let sy2: Vec<f64> = sy.iter().map(|v| v * v).collect();
+                let emin = min(epsilons);
+                let sc: f64 = epsilons.iter().zip(&sy2).map(|(e, s)| s / (2.0 * e)).sum();
+                out.simplified_theorem1 = Some(SupplyRate::new(-&eye_y * emin, &eye_u * (emin * sc), &eye_u * osp_theorem1_r(epsilons, &sy2))?);
+            }
+        }
+        SpecialCaseKind::L2 { gammas } => {
+            out.theorem2 = Some(theorem2(subsystems, settings)?);
+            let psi = sigma_bar_psi(&ys, b)?.value;
+            let sbu = sigma_bar_sum(&us, b)?.value;
+            let g2 = max(&gammas.iter().map(|g| g * g).collect::<Vec<_>>());
+            out.simplified_theorem2 = Some(SupplyRate::new(-&eye_y / (psi * psi), DMatrix::zeros(ny, nu), &eye_u * (sbu * g2))?);
+            out.l2_gain_theorem2 = Some(psi * sbu.sqrt() * g2.sqrt());
+            out.theorem1 = Some(theorem1(subsystems, NuReading::InducedLowerBound, settings)?);
+            let r: f64 = n * gammas.iter().enumerate().map(|(i, g)| g * g * sy[i] * sy[i] * su[i] * su[i]).sum::<f64>();
+            out.simplified_theorem1 = Some(SupplyRate::new(-eye_y.clone(), DMatrix::zeros(ny, nu), &eye_u * r)?);
+        }
+        SpecialCaseKind::Conic { centres, radii } => {
+            out.theorem1 = Some(theorem1(subsystems, NuReading::InducedLowerBound, settings)?);
+            let c: f64 = centres.iter().zip(&sy).map(|(c, s)| c * s * s).sum();
+            for i in 0..subsystems.len() {
+                let nuu = nu_bar(us[i], b)?.value;
+                out.conic_r_bar.push(conic_r_bar(centres[i], radii[i], sy[i], su[i], nuu));
+                out.conic_r_bar_2.push((centres[i] != 0.0 || radii[i] > 0.0).then(|| conic_r_bar_2(centres[i], radii[i], sy[i], su[i], nuu)));
+            }
+            let r2 = n * out.conic_r_bar.iter().map(|v| v * v).sum::<f64>();
+            out.simplified_theorem1 = Some(SupplyRate::new(-eye_y.clone(), &eye_u * c, &eye_u * (r2 - c * c))?);
+        }
+        _ => {}
+    }
+    Ok(out)
+}
