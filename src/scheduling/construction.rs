@@ -108,20 +108,44 @@ pub fn svd_factors(s: &DMatrix<f64>) -> Result<SvdFactors, ScheduleError> {
         return Err(ScheduleError::Parameter { name: "S", reason: "must be at least 1×1".into() });
     }
     let tol = rank_tol(s);
-    let svd = s.clone().svd(true, true);
-    let (u_thin, vt_thin) = (svd.u.expect("requested"), svd.v_t.expect("requested"));
-    let mut idx: Vec<usize> = (0..svd.singular_values.len()).filter(|&i| svd.singular_values[i] > tol).collect();
-    idx.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
+    // nalgebra 0.33's SVD returns wrong singular *vectors* for some rank-deficient matrices
+    // (its singular values are right), so the factors come from the symmetric eigenproblem of
+    // the Jordan–Wielandt matrix $\begin{bmatrix}0 & S\\ S^\top & 0\end{bmatrix}$, whose eigenpairs
+    // are $(\pm\sigma_i, [u_i; \pm v_i]/\sqrt2)$; the result is checked to reproduce $S$.
+    let m = ny + nu;
+    let mut jw = DMatrix::zeros(m, m);
+    jw.view_mut((0, ny), (ny, nu)).copy_from(s);
+    jw.view_mut((ny, 0), (nu, ny)).copy_from(&s.transpose());
+    let (vals, vecs) = crate::linalg::sym_eig(&jw);
+    let idx: Vec<usize> = (0..m).rev().filter(|&i| vals[i] > tol).collect();
     let r = idx.len();
     let mut u1 = DMatrix::zeros(ny, r);
     let mut v1 = DMatrix::zeros(nu, r);
     for (k, &i) in idx.iter().enumerate() {
-        u1.set_column(k, &u_thin.column(i));
-        v1.set_column(k, &vt_thin.row(i).transpose());
+        let col = vecs.column(i);
+        let (cu, cv) = (col.rows(0, ny).into_owned(), col.rows(ny, nu).into_owned());
+        u1.set_column(k, &(&cu / cu.norm()));
+        v1.set_column(k, &(&cv / cv.norm()));
     }
+    // Re-orthonormalize (repeated singular values): QR keeps the span of each leading block.
+    if r > 0 {
+        let qu = u1.clone().qr();
+        let qv = v1.clone().qr();
+        let (qu_q, qu_r) = (qu.q(), qu.r());
+        let (qv_q, qv_r) = (qv.q(), qv.r());
+        for k in 0..r {
+            let su = if qu_r[(k, k)] < 0.0 { -1.0 } else { 1.0 };
+            let sv = if qv_r[(k, k)] < 0.0 { -1.0 } else { 1.0 };
+            u1.set_column(k, &(qu_q.column(k) * su));
+            v1.set_column(k, &(qv_q.column(k) * sv));
+        }
+    }
+    let sigma1: Vec<f64> = (0..r).map(|k| (u1.column(k).transpose() * s * v1.column(k))[(0, 0)]).collect();
     let u = concat_cols(&u1, &orthogonal_complement(&u1, ny));
     let v = concat_cols(&v1, &orthogonal_complement(&v1, nu));
-    Ok(SvdFactors { u, sigma1: idx.iter().map(|&i| svd.singular_values[i]).collect(), v })
+    let f = SvdFactors { u, sigma1, v };
+    check_factors(s, &f)?;
+    Ok(f)
 }
 
 fn concat_cols(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
