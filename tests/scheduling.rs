@@ -1,0 +1,232 @@
+//! Scheduling matrices: construction (both directions of lemma AS = SB), free-entry count,
+//! activity, certified bounds.
+mod common;
+
+use approx::relative_eq;
+use common::*;
+use nalgebra::DMatrix;
+use proptest::prelude::*;
+use proptest::test_runner::{Config, FileFailurePersistence};
+use qsr_sched::scheduling::construction::{input_schedule_square, rank_case, RankCase};
+use qsr_sched::scheduling::*;
+use rand::Rng;
+
+fn cfg(cases: u32) -> Config {
+    Config { cases, failure_persistence: Some(Box::new(FileFailurePersistence::WithSource("proptest-regressions"))), ..Config::default() }
+}
+
+/// Null space of the linear map (Φ_u, Φ_y) ↦ Φ_yᵀS − SΦ_u, by eigenvectors of MᵀM (independent of the library).
+fn null_pairs(s: &DMatrix<f64>) -> Vec<(DMatrix<f64>, DMatrix<f64>)> {
+    let (ny, nu) = (s.nrows(), s.ncols());
+    let cols = nu * nu + ny * ny;
+    let mut m = DMatrix::zeros(ny * nu, cols);
+    for idx in 0..cols {
+        let mut x = nalgebra::DVector::zeros(cols);
+        x[idx] = 1.0;
+        let pu = DMatrix::from_column_slice(nu, nu, &x.as_slice()[..nu * nu]);
+        let py = DMatrix::from_column_slice(ny, ny, &x.as_slice()[nu * nu..]);
+        let img = py.transpose() * s - s * pu;
+        m.set_column(idx, &nalgebra::DVector::from_column_slice(img.as_slice()));
+    }
+    let e = (m.transpose() * &m).symmetric_eigen();
+    let scale = e.eigenvalues.iter().fold(1e-300f64, |a, v| a.max(v.abs()));
+    (0..cols)
+        .filter(|&i| e.eigenvalues[i].abs() <= 1e-10 * scale)
+        .map(|i| {
+            let v = e.eigenvectors.column(i);
+            (DMatrix::from_column_slice(nu, nu, &v.as_slice()[..nu * nu]), DMatrix::from_column_slice(ny, ny, &v.as_slice()[nu * nu..]))
+        })
+        .collect()
+}
+
+proptest! {
+    #![proptest_config(cfg(128))]
+
+    /// "If": every choice of free blocks gives a pseudo-commuting pair, and the blocks are recovered.
+    #[test]
+    fn construction_pseudo_commutes_and_round_trips(seed in any::<u64>(), nu in 1usize..=4, ny in 1usize..=4) {
+        let mut g = rng(seed);
+        let rank = g.gen_range(0..=nu.min(ny));
+        let s = rank_matrix(&mut g, ny, nu, rank);
+        let f = svd_factors(&s).unwrap();
+        prop_assert_eq!(f.rank(), rank);
+        let b = free_blocks(&mut g, nu, ny, rank, 1.0);
+        prop_assert_eq!(b.len(), free_entry_count(nu, ny, rank));
+        let (pu, py) = construct(&s, &b, Some(&f)).unwrap();
+        prop_assert!(pseudo_commutes(&pu, &py, &s).unwrap().holds);
+        let back = recover(&s, &pu, &py, Some(&f)).unwrap();
+        for (x, y) in [(&back.z11, &b.z11), (&back.z21, &b.z21), (&back.z22, &b.z22), (&back.w21, &b.w21), (&back.w22, &b.w22)] {
+            prop_assert!(x.iter().zip(y.iter()).all(|(p, q)| relative_eq!(*p, *q, epsilon = 1e-9, max_relative = 1e-8)));
+        }
+    }
+
+    /// "Only if": every pseudo-commuting pair (a basis of the solution space, computed
+    /// independently) is reproduced by its recovered blocks.
+    #[test]
+    fn every_pseudo_commuting_pair_has_blocks(seed in any::<u64>(), nu in 1usize..=3, ny in 1usize..=3) {
+        let mut g = rng(seed);
+        let rank = g.gen_range(0..=nu.min(ny));
+        let s = rank_matrix(&mut g, ny, nu, rank);
+        let f = svd_factors(&s).unwrap();
+        let pairs = null_pairs(&s);
+        prop_assert_eq!(pairs.len(), free_entry_count(nu, ny, rank));
+        for (pu, py) in pairs {
+            let b = recover(&s, &pu, &py, Some(&f)).unwrap();
+            let (pu2, py2) = construct(&s, &b, Some(&f)).unwrap();
+            prop_assert!((pu2 - &pu).abs().max() < 1e-8 && (py2 - &py).abs().max() < 1e-8);
+        }
+    }
+
+    /// The count of free entries equals the dimension of the solution space (SVD rank of the map).
+    #[test]
+    fn free_entries_equal_solution_space_dimension(seed in any::<u64>(), nu in 1usize..=5, ny in 1usize..=5) {
+        let mut g = rng(seed);
+        let rank = g.gen_range(0..=nu.min(ny));
+        let s = rank_matrix(&mut g, ny, nu, rank);
+        prop_assert_eq!(solution_space_dimension(&s).unwrap(), free_entry_count(nu, ny, rank));
+    }
+
+    /// Certified bounds on polynomial schedules never underestimate a sup nor overestimate an inf.
+    #[test]
+    fn polynomial_bounds_are_certified(seed in any::<u64>(), n in 1usize..=3, pieces in 1usize..=3, cells in 1usize..=16) {
+        let mut g = rng(seed);
+        let breaks = grid(&mut g, pieces);
+        let coeffs: Vec<Vec<DMatrix<f64>>> = (0..pieces).map(|_| (0..5).map(|j| randn(&mut g, n, n) * (2.0f64).powi(-(j as i32))).collect()).collect();
+        let p = PolySchedule::new(breaks.clone(), coeffs).unwrap();
+        let sch = Schedule::Polynomial(p.clone());
+        let set = BoundSettings { cells_per_piece: cells };
+        let sb = sigma_bar(&sch, &set).unwrap();
+        let nb = nu_bar(&sch, &set).unwrap();
+        let sq = sigma_bar_sum(&[&sch, &sch], &set).unwrap();
+        let nq = nu_bar_sum(&[&sch], &set).unwrap();
+        prop_assert!(!sb.exact && sb.certified_margin >= 0.0);
+        let (t0, t1) = (breaks[0], breaks[pieces]);
+        for i in 0..=4000 {
+            let t = t0 + (t1 - t0) * i as f64 / 4000.0;
+            let sv = p.eval(t).svd(false, false).singular_values;
+            let (mx, mn) = (sv.max(), sv.min());
+            prop_assert!(mx <= sb.value + 1e-12);
+            prop_assert!(mn >= nb.value - 1e-12);
+            prop_assert!(2.0 * mx * mx <= sq.value + 1e-12);
+            prop_assert!(mn * mn >= nq.value - 1e-12);
+        }
+    }
+}
+
+#[test]
+fn sampled_bounds_are_exact() {
+    let t = vec![0.0, 1.0, 2.0, 3.0];
+    let vals = vec![DMatrix::from_row_slice(2, 2, &[3.0, 0.0, 0.0, 1.0]), DMatrix::from_row_slice(2, 2, &[0.5, 0.0, 0.0, 2.0]), DMatrix::identity(2, 2) * 0.25];
+    let sch = Schedule::Sampled(SampledSchedule::new(t, vals).unwrap());
+    let b = BoundSettings::default();
+    let sb = sigma_bar(&sch, &b).unwrap();
+    assert!(sb.exact && sb.certified_margin == 0.0);
+    assert!(relative_eq!(sb.value, 3.0, epsilon = 1e-12, max_relative = 1e-12));
+    assert!(relative_eq!(nu_bar(&sch, &b).unwrap().value, 0.25, epsilon = 1e-12, max_relative = 1e-12));
+    assert!(relative_eq!(sigma_bar_sum(&[&sch, &sch], &b).unwrap().value, 18.0, epsilon = 1e-12, max_relative = 1e-12));
+    assert!(relative_eq!(sigma_bar_psi(&[&sch, &sch], &b).unwrap().value, 3.0 * 2f64.sqrt(), epsilon = 1e-12, max_relative = 1e-12));
+}
+
+#[test]
+fn margin_shrinks_with_resolution() {
+    let p = PolySchedule::scalar(vec![0.0, 2.0], &[vec![0.0, 1.0, 0.0, 0.0, -0.1]], 1).unwrap();
+    let sch = Schedule::Polynomial(p);
+    let coarse = sigma_bar(&sch, &BoundSettings { cells_per_piece: 4 }).unwrap();
+    let fine = sigma_bar(&sch, &BoundSettings { cells_per_piece: 256 }).unwrap();
+    assert!(fine.certified_margin < coarse.certified_margin / 10.0);
+    assert!(fine.value <= coarse.value);
+}
+
+#[test]
+fn printed_construction_is_right_and_the_lemma_pattern_copied_is_wrong() {
+    let mut g = rng(3);
+    // S 3×2 of rank 1 with a non-trivial U, V.
+    let s = rank_matrix(&mut g, 3, 2, 1);
+    let f = svd_factors(&s).unwrap();
+    let b = free_blocks(&mut g, 2, 3, 1, 1.0);
+    let (pu, py) = construct(&s, &b, Some(&f)).unwrap();
+    assert!(pseudo_commutes(&pu, &py, &s).unwrap().holds);
+    // Copying the lemma's A pattern for Φ_y (zero block lower left, Σ Z11 Σ⁻¹) fails.
+    let r = f.rank();
+    let mut wrong = DMatrix::zeros(3, 3);
+    for i in 0..r {
+        for j in 0..r {
+            wrong[(i, j)] = f.sigma1[i] * b.z11[(i, j)] / f.sigma1[j];
+        }
+    }
+    wrong.view_mut((0, r), (r, 3 - r)).copy_from(&b.w21.transpose());
+    wrong.view_mut((r, r), (3 - r, 3 - r)).copy_from(&b.w22);
+    let py_wrong = &f.u * wrong * f.u.transpose();
+    assert!(!pseudo_commutes(&pu, &py_wrong, &s).unwrap().holds);
+    // ... while it is right for A = Φ_yᵀ.
+    assert!(pseudo_commutes(&pu, &py_wrong.transpose(), &s).unwrap().holds);
+}
+
+#[test]
+fn square_and_scalar_identity_cases() {
+    let mut g = rng(5);
+    let s = randn(&mut g, 3, 3) + DMatrix::identity(3, 3) * 3.0;
+    assert_eq!(rank_case(&s).unwrap().1, RankCase::SquareFullRank);
+    let py = randn(&mut g, 3, 3);
+    let pu = input_schedule_square(&s, &py).unwrap();
+    assert!(pseudo_commutes(&pu, &py, &s).unwrap().holds);
+    // Similarity preserves eigenvalues: Φ_u full rank iff Φ_y is.
+    assert_eq!(numerical_rank(&pu), numerical_rank(&py));
+    let c = DMatrix::identity(3, 3) * -0.7;
+    assert_eq!(rank_case(&c).unwrap().1, RankCase::ScalarIdentity);
+    let pu = input_schedule_square(&c, &py).unwrap();
+    assert!((pu - py.transpose()).abs().max() < 1e-12);
+    assert!(input_schedule_square(&rank_matrix(&mut g, 3, 3, 2), &py).is_err());
+    assert_eq!(rank_case(&DMatrix::zeros(2, 3)).unwrap().1, RankCase::Zero);
+    assert_eq!(rank_case(&randn(&mut g, 2, 3)).unwrap().1, RankCase::FullRowRank);
+    assert_eq!(rank_case(&randn(&mut g, 3, 2)).unwrap().1, RankCase::FullColumnRank);
+    assert_eq!(rank_case(&rank_matrix(&mut g, 3, 3, 1)).unwrap().1, RankCase::RankDeficient);
+}
+
+#[test]
+fn full_rank_s_with_nu_lt_ny_allows_zero_input_schedule() {
+    // Paper (after eqn:QSR_delta_i): "If S_i is full rank and n_u ≤ n_y, ... σ̄_u,i > 0".
+    // False for n_u < n_y: S full column rank, Φ_u = 0, Φ_y ≠ 0 pseudo-commute.
+    let s = DMatrix::from_column_slice(2, 1, &[1.0, 0.0]);
+    let f = svd_factors(&s).unwrap();
+    let mut b = FreeBlocks::zeros(1, 2, 1);
+    b.w22[(0, 0)] = 1.0;
+    let (pu, py) = construct(&s, &b, Some(&f)).unwrap();
+    assert!(pu.abs().max() == 0.0 && py.abs().max() > 0.5);
+    assert!(pseudo_commutes(&pu, &py, &s).unwrap().holds);
+    // True for square invertible S: Φ_u = 0 forces Φ_y = 0.
+    let sq = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 0.0, 1.0]);
+    assert_eq!(solution_space_dimension(&sq).unwrap(), 4);
+    let py0 = DMatrix::zeros(2, 2);
+    assert!(input_schedule_square(&sq, &py0).unwrap().abs().max() == 0.0);
+}
+
+#[test]
+fn activity_and_f_sets() {
+    let t = vec![0.0, 1.0, 2.0];
+    let a = Schedule::Sampled(SampledSchedule::new(t.clone(), vec![DMatrix::identity(2, 2), DMatrix::zeros(2, 2)]).unwrap());
+    let b = Schedule::Sampled(SampledSchedule::new(t.clone(), vec![DMatrix::zeros(2, 2), DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 0.0])]).unwrap());
+    let act = activity(&[&a, &b], &BoundSettings::default()).unwrap();
+    assert!(act.active && !act.strongly_active && act.exact);
+    assert_eq!(act.not_strongly_active_at, Some(1.0));
+    let i = DMatrix::<f64>::identity(2, 2);
+    let z = DMatrix::<f64>::zeros(2, 2);
+    assert_eq!(full_rank_set(&[&i, &z, &(&i * 1e-3)]), vec![0, 2]);
+    // A tiny but nonzero schedule is rank zero for the named tolerance (absolute floor).
+    assert_eq!(numerical_rank(&(&i * 1e-14)), 0);
+    let c = Schedule::Sampled(SampledSchedule::new(t, vec![z.clone(), z]).unwrap());
+    assert!(!activity(&[&c], &BoundSettings::default()).unwrap().active);
+}
+
+#[test]
+fn errors_name_the_argument() {
+    let e = SampledSchedule::new(vec![0.0, 1.0], vec![DMatrix::identity(2, 2), DMatrix::identity(2, 2)]).unwrap_err();
+    assert!(matches!(e, ScheduleError::Count { .. }));
+    let e = SampledSchedule::new(vec![0.0, 0.0], vec![DMatrix::identity(2, 2)]).unwrap_err();
+    assert!(matches!(e, ScheduleError::Grid { name: "times", .. }));
+    let e = pseudo_commutes(&DMatrix::identity(2, 2), &DMatrix::identity(3, 3), &DMatrix::zeros(2, 2)).unwrap_err();
+    assert!(matches!(e, ScheduleError::Shape { name: "phi_y", .. }));
+    let e = recover(&DMatrix::identity(2, 2), &DMatrix::identity(2, 2), &(DMatrix::identity(2, 2) * 2.0), None).unwrap_err();
+    assert!(matches!(e, ScheduleError::NotPseudoCommuting { .. }));
+    assert!(Schedule::closure(1, 0.0, 1.0, f64::NAN, |_| DMatrix::identity(1, 1)).is_err());
+}
