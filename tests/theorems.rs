@@ -63,7 +63,7 @@ fn t2_instance(seed: u64, n: usize, nu: usize, ny: usize, k: usize, common: bool
 }
 
 proptest! {
-    #![proptest_config(cfg(24))]
+    #![proptest_config(cfg(48))]
 
     #[test]
     fn theorem1_conclusion_checks(seed in any::<u64>(), n in 1usize..=4, nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=5) {
@@ -419,3 +419,4 @@ fn corollary_2_1_fails_on_an_infinite_horizon() {
     }
     assert!(last < 1e-16);
 }
+

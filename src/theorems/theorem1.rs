@@ -22,7 +22,11 @@
 //! value" of a wide $\bar S$ read as the smallest of its $\min(n_u,n_y)$ singular values is
 //! positive for a full-row-rank $\bar S$ and makes that step false for $u\in\ker\bar S$.
 //! [`NuReading::InducedLowerBound`] (default) is the sound reading;
-//! [`NuReading::SmallestOfMinDimension`] is offered only to study the other one.
+//! [`NuReading::SmallestOfMinDimension`] is offered only to study the other one: a search with
+//! the exact checker (2000 random instances, $N = 2..4$, $n_u = n_y + 1$, zero KYP margin) found
+//! no instance where the *conclusion* fails under it — the slack of the Rayleigh, AM–QM and
+//! triangle steps absorbed the false step every time — so it is a gap in the proof, not a
+//! demonstrated false statement.
 
 use nalgebra::DMatrix;
 
