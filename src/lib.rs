@@ -9,24 +9,27 @@
 //! | LTI systems, frequency response, exact ZOH simulation | [`lti`] |
 //! | The KYP LMI of Lemma `eqn:QSR_LMI_Lemma` (appendix): certificates, witnesses, best indices | [`kyp`] |
 //! | The modelling layer over Clarabel used by every SDP | [`lmi`] |
+//! | Section III: scheduling matrices, pseudo-commutativity (`def:pseudo_commutativity`), the construction of `lemma:AS_eq_SB`, activity, the bounds $\bar\sigma$, $\bar\nu$ | [`scheduling`] |
+//! | Sections IV–V: Lemma 1, Theorem 1, Lemmas 2–3, Corollary 1, Theorem 2, the special cases and the literature bounds | [`theorems`] |
+//! | The exact dissipation checker (Van Loan integrals) and its Monte Carlo cross-check | [`checker`] |
 //! | Random valid instances for property tests | [`generators`] |
 //!
 //! Every certificate returned by the crate has passed a check that does not trust the SDP
 //! solver which produced it (Cholesky for $P \succ 0$, a symmetric eigenvalue computation for
 //! the LMI), against tolerances from [`tolerance`] scaled by the data's norm and dimension.
 
+pub mod checker;
 pub mod cli;
 pub mod generators;
 pub mod kyp;
 pub(crate) mod linalg;
 pub mod lmi;
 pub mod lti;
+pub mod scheduling;
 pub mod supply;
+pub mod theorems;
 pub mod tolerance;
 
 pub use kyp::{verify, Verdict};
 pub use lti::StateSpace;
 pub use supply::SupplyRate;
-pub mod scheduling;
-pub mod theorems;
-pub mod checker;

@@ -5,14 +5,14 @@ use approx::relative_eq;
 use common::*;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, FileFailurePersistence};
+use proptest::test_runner::Config;
 use qsr_sched::checker::*;
 use qsr_sched::scheduling::SampledSchedule;
 use qsr_sched::{StateSpace, SupplyRate};
 use rand::Rng;
 
 fn cfg(cases: u32) -> Config {
-    Config { cases, failure_persistence: Some(Box::new(FileFailurePersistence::WithSource("proptest-regressions"))), ..Config::default() }
+    qsr_sched::generators::proptest_config(cases, "proptest-regressions/checker.txt")
 }
 
 fn first_order(p: f64) -> ScheduledLti {

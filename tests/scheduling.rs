@@ -6,13 +6,13 @@ use approx::relative_eq;
 use common::*;
 use nalgebra::DMatrix;
 use proptest::prelude::*;
-use proptest::test_runner::{Config, FileFailurePersistence};
+use proptest::test_runner::Config;
 use qsr_sched::scheduling::construction::{input_schedule_square, rank_case, RankCase};
 use qsr_sched::scheduling::*;
 use rand::Rng;
 
 fn cfg(cases: u32) -> Config {
-    Config { cases, failure_persistence: Some(Box::new(FileFailurePersistence::WithSource("proptest-regressions"))), ..Config::default() }
+    qsr_sched::generators::proptest_config(cases, "proptest-regressions/scheduling.txt")
 }
 
 /// Null space of the linear map (Φ_u, Φ_y) ↦ Φ_yᵀS − SΦ_u, by eigenvectors of MᵀM (independent of the library).

@@ -5,7 +5,7 @@ use approx::relative_eq;
 use common::*;
 use nalgebra::DMatrix;
 use proptest::prelude::*;
-use proptest::test_runner::{Config, FileFailurePersistence, TestCaseError, TestRunner};
+use proptest::test_runner::{Config, TestCaseError, TestRunner};
 use qsr_sched::checker::pointwise::{lemma2_pointwise, lemma3_pointwise};
 use qsr_sched::checker::{check, CheckerSettings};
 use qsr_sched::scheduling::{SampledSchedule, Schedule};
@@ -16,7 +16,7 @@ use qsr_sched::SupplyRate;
 use rand::Rng;
 
 fn cfg(cases: u32) -> Config {
-    Config { cases, failure_persistence: Some(Box::new(FileFailurePersistence::WithSource("proptest-regressions"))), ..Config::default() }
+    qsr_sched::generators::proptest_config(cases, "proptest-regressions/theorems.txt")
 }
 
 fn st() -> TheoremSettings {
@@ -108,7 +108,10 @@ fn search<S: Strategy>(strategy: S, cases: u32, prop: impl Fn(S::Value) -> Resul
 where
     S::Value: std::fmt::Debug + Clone,
 {
-    let mut runner = TestRunner::new(Config { cases, failure_persistence: None, max_shrink_iters: 64, ..Config::default() });
+    // Pinned: a deterministic RNG, no persistence, fixed case and shrink limits, so the search
+    // finds the same counterexample on every run.
+    let config = Config { cases, failure_persistence: None, max_shrink_iters: 64, ..Config::default() };
+    let mut runner = TestRunner::new_with_rng(config, proptest::test_runner::TestRng::deterministic_rng(proptest::test_runner::RngAlgorithm::ChaCha));
     match runner.run(&strategy, |v| prop(v)) {
         Err(proptest::test_runner::TestError::Fail(_, v)) => Some(v),
         _ => None,

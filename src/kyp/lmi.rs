@@ -154,11 +154,19 @@ pub(crate) fn repair_equality(p: &DMatrix<f64>, bw: &DMatrix<f64>, target: &DMat
         }
     }
     let rhs = nalgebra::DVector::from_iterator(n * k, (0..k).flat_map(|c| (0..n).map(move |r| (c, r))).map(|(c, r)| resid[(r, c)]));
-    let svd = l.svd(true, true);
-    let eps = 1e-12 * svd.singular_values.max().max(f64::MIN_POSITIVE);
-    let Ok(v) = svd.solve(&rhs, eps) else {
-        return p.clone();
-    };
+    // Least-norm solution v = Lᵀ(LLᵀ)⁺r through a symmetric eigendecomposition (nalgebra's SVD
+    // has been seen to return wrong singular vectors for rank-deficient matrices).
+    let llt = &l * l.transpose();
+    let (vals, vecs) = crate::linalg::sym_eig(&llt);
+    let top = vals.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+    let mut y = nalgebra::DVector::zeros(n * k);
+    for (i, &lam) in vals.iter().enumerate() {
+        if lam > 1e-12 * top {
+            let q = vecs.column(i);
+            y += q * (q.dot(&rhs) / lam);
+        }
+    }
+    let v = l.transpose() * y;
     let mut dp = DMatrix::zeros(n, n);
     for j in 0..n {
         for i in 0..=j {
