@@ -153,3 +153,38 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn certify_json_contract_and_exact_check() {
+    let input: Value = serde_json::from_str(&std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/two_lags_scheduled.json")).unwrap()).unwrap();
+    let (code, out, err) = run(&["certify", "--check", "--json"], &input);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    for key in ["sigma_bar_y", "sigma_bar_u", "nu_bar_u", "sigma_bar_psi"] {
+        assert!(!v["bounds"][key].is_null(), "bounds.{key}");
+    }
+    assert_eq!(v["lemma1"].as_array().unwrap().len(), 2);
+    // Both subsystems are OSP with ε = 1 and S = ½: both theorems apply; Theorem 2 gives
+    // ε = ε_min/σ̄_Ψ² = 1 (σ̄_Ψ = 1 since s₁² + s₂² ≤ 1 on every sample).
+    assert_eq!(v["theorem2"]["applies"], true);
+    assert!((v["theorem2"]["Q"][0][0].as_f64().unwrap() + 1.0).abs() < 1e-12);
+    assert_eq!(v["theorem1"]["applies"], true);
+    for t in ["theorem1", "theorem2"] {
+        assert_eq!(v["check"][t]["holds"], true, "{t}: {}", v["check"][t]);
+        assert!(v["check"][t]["lambda_min"].as_f64().is_some());
+    }
+    // A schedule that does not pseudo-commute with S is reported as a failed hypothesis.
+    let mut bad = input.clone();
+    bad["subsystems"][0]["phi_u"] = json!([[[1.0]], [[0.2]], [[0.0]]]);
+    let (code, out, _) = run(&["certify", "--json"], &bad);
+    assert_eq!(code, 0);
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["theorem2"]["applies"], false);
+    assert!(v["theorem2"]["failed"].as_array().unwrap().iter().any(|f| f.as_str().unwrap().contains("pseudo-commute")));
+    // Ragged schedule: exit 2 naming the field.
+    let mut ragged = input.clone();
+    ragged["subsystems"][1]["phi_y"] = json!([[[1.0]], [[0.5]]]);
+    let (code, _, err) = run(&["certify"], &ragged);
+    assert_eq!(code, 2);
+    assert!(err.contains("subsystems[1].phi_y"), "{err}");
+}

@@ -3,6 +3,7 @@
 //! Exit status: 0 whenever the question was answered (whatever the verdict), 2 for bad input
 //! (the message names the field), 1 for an internal or solver failure.
 
+mod certify;
 mod input;
 
 use std::path::PathBuf;
@@ -68,6 +69,17 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Bounds, Lemma 1, Theorems 1 and 2 of a matrix-scheduled system; --check runs the exact
+    /// dissipation checker. FILE: {"times": [t_0..t_K], "subsystems": [{"supply", "system"
+    /// (optional), "phi_u": [K matrices], "phi_y": [K matrices]}]}.
+    Certify {
+        file: PathBuf,
+        /// Run the exact dissipation checker (every subsystem needs a "system").
+        #[arg(long)]
+        check: bool,
+        #[arg(long)]
+        json: bool,
+    },
     /// A best QSR index of an LTI system as a certified bracket. FILE: {"system": {...}}.
     Index {
         file: PathBuf,
@@ -86,6 +98,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
     match cli.command {
         Command::Verify { file, json } => run_verify(&file, json),
         Command::Index { file, kind, center, json } => run_index(&file, kind, center, json),
+        Command::Certify { file, check, json } => certify::run(&file, check, json),
     }
 }
 
@@ -97,7 +110,7 @@ fn finite_or_null(x: f64) -> Value {
     }
 }
 
-fn matrix_json(m: &nalgebra::DMatrix<f64>) -> Value {
+pub(crate) fn matrix_json(m: &nalgebra::DMatrix<f64>) -> Value {
     Value::Array((0..m.nrows()).map(|i| Value::Array((0..m.ncols()).map(|j| json!(m[(i, j)])).collect())).collect())
 }
 
