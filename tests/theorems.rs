@@ -23,51 +23,12 @@ fn st() -> TheoremSettings {
     TheoremSettings::default()
 }
 
-/// Random Theorem 1 instance: Q_i ≺ 0, S_i of random rank, pseudo-commuting schedules.
-fn t1_instance(seed: u64, n: usize, nu: usize, ny: usize, k: usize) -> Instance {
-    let mut g = rng(seed);
-    let t = grid(&mut g, k);
-    let parts = (0..n)
-        .map(|_| {
-            let nx = g.gen_range(1..=4);
-            let q = neg_def(&mut g, ny);
-            let rank = g.gen_range(0..=nu.min(ny));
-            let s = rank_matrix(&mut g, ny, nu, rank);
-            let m = g.gen_range(0.0..0.3);
-            let (sys, p, sup) = dissipative(&mut g, nx, &q, &s, m);
-            let (u, y) = commuting_schedules(&mut g, &s, &t);
-            (sys, p, sup, u, y)
-        })
-        .collect();
-    instance(parts)
-}
-
-/// Random Theorem 2 instance: Q_i ⪯ 0, common S.
-fn t2_instance(seed: u64, n: usize, nu: usize, ny: usize, k: usize, common: bool, commuting: bool) -> Instance {
-    let mut g = rng(seed);
-    let t = grid(&mut g, k);
-    let rank = g.gen_range(0..=nu.min(ny));
-    let s0 = rank_matrix(&mut g, ny, nu, rank);
-    let parts = (0..n)
-        .map(|i| {
-            let nx = g.gen_range(1..=4);
-            let q = neg_semidef(&mut g, ny);
-            let s = if common || i == 0 { s0.clone() } else { -&s0 * 2.0 + randn(&mut g, ny, nu) };
-            let m = g.gen_range(0.0..0.05);
-            let (sys, p, sup) = dissipative(&mut g, nx, &q, &s, m);
-            let (u, y) = if commuting { commuting_schedules(&mut g, &s0, &t) } else { independent_schedules(&mut g, nu, ny, &t) };
-            (sys, p, sup, u, y)
-        })
-        .collect();
-    instance(parts)
-}
-
 proptest! {
     #![proptest_config(cfg(48))]
 
     #[test]
     fn theorem1_conclusion_checks(seed in any::<u64>(), n in 1usize..=4, nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=5) {
-        let inst = t1_instance(seed, n, nu, ny, k);
+        let inst = theorem1_instance(seed, n, nu, ny, k);
         let th = theorem1(&inst.subs, NuReading::InducedLowerBound, &st()).unwrap();
         prop_assert!(th.applies, "{:?}", th.failed);
         let rep = check(&inst.plant, th.conclusion.as_ref().unwrap(), th.storage_weights.as_ref().unwrap(), &CheckerSettings::default()).unwrap();
@@ -77,7 +38,7 @@ proptest! {
 
     #[test]
     fn lemma1_conclusion_checks(seed in any::<u64>(), nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=6) {
-        let inst = t1_instance(seed, 1, nu, ny, k);
+        let inst = theorem1_instance(seed, 1, nu, ny, k);
         let l = lemma1(&inst.subs[0], 0, &st()).unwrap();
         prop_assert!(l.applies);
         let rep = check(&inst.plant, l.conclusion.as_ref().unwrap(), l.storage_weights.as_ref().unwrap(), &CheckerSettings::default()).unwrap();
@@ -86,7 +47,7 @@ proptest! {
 
     #[test]
     fn theorem2_conclusion_and_pointwise_lemmas(seed in any::<u64>(), n in 1usize..=4, nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=5) {
-        let inst = t2_instance(seed, n, nu, ny, k, true, true);
+        let inst = theorem2_instance(seed, n, nu, ny, k, true, true);
         let th = theorem2(&inst.subs, &st()).unwrap();
         prop_assert!(th.applies, "{:?}", th.failed);
         let rep = check(&inst.plant, th.conclusion.as_ref().unwrap(), th.storage_weights.as_ref().unwrap(), &CheckerSettings::default()).unwrap();
@@ -144,7 +105,7 @@ fn assert_witness(inst: &Instance, claim: &SupplyRate, w: &[f64]) {
 fn theorem2_formula_without_pseudo_commutation_has_counterexample() {
     let strat = (any::<u64>(), 1usize..=3, 1usize..=3, 1usize..=3, 1usize..=4);
     let found = search(strat, 64, |(seed, n, nu, ny, k)| {
-        let inst = t2_instance(seed, n, nu, ny, k, true, false);
+        let inst = theorem2_instance(seed, n, nu, ny, k, true, false);
         let th = theorem2(&inst.subs, &st()).unwrap();
         if th.applies {
             return Ok(()); // the random pair happened to commute
@@ -155,7 +116,7 @@ fn theorem2_formula_without_pseudo_commutation_has_counterexample() {
     });
     let (seed, n, nu, ny, k) = found.expect("a counterexample");
     println!("shrunk counterexample: seed {seed} N {n} n_u {nu} n_y {ny} K {k}");
-    let inst = t2_instance(seed, n, nu, ny, k, true, false);
+    let inst = theorem2_instance(seed, n, nu, ny, k, true, false);
     let th = theorem2(&inst.subs, &st()).unwrap();
     let claim = SupplyRate::new(DMatrix::identity(ny, ny) * -th.lemma2.epsilon, th.s.clone(), th.lemma3.r.clone()).unwrap();
     assert_witness(&inst, &claim, &vec![1.0; n]);
@@ -165,7 +126,7 @@ fn theorem2_formula_without_pseudo_commutation_has_counterexample() {
 fn theorem2_formula_without_common_s_has_counterexample() {
     let strat = (any::<u64>(), 2usize..=3, 1usize..=3, 1usize..=3, 1usize..=4);
     let found = search(strat, 64, |(seed, n, nu, ny, k)| {
-        let inst = t2_instance(seed, n, nu, ny, k, false, true);
+        let inst = theorem2_instance(seed, n, nu, ny, k, false, true);
         let th = theorem2(&inst.subs, &st()).unwrap();
         assert!(!th.applies && th.failed.iter().any(|f| f == "common S_i = S"));
         let claim = SupplyRate::new(DMatrix::identity(ny, ny) * -th.lemma2.epsilon, th.s.clone(), th.lemma3.r.clone()).unwrap();
@@ -173,7 +134,7 @@ fn theorem2_formula_without_common_s_has_counterexample() {
     });
     let (seed, n, nu, ny, k) = found.expect("a counterexample");
     println!("shrunk counterexample: seed {seed} N {n} n_u {nu} n_y {ny} K {k}");
-    let inst = t2_instance(seed, n, nu, ny, k, false, true);
+    let inst = theorem2_instance(seed, n, nu, ny, k, false, true);
     let th = theorem2(&inst.subs, &st()).unwrap();
     let claim = SupplyRate::new(DMatrix::identity(ny, ny) * -th.lemma2.epsilon, th.s.clone(), th.lemma3.r.clone()).unwrap();
     assert_witness(&inst, &claim, &vec![1.0; n]);

@@ -9,6 +9,8 @@
 //!   $Q \prec 0$ chosen, and $R$ the smallest $\rho I$ found by the SDP plus a margin, then
 //!   verified by [`crate::kyp::verify`].
 
+pub mod instances;
+
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 
