@@ -21,6 +21,7 @@ pub(crate) mod linalg;
 
 pub mod lmi;
 pub mod lti;
+pub mod robot;
 pub mod supply;
 pub mod tolerance;
 
