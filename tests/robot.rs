@@ -315,7 +315,7 @@ fn care_double_integrator_closed_form() {
 
 #[test]
 fn care_random_stabilizable_systems() {
-    let mut rng = ChaCha8Rng::seed_from_u64(0x5eed_1a);
+    let mut rng = ChaCha8Rng::seed_from_u64(0x005e_ed1a);
     for trial in 0..60 {
         let n = 1 + trial % 8;
         let m = 1 + trial % 3;
@@ -652,9 +652,53 @@ fn closed_loop_rejects_wrong_schedule_shapes() {
         phi_y: Box::new(|_| DMatrix::identity(2, 2)),
     };
     let err = simulate(&config, &[bad]).unwrap_err();
-    assert!(matches!(err, RobotError::DimensionMismatch { what: "input schedule Phi_u(t)", .. }), "{err}");
+    match &err {
+        RobotError::Simulation { t, source } => {
+            assert_eq!(*t, 0.0, "fails at the first evaluation");
+            assert!(matches!(**source, RobotError::DimensionMismatch { what: "input schedule Phi_u(t)", .. }), "{err}");
+        }
+        other => panic!("unexpected {other}"),
+    }
     let config = SimulationConfig { t_final: 0.001, n_samples: 10, ..SimulationConfig::paper() };
     assert!(matches!(simulate(&config, &[]).unwrap_err(), RobotError::InvalidTimeGrid { .. }));
     let err = Subcontroller::new(&DMatrix::zeros(6, 6), &DMatrix::zeros(6, 2), &DMatrix::zeros(2, 6)).unwrap_err();
     assert!(matches!(err, RobotError::DimensionMismatch { what: "subcontroller Bc", .. }));
+}
+
+// ---------------------------------------------------------------- scheduling matrices
+
+#[test]
+fn matrix_schedules_pseudo_commutation_and_activity() {
+    use qsr_sched::robot::schedules::{
+        matrix_phi_u, matrix_phi_y, pseudo_commutation_defect, pseudo_commutes, s_c, svd_u, svd_v, z_bar,
+        MatrixScheduleVariant,
+    };
+    // The SVD factors reproduce S_c = U [Σ1 0] Vᵀ with Σ1 = I/2.
+    let sigma = nalgebra::Matrix2x3::new(0.5, 0.0, 0.0, 0.0, 0.5, 0.0);
+    assert!(relative_eq!(svd_u() * sigma * svd_v().transpose(), s_c(), epsilon = 1e-15));
+    assert!(relative_eq!(svd_v() * svd_v().transpose(), Matrix3::identity(), epsilon = 1e-15));
+    for i in 0..3 {
+        assert!(pseudo_commutes(i, MatrixScheduleVariant::Paper).unwrap(), "paper variant, i = {i}");
+    }
+    // The published code's V^T Z V does not pseudo-commute (facts file).
+    assert!((0..3).any(|i| !pseudo_commutes(i, MatrixScheduleVariant::PublishedCode).unwrap()));
+    // Pointwise check on a time grid agrees with the exact decision.
+    for k in 0..=120 {
+        let t = k as f64 * 0.1;
+        for i in 0..3 {
+            let d = pseudo_commutation_defect(&matrix_phi_y(i, t).unwrap(), &matrix_phi_u(i, t, MatrixScheduleVariant::Paper).unwrap(), &s_c());
+            assert!(d <= 1e-12, "t = {t}, i = {i}: {d}");
+        }
+        // Output schedules are active (Theorem 2): some Φ_y,i ≠ 0 at every time.
+        assert!((0..3).any(|i| matrix_phi_y(i, t).unwrap().norm() > 0.0), "t = {t}");
+    }
+    // Structure of eq. (79): Z̄1 rank deficient, Z̄2 diagonal, Z̄3 lower triangular.
+    let z1 = z_bar(0, 3.0).unwrap();
+    assert!(z1.determinant().abs() <= 1e-15);
+    let z3 = z_bar(2, 8.0).unwrap();
+    assert!(relative_eq!(z3, z3.lower_triangle(), epsilon = 0.0));
+    assert!(z3[(1, 0)] > 0.0 || z3[(2, 2)] > 0.0);
+    let z2 = z_bar(1, 5.0).unwrap();
+    assert!(relative_eq!(z2, Matrix3::from_diagonal(&z2.diagonal()), epsilon = 0.0));
+    assert!(z_bar(3, 0.0).is_err());
 }

@@ -22,9 +22,9 @@ use super::manipulator::{ManipulatorParams, PrewrappedPlant};
 use super::trajectory::{SchedulingSignal, Trajectory};
 use super::RobotError;
 
-/// Final time of the paper's simulation [s].
+/// Final time of the paper's simulation (s).
 pub const PAPER_T_FINAL: f64 = 15.0;
-/// Output sample period [s].
+/// Output sample period (s).
 pub const PAPER_SAMPLE_PERIOD: f64 = 1e-3;
 /// Number of output samples ($t = 0, 0.001, \dots, 14.999$).
 pub const PAPER_N_SAMPLES: usize = 15_000;
@@ -125,9 +125,9 @@ pub struct SimulationConfig {
     pub plant: PrewrappedPlant,
     /// Reference $\theta_d$.
     pub trajectory: Trajectory,
-    /// Final time [s].
+    /// Final time (s).
     pub t_final: f64,
-    /// Output sample period [s]; samples at $k\,\Delta t$.
+    /// Output sample period (s); samples at $k\,\Delta t$.
     pub sample_period: f64,
     /// Number of output samples; $(n-1)\Delta t \le t_{\rm final}$ is required.
     pub n_samples: usize,
@@ -158,9 +158,9 @@ impl SimulationConfig {
 /// RMS tracking errors over the samples, in degrees and degrees per second.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RmsErrors {
-    /// RMS of $e_k = q_k - \theta_{d,k}$ [deg], joints 1..3.
+    /// RMS of $e_k = q_k - \theta_{d,k}$ (deg), joints 1..3.
     pub e: [f64; 3],
-    /// RMS of $\dot e_k$ [deg/s], joints 1..3.
+    /// RMS of $\dot e_k$ (deg/s), joints 1..3.
     pub e_dot: [f64; 3],
 }
 
@@ -174,15 +174,15 @@ impl RmsErrors {
 /// Time series of one closed-loop simulation (one entry per output sample).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClosedLoopResult {
-    /// Output times [s].
+    /// Output times (s).
     pub t: Vec<f64>,
-    /// Joint angles $q$ [rad].
+    /// Joint angles $q$ (rad).
     pub q: Vec<Vector3<f64>>,
-    /// Joint rates $\dot q$ [rad/s].
+    /// Joint rates $\dot q$ (rad/s).
     pub q_dot: Vec<Vector3<f64>>,
-    /// Reference $\theta_d$ [rad].
+    /// Reference $\theta_d$ (rad).
     pub theta_d: Vec<Vector3<f64>>,
-    /// Reference rate $\dot\theta_d$ [rad/s].
+    /// Reference rate $\dot\theta_d$ (rad/s).
     pub theta_d_dot: Vec<Vector3<f64>>,
     /// Joint torques $\tau = K_p(\theta_d - q) + \hat B\bar u$.
     pub tau: Vec<Vector3<f64>>,
@@ -261,7 +261,7 @@ pub fn simulate(config: &SimulationConfig, controllers: &[ScheduledSubcontroller
     y0[..3].copy_from_slice(theta0.as_slice());
 
     let plant = config.plant;
-    let rhs = |t: f64, y: &[f64], dydt: &mut [f64]| -> Result<(), RobotError> {
+    let rhs_inner = |t: f64, y: &[f64], dydt: &mut [f64]| -> Result<(), RobotError> {
         let q = Vector3::from_column_slice(&y[0..3]);
         let q_dot = Vector3::from_column_slice(&y[3..6]);
         let s = loop_signals(controllers, &config.trajectory, t, y)?;
@@ -274,6 +274,11 @@ pub fn simulate(config: &SimulationConfig, controllers: &[ScheduledSubcontroller
             dydt[6 + 6 * i..12 + 6 * i].copy_from_slice(x_dot.as_slice());
         }
         Ok(())
+    };
+    // Attach the time to failures inside the loop (a diverging loop shows up as a
+    // non-finite or non-physical state deep inside the plant model).
+    let rhs = |t: f64, y: &[f64], dydt: &mut [f64]| -> Result<(), RobotError> {
+        rhs_inner(t, y, dydt).map_err(|e| RobotError::Simulation { t, source: Box::new(e) })
     };
     let sol = solve_ivp_rk45(rhs, (0.0, config.t_final), &y0, &t_eval, &config.options)?;
 

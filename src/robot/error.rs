@@ -54,8 +54,11 @@ pub enum RobotError {
         /// Its smallest eigenvalue (NaN if the factorization failed before it was known).
         min_eigenvalue: f64,
     },
-    /// The mass matrix is not positive definite at this configuration (non-physical parameters).
-    #[error("mass matrix is not positive definite at q = {q:?} rad")]
+    /// The mass matrix is not positive definite at this configuration. For validated
+    /// parameters this happens only when $|q|$ is so large (≳ 1e15 rad) that rounding breaks
+    /// the relation between $\cos\theta_2$, $\cos\theta_3$ and $\cos(\theta_2+\theta_3)$, i.e. when
+    /// a simulation has diverged.
+    #[error("mass matrix is not positive definite at q = {q:?} rad (a diverged simulation if |q| is huge)")]
     MassMatrixNotPositiveDefinite {
         /// The configuration.
         q: [f64; 3],
@@ -127,6 +130,15 @@ pub enum RobotError {
         t: f64,
         /// The step budget.
         max_steps: usize,
+    },
+    /// A closed-loop simulation failed at time `t` for the reason in `source`.
+    #[error("closed-loop simulation failed at t = {t} s: {source}")]
+    Simulation {
+        /// Time of the failing right-hand-side evaluation.
+        t: f64,
+        /// What went wrong there.
+        #[source]
+        source: Box<RobotError>,
     },
     /// The right-hand side produced a non-finite derivative.
     #[error("right-hand side returned a non-finite derivative at t = {t} s")]

@@ -19,6 +19,9 @@
 //! $h_1 = (0.01/\max(d_1,d_2))^{1/5}$ and $h = \min(100h_0, h_1)$, clipped to the interval.
 //! A step is declared collapsed when $h < 10\,|\mathrm{nextafter}(t, +\infty) - t|$.
 
+// Negated comparisons such as `!(x > 0.0)` are deliberate: they also reject NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use super::RobotError;
 
 /// Dormand–Prince 5(4) coefficients and Shampine's dense-output matrix.

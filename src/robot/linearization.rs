@@ -20,11 +20,11 @@ use super::lqr::{solve_care, CareSolution};
 use super::manipulator::{b_hat, ManipulatorParams, PrewrappedPlant};
 use super::RobotError;
 
-/// Linearization points $\bar q_1, \bar q_2, \bar q_3$ [deg] (facts file: $\bar q_3 = \theta_d(t_4)$).
+/// Linearization points $\bar q_1, \bar q_2, \bar q_3$ (deg) (facts file: $\bar q_3 = \theta_d(t_4)$).
 pub const LINEARIZATION_POINTS_DEG: [[f64; 3]; 3] = [[0.0, 160.0, -90.0], [0.0, 45.0, 45.0], [0.0, -90.0, 160.0]];
-/// Bryson's rule: largest acceptable angle deviation $a$ [deg].
+/// Bryson's rule: largest acceptable angle deviation $a$ (deg).
 pub const BRYSON_MAX_ANGLE_DEG: f64 = 15.0;
-/// Bryson's rule: largest acceptable rate deviation $b$ [deg/s].
+/// Bryson's rule: largest acceptable rate deviation $b$ (deg/s).
 pub const BRYSON_MAX_RATE_DEG_PER_S: f64 = 10.0;
 /// Bryson's rule: largest acceptable input; $R = \mathrm{diag}(25, 25)^{-2}$ (not converted:
 /// torques are already SI).
@@ -45,7 +45,7 @@ fn from_dmatrix<const R: usize, const C: usize>(m: &DMatrix<f64>, what: &'static
 /// The linearized prewrapped model $(A_i, B_i, C_i)$ about $\bar q_i$.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearizedModel {
-    /// Linearization point $\bar q_i$ [rad].
+    /// Linearization point $\bar q_i$ (rad).
     pub q_bar: Vector3<f64>,
     /// $A_i$.
     pub a: Matrix6<f64>,
@@ -55,7 +55,7 @@ pub struct LinearizedModel {
     pub c: Matrix3x6<f64>,
 }
 
-/// Linearizes the prewrapped plant (use the measured parameters for design) about `q_bar` [rad].
+/// Linearizes the prewrapped plant (use the measured parameters for design) about `q_bar` (rad).
 pub fn linearize(plant: &PrewrappedPlant, q_bar: &Vector3<f64>) -> Result<LinearizedModel, RobotError> {
     if !q_bar.iter().all(|v| v.is_finite()) {
         return Err(RobotError::NonFinite { what: "linearization point" });

@@ -23,6 +23,9 @@
 //! 5. The result is accepted only if the relative residual is small, $X$ is symmetric and
 //!    positive semidefinite, and $A - BK$ is Hurwitz.
 
+// Negated comparisons such as `!(x > 0.0)` are deliberate: they also reject NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use nalgebra::{DMatrix, Schur};
 
 use super::RobotError;

@@ -29,15 +29,15 @@ use super::RobotError;
 
 /// Proportional prewrap gains $K_p$ of Table II.
 pub const KP_DIAG: [f64; 3] = [5.0, 35.0, 35.0];
-/// Damping coefficients $d_k$ of Table I [N·m·s/rad] (same for the true and the measured model).
+/// Damping coefficients $d_k$ of Table I (N·m·s/rad) (same for the true and the measured model).
 pub const DAMPING: [f64; 3] = [5.0, 2.5, 2.5];
-/// True link masses of Table I [kg].
+/// True link masses of Table I (kg).
 pub const TRUE_MASSES: [f64; 3] = [2.0, 0.9, 0.3];
-/// True link lengths of Table I [m].
+/// True link lengths of Table I (m).
 pub const TRUE_LENGTHS: [f64; 3] = [1.1, 0.6, 0.5];
-/// Measured link masses of Table I [kg] (controller design model).
+/// Measured link masses of Table I (kg) (controller design model).
 pub const MEASURED_MASSES: [f64; 3] = [2.4, 0.72, 0.36];
-/// Measured link lengths of Table I [m] (controller design model).
+/// Measured link lengths of Table I (m) (controller design model).
 pub const MEASURED_LENGTHS: [f64; 3] = [1.21, 0.54, 0.55];
 
 /// $\hat B$ of eq. `eq:robot_dynamics_prewrap`: the controller drives joints 2 and 3 only.
@@ -111,12 +111,12 @@ impl ManipulatorParams {
         Self { masses: MEASURED_MASSES, lengths: MEASURED_LENGTHS, damping: DAMPING }
     }
 
-    /// Link masses $m_k$ [kg].
+    /// Link masses $m_k$ (kg).
     pub fn masses(&self) -> [f64; 3] {
         self.masses
     }
 
-    /// Link lengths $L_k$ [m].
+    /// Link lengths $L_k$ (m).
     pub fn lengths(&self) -> [f64; 3] {
         self.lengths
     }

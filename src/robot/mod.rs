@@ -1,7 +1,9 @@
 //! Numerical building blocks of the three-link manipulator example of the paper
 //! (Section VI, `sec:simulation`): plant model, reference trajectory and scheduling
 //! signals, LQR design, linearizations, an RK45 integrator that reproduces the step
-//! control of the reference implementation, and the scheduled closed loop.
+//! control of scipy's `solve_ivp(method="RK45")`, the scalar and matrix schedules, and the
+//! scheduled closed loop. The synthesis SDP for $B_{c,i}$ is not here: [`closed_loop`] takes
+//! the synthesized subcontrollers as inputs.
 //!
 //! All angles inside this module are in radians and all times in seconds; degrees
 //! appear only in named constants transcribed from the paper's tables and in the
@@ -13,6 +15,7 @@ pub mod integrator;
 pub mod linearization;
 pub mod lqr;
 pub mod manipulator;
+pub mod schedules;
 pub mod trajectory;
 
 pub use error::RobotError;

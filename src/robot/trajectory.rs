@@ -7,9 +7,9 @@
 //! $\theta_d$ is held constant before $t_0$ and after the last point.
 //!
 //! Scheduling signals (eq. `eq:scalar_scheduling_signals`):
-//! $s_1 = 1$ on $[0,1)$, $1 - ((t-1)/3)^4$ on $[1,4]$, $0$ after;
-//! $s_2 = 1 - ((t-5)/4)^4$ on $[1,9]$, $0$ elsewhere;
-//! $s_3 = 0$ on $[0,7)$, $1 - ((t-9)/2)^4$ on $[7,9]$, $1$ after.
+//! $s_1 = 1$ on $[0,1)$, $1 - ((t-1)/3)^4$ on $[1, 4]$, $0$ after;
+//! $s_2 = 1 - ((t-5)/4)^4$ on $[1, 9]$, $0$ elsewhere;
+//! $s_3 = 0$ on $[0,7)$, $1 - ((t-9)/2)^4$ on $[7, 9]$, $1$ after.
 //!
 //! Derivation outline. $p_5$ is the unique quintic with $p_5(0)=0$, $p_5(1)=1$ and vanishing
 //! first and second derivatives at both ends, so $\theta_d \in C^2$ with
@@ -24,9 +24,9 @@ use nalgebra::Vector3;
 
 use super::RobotError;
 
-/// Waypoint times $t_0,\dots,t_4$ of Table I [s].
+/// Waypoint times $t_0,\dots,t_4$ of Table I (s).
 pub const PAPER_WAYPOINT_TIMES: [f64; 5] = [0.0, 2.0, 3.0, 7.0, 9.0];
-/// Waypoints $\theta_d(t_k)$ of Table I [deg].
+/// Waypoints $\theta_d(t_k)$ of Table I (deg).
 pub const PAPER_WAYPOINTS_DEG: [[f64; 3]; 5] = [
     [0.0, 160.0, -90.0],
     [0.0, 160.0, -90.0],
@@ -38,11 +38,11 @@ pub const PAPER_WAYPOINTS_DEG: [[f64; 3]; 5] = [
 /// $\theta_d$, $\dot\theta_d$, $\ddot\theta_d$ at one time (rad, rad/s, rad/s²).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReferenceSample {
-    /// $\theta_d(t)$ [rad].
+    /// $\theta_d(t)$ (rad).
     pub theta: Vector3<f64>,
-    /// $\dot\theta_d(t)$ [rad/s].
+    /// $\dot\theta_d(t)$ (rad/s).
     pub theta_dot: Vector3<f64>,
-    /// $\ddot\theta_d(t)$ [rad/s²].
+    /// $\ddot\theta_d(t)$ (rad/s²).
     pub theta_ddot: Vector3<f64>,
 }
 
@@ -91,12 +91,12 @@ impl Trajectory {
         }
     }
 
-    /// Waypoint times [s].
+    /// Waypoint times (s).
     pub fn times(&self) -> &[f64] {
         &self.times
     }
 
-    /// Waypoints [rad].
+    /// Waypoints (rad).
     pub fn points(&self) -> &[Vector3<f64>] {
         &self.points
     }
@@ -134,12 +134,12 @@ impl Trajectory {
         }
     }
 
-    /// $\theta_d(t)$ [rad].
+    /// $\theta_d(t)$ (rad).
     pub fn theta_d(&self, t: f64) -> Vector3<f64> {
         self.sample(t).theta
     }
 
-    /// $\dot\theta_d(t)$ [rad/s].
+    /// $\dot\theta_d(t)$ (rad/s).
     pub fn theta_d_dot(&self, t: f64) -> Vector3<f64> {
         self.sample(t).theta_dot
     }
