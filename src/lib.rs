@@ -12,6 +12,7 @@
 //! | Section III: scheduling matrices, pseudo-commutativity (`def:pseudo_commutativity`), the construction of `lemma:AS_eq_SB`, activity, the bounds $\bar\sigma$, $\bar\nu$ | [`scheduling`] |
 //! | Sections IV–V: Lemma 1, Theorem 1, Lemmas 2–3, Corollary 1, Theorem 2, the special cases and the literature bounds | [`theorems`] |
 //! | The exact dissipation checker (Van Loan integrals) and its Monte Carlo cross-check | [`checker`] |
+//! | Section VI: the three-link manipulator, LQR, RK45, closed loop, scheduling signals | [`robot`] |
 //! | Random valid instances for property tests | [`generators`] |
 //!
 //! Every certificate returned by the crate has passed a check that does not trust the SDP
@@ -25,6 +26,7 @@ pub mod kyp;
 pub(crate) mod linalg;
 pub mod lmi;
 pub mod lti;
+pub mod robot;
 pub mod scheduling;
 pub mod supply;
 pub mod theorems;
