@@ -3,7 +3,7 @@
 use approx::relative_eq;
 use nalgebra::{DMatrix, Matrix3, Vector2, Vector3};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, FileFailurePersistence};
+use proptest::test_runner::Config;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -16,11 +16,7 @@ use qsr_sched::robot::trajectory::{scheduling_signals, SchedulingSignal, Traject
 use qsr_sched::robot::RobotError;
 
 fn proptest_config() -> Config {
-    Config {
-        cases: 128,
-        failure_persistence: Some(Box::new(FileFailurePersistence::WithSource("proptest-regressions"))),
-        ..Config::default()
-    }
+    qsr_sched::generators::proptest_config(128, "proptest-regressions/robot.txt")
 }
 
 fn angles() -> impl Strategy<Value = Vector3<f64>> {
