@@ -26,6 +26,7 @@ pub mod kyp;
 pub(crate) mod linalg;
 pub mod lmi;
 pub mod lti;
+pub mod paper_checks;
 pub mod robot;
 pub mod scheduling;
 pub mod supply;

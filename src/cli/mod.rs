@@ -5,6 +5,7 @@
 
 mod certify;
 mod input;
+mod paper_checks;
 
 use std::path::PathBuf;
 
@@ -69,6 +70,23 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Re-check every claim of the paper in the registry (paper-checks/claims.toml) and write
+    /// DIR/REPORT.md and DIR/report.json. Exits non-zero if a claim does not come out as recorded.
+    PaperChecks {
+        /// Output directory.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Registry file (default: the one built into the binary).
+        #[arg(long)]
+        registry: Option<PathBuf>,
+        /// Random instances per randomized check.
+        #[arg(long, default_value_t = 40)]
+        cases: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long)]
+        json: bool,
+    },
     /// Bounds, Lemma 1, Theorems 1 and 2 of a matrix-scheduled system; --check runs the exact
     /// dissipation checker. FILE: {"times": [t_0..t_K], "subsystems": [{"supply", "system"
     /// (optional), "phi_u": [K matrices], "phi_y": [K matrices]}]}.
@@ -99,6 +117,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Verify { file, json } => run_verify(&file, json),
         Command::Index { file, kind, center, json } => run_index(&file, kind, center, json),
         Command::Certify { file, check, json } => certify::run(&file, check, json),
+        Command::PaperChecks { out, registry, cases, seed, json } => paper_checks::run(out, registry, cases, seed, json),
     }
 }
 

@@ -1,0 +1,58 @@
+//! `qsr-sched paper-checks`: run the registry, write `REPORT.md` and `report.json`.
+
+use std::path::PathBuf;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use super::CliError;
+use crate::paper_checks::checks::Context;
+use crate::paper_checks::{report, Registry};
+
+/// The registry compiled into the binary, used when `--registry` is not given.
+const BUILTIN_REGISTRY: &str = include_str!("../../paper-checks/claims.toml");
+
+pub(crate) fn run(out: Option<PathBuf>, registry: Option<PathBuf>, cases: usize, seed: u64, as_json: bool) -> Result<String, CliError> {
+    if cases == 0 {
+        return Err(CliError::Input("--cases must be ≥ 1".into()));
+    }
+    let reg = match &registry {
+        Some(p) => Registry::load(p).map_err(|e| CliError::Input(e.to_string()))?,
+        None => Registry::parse(BUILTIN_REGISTRY, "paper-checks/claims.toml (built in)").map_err(|e| CliError::Input(e.to_string()))?,
+    };
+    let dir = out.unwrap_or_else(|| PathBuf::from("paper-checks"));
+    // Fail on an unwritable directory before spending the run.
+    std::fs::create_dir_all(&dir).map_err(|e| CliError::Input(format!("--out {}: {e}", dir.display())))?;
+    let probe = dir.join(".write-probe");
+    std::fs::write(&probe, b"").map_err(|e| CliError::Input(format!("--out {} is not writable: {e}", dir.display())))?;
+    let _ = std::fs::remove_file(&probe);
+
+    let pb = ProgressBar::new(reg.claims.len() as u64);
+    if as_json {
+        pb.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    pb.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}").map_err(|e| CliError::Internal(e.to_string()))?);
+    let ctx = Context { seed, cases };
+    let mut rep = report::run(&reg, &ctx, |id| {
+        pb.set_message(id.to_string());
+        pb.inc(1);
+    })
+    .map_err(|e| CliError::Internal(e.to_string()))?;
+    pb.finish_and_clear();
+    crate::paper_checks::sections::add(&mut rep, &dir).map_err(|e| CliError::Internal(e.to_string()))?;
+    report::write(&rep, &dir).map_err(|e| CliError::Internal(e.to_string()))?;
+    let summary = if as_json {
+        serde_json::to_string(&serde_json::json!({"counts": rep.counts, "disagreements": rep.disagreements, "seconds": rep.seconds, "report": dir.join("REPORT.md")})).map_err(|e| CliError::Internal(e.to_string()))?
+    } else {
+        let mut s = format!("{} claims: ", rep.claims.len());
+        s.push_str(&rep.counts.iter().filter(|(_, n)| *n > 0).map(|(k, n)| format!("{n} {k}")).collect::<Vec<_>>().join(", "));
+        s.push_str(&format!("\nreport: {} and {} ({:.1} s)\n", dir.join("REPORT.md").display(), dir.join("report.json").display(), rep.seconds));
+        for d in &rep.disagreements {
+            s.push_str(&format!("DISAGREES: {d}\n"));
+        }
+        s
+    };
+    if !rep.disagreements.is_empty() {
+        return Err(CliError::Internal(format!("{summary}{} claim(s) did not come out as the registry records", rep.disagreements.len())));
+    }
+    Ok(summary)
+}
