@@ -188,3 +188,32 @@ fn certify_json_contract_and_exact_check() {
     assert_eq!(code, 2);
     assert!(err.contains("subsystems[1].phi_y"), "{err}");
 }
+
+#[test]
+fn certify_finds_supplies_and_takes_polynomial_schedules() {
+    let input: Value = serde_json::from_str(&std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/two_lags_polynomial.json")).unwrap()).unwrap();
+    let (code, out, err) = run(&["certify", "--json"], &input);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    // 1/(s+1) is OSP with ε = 1 and 2/(s+3) with ε = 3/2 (He G/|G|² is constant); the tool
+    // certifies a value just below each.
+    let found = v["found_supplies"].as_array().unwrap();
+    assert_eq!(found.len(), 2);
+    for (f, exact) in found.iter().zip([1.0, 1.5]) {
+        let val = f["value"].as_f64().unwrap();
+        assert!(val <= exact && val > exact * (1.0 - 1e-6), "{f}");
+    }
+    // Polynomial bounds are certified upper bounds: σ̄_y ≥ sup |s_i| = 1, not exact.
+    assert_eq!(v["bounds"]["exact"], false);
+    assert!(v["bounds"]["sigma_bar_y"][0].as_f64().unwrap() >= 1.0);
+    assert_eq!(v["theorem2"]["applies"], true);
+    // The exact checker needs sampled schedules: a clear error, not a wrong answer.
+    let (code, _, err) = run(&["certify", "--check"], &input);
+    assert_eq!(code, 2);
+    assert!(err.contains("sampled"), "{err}");
+    let mut bad = input.clone();
+    bad["subsystems"][0]["supply"] = json!({"structure": "bogus"});
+    let (code, _, err) = run(&["certify"], &bad);
+    assert_eq!(code, 2);
+    assert!(err.contains("subsystems[0].supply.structure"), "{err}");
+}

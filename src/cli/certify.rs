@@ -7,43 +7,103 @@ use super::input::{field, matrix, read_json, supply, system};
 use super::CliError;
 use crate::checker::{check, CheckerSettings, LtiSubsystem, ScheduledLti};
 use crate::kyp::{verify, KypSettings, Verdict};
-use crate::scheduling::{SampledSchedule, Schedule};
+use crate::kyp::indices::{index, IndexBracket, IndexKind};
+use crate::scheduling::{PolySchedule, SampledSchedule, Schedule};
 use crate::theorems::{lemma1, theorem1, theorem2, NuReading, ScheduledSubsystem, TheoremSettings};
 
 struct Parsed {
     subs: Vec<ScheduledSubsystem>,
     systems: Vec<Option<crate::lti::StateSpace>>,
-    phi_u: Vec<SampledSchedule>,
-    phi_y: Vec<SampledSchedule>,
+    /// Sampled schedules (all of them, when every schedule is sampled): what the checker needs.
+    sampled: Option<(Vec<SampledSchedule>, Vec<SampledSchedule>)>,
+    /// Supplies the tool found (structure given instead of a triple): (subsystem, structure, bracket).
+    found: Vec<(usize, String, crate::kyp::indices::IndexBracket)>,
 }
 
-fn schedule(v: &Value, times: &[f64], path: &str) -> Result<SampledSchedule, CliError> {
-    let arr = v.as_array().ok_or_else(|| CliError::Input(format!("{path} must be an array of K matrices, one per interval")))?;
+/// A schedule: an array of K matrices (piecewise constant on `times`), or
+/// `{"breaks": [t_0..t_K], "pieces": [[C_0, C_1, ...], ...]}` (piecewise polynomial in t − t_k).
+fn schedule(v: &Value, times: Option<&[f64]>, path: &str) -> Result<(Schedule, Option<SampledSchedule>), CliError> {
+    if let Some(obj) = v.as_object() {
+        let breaks_v = obj.get("breaks").and_then(|b| b.as_array()).ok_or_else(|| CliError::Input(format!("{path}.breaks must be an array of numbers")))?;
+        let breaks = breaks_v.iter().enumerate().map(|(k, t)| super::input::number(t, &format!("{path}.breaks[{k}]"))).collect::<Result<Vec<_>, _>>()?;
+        let pieces_v = obj.get("pieces").and_then(|p| p.as_array()).ok_or_else(|| CliError::Input(format!("{path}.pieces must be an array (one list of coefficient matrices per interval)")))?;
+        let mut pieces = Vec::new();
+        for (k, p) in pieces_v.iter().enumerate() {
+            let cs = p.as_array().ok_or_else(|| CliError::Input(format!("{path}.pieces[{k}] must be an array of coefficient matrices")))?;
+            pieces.push(cs.iter().enumerate().map(|(j, c)| matrix(c, &format!("{path}.pieces[{k}][{j}]"))).collect::<Result<Vec<_>, _>>()?);
+        }
+        let ps = PolySchedule::new(breaks, pieces).map_err(|e| CliError::Input(format!("{path}: {e}")))?;
+        return Ok((Schedule::Polynomial(ps), None));
+    }
+    let arr = v.as_array().ok_or_else(|| CliError::Input(format!("{path} must be an array of K matrices (one per interval of times) or {{\"breaks\", \"pieces\"}}")))?;
+    let times = times.ok_or_else(|| CliError::Input(format!("{path} is sampled, so the file needs \"times\"")))?;
     let mats = arr.iter().enumerate().map(|(k, m)| matrix(m, &format!("{path}[{k}]"))).collect::<Result<Vec<_>, _>>()?;
-    SampledSchedule::new(times.to_vec(), mats).map_err(|e| CliError::Input(format!("{path}: {e}")))
+    let ss = SampledSchedule::new(times.to_vec(), mats).map_err(|e| CliError::Input(format!("{path}: {e}")))?;
+    Ok((Schedule::Sampled(ss.clone()), Some(ss)))
+}
+
+/// A supply: `{"Q","S","R"}`, or `{"structure": "osp" | "isp" | "l2" | "conic", "center": c}`,
+/// whose best certified triple the tool finds from the subsystem's `system`.
+fn subsystem_supply(v: &Value, sys: Option<&crate::lti::StateSpace>, path: &str) -> Result<(crate::supply::SupplyRate, Option<(String, IndexBracket)>), CliError> {
+    let Some(structure) = v.as_object().and_then(|o| o.get("structure")) else {
+        return Ok((supply(v, path)?, None));
+    };
+    let name = structure.as_str().ok_or_else(|| CliError::Input(format!("{path}.structure must be one of osp, isp, l2, conic")))?;
+    let sys = sys.ok_or_else(|| CliError::Input(format!("{path}.structure needs the subsystem's \"system\" to find the supply")))?;
+    let kind = match name {
+        "osp" => IndexKind::Osp,
+        "isp" => IndexKind::Isp,
+        "l2" => IndexKind::L2Gain,
+        "conic" => IndexKind::Conic { center: super::input::number(field(v, "center", path)?, &format!("{path}.center"))? },
+        other => return Err(CliError::Input(format!("{path}.structure: unknown structure '{other}' (osp, isp, l2, conic)"))),
+    };
+    let b = index(sys, &kind, &KypSettings::default()).map_err(|e| CliError::Input(format!("{path}: cannot certify a '{name}' supply: {e}")))?;
+    let (n_u, n_y) = (sys.n_u(), sys.n_y());
+    let bad = |e: crate::supply::SupplyError| CliError::Input(format!("{path}: the certified index gives no valid supply of this structure ({e})"));
+    let sr = match kind {
+        IndexKind::Osp => crate::supply::SupplyRate::osp(n_u, b.value).map_err(bad)?,
+        IndexKind::Isp => crate::supply::SupplyRate::isp(n_u, b.value).map_err(bad)?,
+        IndexKind::L2Gain => crate::supply::SupplyRate::l2_gain(n_u, n_y, b.value).map_err(bad)?,
+        IndexKind::Conic { center } => crate::supply::SupplyRate::conic_cr(n_u, center, b.value).map_err(bad)?,
+        _ => unreachable!("only the kinds above are parsed"),
+    };
+    Ok((sr, Some((name.to_string(), b))))
 }
 
 fn parse(v: &Value) -> Result<Parsed, CliError> {
-    let times_v = field(v, "times", "")?.as_array().ok_or_else(|| CliError::Input("times must be an array of numbers".into()))?;
-    let times = times_v.iter().enumerate().map(|(k, t)| super::input::number(t, &format!("times[{k}]"))).collect::<Result<Vec<_>, _>>()?;
+    let times = match v.as_object().and_then(|o| o.get("times")) {
+        Some(tv) => {
+            let arr = tv.as_array().ok_or_else(|| CliError::Input("times must be an array of numbers".into()))?;
+            Some(arr.iter().enumerate().map(|(k, t)| super::input::number(t, &format!("times[{k}]"))).collect::<Result<Vec<_>, _>>()?)
+        }
+        None => None,
+    };
     let subs_v = field(v, "subsystems", "")?.as_array().ok_or_else(|| CliError::Input("subsystems must be an array".into()))?;
     if subs_v.is_empty() {
         return Err(CliError::Input("subsystems must not be empty".into()));
     }
-    let mut p = Parsed { subs: Vec::new(), systems: Vec::new(), phi_u: Vec::new(), phi_y: Vec::new() };
+    let mut p = Parsed { subs: Vec::new(), systems: Vec::new(), sampled: Some((Vec::new(), Vec::new())), found: Vec::new() };
     for (i, s) in subs_v.iter().enumerate() {
         let path = format!("subsystems[{i}]");
-        let sup = supply(field(s, "supply", &path)?, &format!("{path}.supply"))?;
         let sys = match s.as_object().and_then(|o| o.get("system")) {
             Some(sv) => Some(system(sv, &format!("{path}.system"))?),
             None => None,
         };
-        let pu = schedule(field(s, "phi_u", &path)?, &times, &format!("{path}.phi_u"))?;
-        let py = schedule(field(s, "phi_y", &path)?, &times, &format!("{path}.phi_y"))?;
-        p.subs.push(ScheduledSubsystem { supply: sup, phi_u: Schedule::Sampled(pu.clone()), phi_y: Schedule::Sampled(py.clone()) });
+        let (sup, found) = subsystem_supply(field(s, "supply", &path)?, sys.as_ref(), &format!("{path}.supply"))?;
+        if let Some((name, b)) = found {
+            p.found.push((i, name, b));
+        }
+        let (pu, su) = schedule(field(s, "phi_u", &path)?, times.as_deref(), &format!("{path}.phi_u"))?;
+        let (py, sy) = schedule(field(s, "phi_y", &path)?, times.as_deref(), &format!("{path}.phi_y"))?;
+        match (su, sy, p.sampled.as_mut()) {
+            (Some(a), Some(b), Some((us, ys))) => {
+                us.push(a);
+                ys.push(b);
+            }
+            _ => p.sampled = None,
+        }
+        p.subs.push(ScheduledSubsystem { supply: sup, phi_u: pu, phi_y: py });
         p.systems.push(sys);
-        p.phi_u.push(pu);
-        p.phi_y.push(py);
     }
     Ok(p)
 }
@@ -82,7 +142,8 @@ pub(crate) fn run(file: &std::path::Path, check_dynamics: bool, as_json: bool) -
                 other => return Err(CliError::Input(format!("subsystems[{i}].system is not certified dissipative with its supply ({}): the theorems' hypotheses fail", other.name()))),
             }
         }
-        let plant = ScheduledLti::new(lti, p.phi_u.clone(), p.phi_y.clone()).map_err(|e| CliError::Input(e.to_string()))?;
+        let (pu, py) = p.sampled.clone().ok_or_else(|| CliError::Input("--check runs the exact checker, which needs every schedule sampled on \"times\" (piecewise constant)".into()))?;
+        let plant = ScheduledLti::new(lti, pu, py).map_err(|e| CliError::Input(e.to_string()))?;
         for (name, concl, w) in [("theorem1", &t1.conclusion, &t1.storage_weights), ("theorem2", &t2.conclusion, &t2.storage_weights)] {
             if let (Some(c), Some(w)) = (concl, w) {
                 let rep = check(&plant, c, w, &CheckerSettings::default()).map_err(|e| CliError::Internal(e.to_string()))?;
@@ -106,11 +167,15 @@ pub(crate) fn run(file: &std::path::Path, check_dynamics: bool, as_json: bool) -
         "theorem2": {"applies": t2.applies, "failed": t2.failed, "Q": t2.conclusion.as_ref().map(|c| mat(c.q())), "S": t2.conclusion.as_ref().map(|c| mat(c.s())), "R": t2.conclusion.as_ref().map(|c| mat(c.r())),
                      "storage_weights": t2.storage_weights, "epsilon": t2.lemma2.epsilon, "delta": t2.lemma3.delta},
         "check": checks,
+        "found_supplies": p.found.iter().map(|(i, name, b)| json!({"subsystem": i, "structure": name, "value": b.value, "lower": b.lower, "upper": b.upper, "certified_side": b.certified_side})).collect::<Vec<_>>(),
     });
     if as_json {
         return Ok(out.to_string());
     }
     let mut s = String::new();
+    for (i, name, b) in &p.found {
+        s.push_str(&format!("subsystem {i}: certified {name} index {} (bracket [{}, {}])\n", b.value, b.lower, b.upper));
+    }
     s.push_str(&format!("bounds: σ̄_y,i = {}, σ̄_u,i = {}, ν̄_u,i = {}, σ̄_Ψ = {:.6}\n", out["bounds"]["sigma_bar_y"], out["bounds"]["sigma_bar_u"], out["bounds"]["nu_bar_u"], t2.lemma2.sigma_bar_psi.value));
     for (name, applies, failed, concl) in [("Theorem 1", t1.applies, &t1.failed, &t1.conclusion), ("Theorem 2", t2.applies, &t2.failed, &t2.conclusion)] {
         if applies {
