@@ -384,3 +384,25 @@ fn corollary_2_1_fails_on_an_infinite_horizon() {
     assert!(last < 1e-16);
 }
 
+
+proptest! {
+    #![proptest_config(cfg(64))]
+
+    /// The full ranges of the brief (N 1..5, state sizes 1..6, n_u and n_y 1..4 both ways,
+    /// horizons up to 8 intervals): expensive, so ignored in the default run; CI runs it in
+    /// release mode with `--ignored`.
+    #[test]
+    #[ignore]
+    fn theorem1_and_theorem2_full_ranges(seed in any::<u64>(), n in 1usize..=5, nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=8) {
+        let inst = qsr_sched::generators::instances::theorem1_instance_sized(seed, n, nu, ny, k, 6);
+        let th = theorem1(&inst.subs, NuReading::InducedLowerBound, &st()).unwrap();
+        prop_assert!(th.applies, "{:?}", th.failed);
+        let rep = check(&inst.plant, th.conclusion.as_ref().unwrap(), th.storage_weights.as_ref().unwrap(), &CheckerSettings::default()).unwrap();
+        prop_assert!(rep.holds, "Theorem 1: min relative eigenvalue {} (tol {})", rep.min_relative, rep.tolerance);
+        let inst = qsr_sched::generators::instances::theorem2_instance_sized(seed, n, nu, ny, k, true, true, 6);
+        let th = theorem2(&inst.subs, &st()).unwrap();
+        prop_assert!(th.applies, "{:?}", th.failed);
+        let rep = check(&inst.plant, th.conclusion.as_ref().unwrap(), th.storage_weights.as_ref().unwrap(), &CheckerSettings::default()).unwrap();
+        prop_assert!(rep.holds, "Theorem 2: min relative eigenvalue {} (tol {})", rep.min_relative, rep.tolerance);
+    }
+}

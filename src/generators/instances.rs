@@ -133,11 +133,16 @@ pub fn dvec(v: &[f64]) -> DVector<f64> {
 
 /// Random Theorem 1 instance: Q_i ≺ 0, S_i of random rank, pseudo-commuting schedules.
 pub fn theorem1_instance(seed: u64, n: usize, nu: usize, ny: usize, k: usize) -> Instance {
+    theorem1_instance_sized(seed, n, nu, ny, k, 4)
+}
+
+/// [`theorem1_instance`] with subsystem state sizes drawn from `1..=nx_max`.
+pub fn theorem1_instance_sized(seed: u64, n: usize, nu: usize, ny: usize, k: usize, nx_max: usize) -> Instance {
     let mut g = rng(seed);
     let t = grid(&mut g, k);
     let parts = (0..n)
         .map(|_| {
-            let nx = g.gen_range(1..=4);
+            let nx = g.gen_range(1..=nx_max.max(1));
             let q = neg_def(&mut g, ny);
             let rank = g.gen_range(0..=nu.min(ny));
             let s = rank_matrix(&mut g, ny, nu, rank);
@@ -152,13 +157,19 @@ pub fn theorem1_instance(seed: u64, n: usize, nu: usize, ny: usize, k: usize) ->
 
 /// Random Theorem 2 instance: Q_i ⪯ 0, common S.
 pub fn theorem2_instance(seed: u64, n: usize, nu: usize, ny: usize, k: usize, common: bool, commuting: bool) -> Instance {
+    theorem2_instance_sized(seed, n, nu, ny, k, common, commuting, 4)
+}
+
+/// [`theorem2_instance`] with subsystem state sizes drawn from `1..=nx_max`.
+#[allow(clippy::too_many_arguments)]
+pub fn theorem2_instance_sized(seed: u64, n: usize, nu: usize, ny: usize, k: usize, common: bool, commuting: bool, nx_max: usize) -> Instance {
     let mut g = rng(seed);
     let t = grid(&mut g, k);
     let rank = g.gen_range(0..=nu.min(ny));
     let s0 = rank_matrix(&mut g, ny, nu, rank);
     let parts = (0..n)
         .map(|i| {
-            let nx = g.gen_range(1..=4);
+            let nx = g.gen_range(1..=nx_max.max(1));
             let q = neg_semidef(&mut g, ny);
             let s = if common || i == 0 { s0.clone() } else { -&s0 * 2.0 + randn(&mut g, ny, nu) };
             let m = g.gen_range(0.0..0.05);
