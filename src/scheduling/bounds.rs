@@ -10,7 +10,7 @@
 //! [`BoundSettings::cells_per_piece`] cells $[a, b]$; because $\sigma_{\max}$ and $\sigma_{\min}$
 //! are 1-Lipschitz in the matrix w.r.t. the spectral norm (Weyl), every $t$ in a cell is within
 //! $h/2$ of an end point $e$ and
-//! $|\sigma(\Phi(t)) - \sigma(\Phi(e))| \le L h/2$ with $L \ge \sup_{[a,b]}\|\Phi'\|_2$
+//! $|\sigma(\Phi(t)) - \sigma(\Phi(e))| \le L h/2$ with $L \ge \sup_{t \in (a,b)}\|\Phi'\|_2$
 //! (from the polynomial coefficients, or the closure's Lipschitz constant). Hence the returned
 //! `value` is $\max(\sigma(a), \sigma(b)) + Lh/2$ (sup, never underestimated) or
 //! $\max(0, \min(\nu(a),\nu(b)) - Lh/2)$ (inf, never overestimated); for

@@ -4,7 +4,7 @@
 //!   piecewise polynomials, or closures with a Lipschitz constant.
 //! * [`pseudo_commute`]: Definition `def:pseudo_commutativity`, $\Phi_y^\top S = S\Phi_u$.
 //! * [`construction`]: Lemma `lemma:AS_eq_SB` / eq. `eqn:scheduling_matrices_for_general_case`.
-//! * [`activity`]: active / strongly active schedules and the sets $\mathcal{F}_j(t)$ (`eqn:Fj(t)`).
+//! * [`mod@activity`]: active / strongly active schedules and the sets $\mathcal{F}_j(t)$ (`eqn:Fj(t)`).
 //! * [`bounds`]: the suprema and infima of singular values the theorems use, certified.
 
 pub mod activity;
