@@ -147,11 +147,19 @@ pub struct LmiSettings {
     pub max_iter: u32,
     /// Print Clarabel's log.
     pub verbose: bool,
+    /// Clarabel's direct KKT solver: `"qdldl"` (always available) or `"faer"` (supernodal,
+    /// much faster for large PSD blocks; needs the crate feature `faer`).
+    pub direct_solve_method: &'static str,
 }
+
+#[cfg(feature = "faer")]
+const DEFAULT_DIRECT_SOLVE_METHOD: &str = "faer";
+#[cfg(not(feature = "faer"))]
+const DEFAULT_DIRECT_SOLVE_METHOD: &str = "qdldl";
 
 impl Default for LmiSettings {
     fn default() -> Self {
-        Self { tol_gap_abs: 1e-9, tol_gap_rel: 1e-9, tol_feas: 1e-9, max_iter: 200, verbose: false }
+        Self { tol_gap_abs: 1e-9, tol_gap_rel: 1e-9, tol_feas: 1e-9, max_iter: 200, verbose: false, direct_solve_method: DEFAULT_DIRECT_SOLVE_METHOD }
     }
 }
 
@@ -165,6 +173,12 @@ impl LmiSettings {
         }
         if self.max_iter == 0 {
             return Err(LmiError::Settings { field: "max_iter", reason: "must be ≥ 1" });
+        }
+        match self.direct_solve_method {
+            "qdldl" => {}
+            "faer" if cfg!(feature = "faer") => {}
+            "faer" => return Err(LmiError::Settings { field: "direct_solve_method", reason: "\"faer\" needs the crate feature `faer`" }),
+            _ => return Err(LmiError::Settings { field: "direct_solve_method", reason: "must be \"qdldl\" or \"faer\"" }),
         }
         Ok(())
     }
@@ -451,6 +465,7 @@ impl Problem {
         s.tol_gap_rel = settings.tol_gap_rel;
         s.tol_feas = settings.tol_feas;
         s.max_iter = settings.max_iter;
+        s.direct_solve_method = settings.direct_solve_method.to_string();
         let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, s).map_err(|e| LmiError::Solver(format!("{e:?}")))?;
         solver.solve();
         let sol = &solver.solution;
