@@ -5,6 +5,7 @@
 
 mod certify;
 mod input;
+mod robot;
 
 use std::path::PathBuf;
 
@@ -91,6 +92,15 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The robot example of Section VI: synthesis, certificates, Theorem 2, stability,
+    /// simulations, Table III, dissipation margins; --out DIR writes the SVG figures.
+    Robot {
+        /// Directory for the figures.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// Run the command line; returns the text to print on stdout.
@@ -99,6 +109,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Verify { file, json } => run_verify(&file, json),
         Command::Index { file, kind, center, json } => run_index(&file, kind, center, json),
         Command::Certify { file, check, json } => certify::run(&file, check, json),
+        Command::Robot { out, json } => robot::run(out, json),
     }
 }
 

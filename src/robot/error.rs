@@ -146,4 +146,23 @@ pub enum RobotError {
         /// Time of the evaluation.
         t: f64,
     },
+    /// A step of the synthesis / certification pipeline failed for one subcontroller
+    /// (0-based `subcontroller`, printed 1-based as in the paper).
+    #[error("{step} failed for subcontroller {} (q̄_{}): {reason}", subcontroller + 1, subcontroller + 1)]
+    Synthesis {
+        /// Which step (e.g. "synthesis SDP eqn:SDP_with_R_eq_0").
+        step: &'static str,
+        /// 0-based index of the subcontroller.
+        subcontroller: usize,
+        /// What went wrong.
+        reason: String,
+    },
+    /// A step of the robot pipeline failed (not tied to one subcontroller).
+    #[error("{step} failed: {reason}")]
+    Pipeline {
+        /// Which step.
+        step: String,
+        /// What went wrong.
+        reason: String,
+    },
 }

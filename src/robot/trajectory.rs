@@ -214,6 +214,10 @@ impl SchedulingSignal {
     /// The pieces covering $[0, \infty)$, in increasing order; consecutive pieces share their
     /// endpoints and agree there (the signals are continuous).
     pub fn pieces(self) -> Vec<QuarticPiece> {
+        self.pieces_array().to_vec()
+    }
+
+    fn pieces_array(self) -> [QuarticPiece; 3] {
         let quartic = |start, end, center, width| QuarticPiece {
             start,
             end,
@@ -223,17 +227,17 @@ impl SchedulingSignal {
             width,
         };
         match self {
-            Self::S1 => vec![
+            Self::S1 => [
                 QuarticPiece::constant(0.0, 1.0, 1.0),
                 quartic(1.0, 4.0, 1.0, 3.0),
                 QuarticPiece::constant(4.0, f64::INFINITY, 0.0),
             ],
-            Self::S2 => vec![
+            Self::S2 => [
                 QuarticPiece::constant(0.0, 1.0, 0.0),
                 quartic(1.0, 9.0, 5.0, 4.0),
                 QuarticPiece::constant(9.0, f64::INFINITY, 0.0),
             ],
-            Self::S3 => vec![
+            Self::S3 => [
                 QuarticPiece::constant(0.0, 7.0, 0.0),
                 quartic(7.0, 9.0, 9.0, 2.0),
                 QuarticPiece::constant(9.0, f64::INFINITY, 1.0),
@@ -245,7 +249,9 @@ impl SchedulingSignal {
     /// `t`, the first for `t < 0`, where the paper does not define the signals and we extend
     /// them by their value at 0).
     fn piece_at(self, t: f64) -> QuarticPiece {
-        let pieces = self.pieces();
+        // Fixed-size copy of `pieces()`: this runs in every right-hand-side evaluation of the
+        // scheduled closed loop, where a heap allocation per call dominated the cost.
+        let pieces = self.pieces_array();
         let t = t.max(0.0);
         // Right-continuous choice at breakpoints; values agree there anyway.
         *pieces

@@ -1,0 +1,91 @@
+//! `qsr-sched robot [--out DIR] [--json]`: the whole Section VI example
+//! ([`crate::robot::pipeline::run`]): synthesis, certificates, Theorem 2, stability, the four
+//! simulations, Table III beside the published values, dissipation margins along the runs, and
+//! (with `--out`) the SVG figures.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use super::CliError;
+use crate::robot::pipeline::{self, PipelineOptions, RmsEntry};
+use crate::robot::RobotError;
+
+fn robot_error(e: RobotError) -> CliError {
+    match e {
+        RobotError::InvalidParameter { .. } | RobotError::DimensionMismatch { .. } | RobotError::InvalidTimeGrid { .. } => CliError::Input(e.to_string()),
+        _ => CliError::Internal(e.to_string()),
+    }
+}
+
+/// Run the pipeline; `out` is the figure directory.
+pub(crate) fn run(out: Option<PathBuf>, as_json: bool) -> Result<String, CliError> {
+    if let Some(dir) = &out {
+        if dir.exists() && !dir.is_dir() {
+            return Err(CliError::Input(format!("--out {}: exists and is not a directory", dir.display())));
+        }
+    }
+    let options = PipelineOptions { figures_dir: out, ..PipelineOptions::default() };
+    let report = pipeline::run(&options).map_err(robot_error)?;
+    if as_json {
+        return serde_json::to_string(&report).map_err(|e| CliError::Internal(format!("JSON: {e}")));
+    }
+    let mut s = String::new();
+    let _ = writeln!(s, "Synthesis (eqn:SDP_with_R_eq_0, Q_c bound {:?}):", options.qc_bound);
+    for e in &report.synthesis {
+        let _ = writeln!(
+            s,
+            "  G_{}: eig(Q_c) = [{:.6e}, {:.6e}] ({}), λ_min(P) = {:.3e}, KYP check {} (λ_max(M(P)) = {:.2e}), verify: {}",
+            e.index + 1,
+            e.qc_eigenvalues[0],
+            e.qc_eigenvalues[1],
+            if e.qc_negative_definite { "Q_c ≺ 0" } else { "Q_c NOT ≺ 0" },
+            e.p_min_eig,
+            if e.certificate.synthesis_p_accepted { "passed" } else { "FAILED" },
+            e.certificate.lmi_max_eig,
+            e.certificate.verify_verdict
+        );
+    }
+    let _ = writeln!(s, "Theorem 2:");
+    for (k, t) in &report.theorem2 {
+        let _ = writeln!(s, "  {k}: {} ε = {:.6e}, δ = {:.3e}{}", if t.applies { "applies," } else { "does NOT apply;" }, t.epsilon, t.delta, if t.failed.is_empty() { String::new() } else { format!(" (failed: {})", t.failed.join("; ")) });
+    }
+    let _ = writeln!(s, "Stability (ρ = 1):");
+    for st in &report.stability {
+        let _ = writeln!(s, "  {}: λ_max = {:.6e} → {}{}", st.configuration, st.eigenvalues.last().copied().unwrap_or(f64::NAN), if st.negative_definite { "negative definite" } else { "NOT negative definite" }, if st.certified { "" } else { " (triple not certified)" });
+    }
+    let _ = writeln!(s, "Table III (deg, deg/s): e2 e3 edot2 edot3 | published | relative difference");
+    for row in &report.table_iii {
+        match (&row.recomputed, &row.published, &row.relative_difference) {
+            (Some(r), Some(p), Some(d)) => {
+                let _ = writeln!(
+                    s,
+                    "  {:<22} {:.4} {:.4} {:.4} {:.4} | {:.4} {:.4} {:.4} {:.4} | {:+.2}% {:+.2}% {:+.2}% {:+.2}%",
+                    row.configuration, r.e2, r.e3, r.edot2, r.edot3, p.e2, p.e3, p.edot2, p.edot3, 100.0 * d.e2, 100.0 * d.e3, 100.0 * d.edot2, 100.0 * d.edot3
+                );
+            }
+            _ => {
+                let err = match report.rms.get(&row.configuration) {
+                    Some(RmsEntry::Failed { error }) => error.clone(),
+                    _ => "no result".into(),
+                };
+                let _ = writeln!(s, "  {:<22} DIVERGED: {err}", row.configuration);
+            }
+        }
+    }
+    let _ = writeln!(s, "Dissipation along the runs (min_t W − ΔV, relative):");
+    for (k, m) in &report.dissipation_margin {
+        match m.relative_margin {
+            Some(r) => {
+                let _ = writeln!(s, "  {k}: {r:.3e}{}", if m.certified { "" } else { " (not certified: formula only)" });
+            }
+            None => {
+                let _ = writeln!(s, "  {k}: no run ({})", m.error.clone().unwrap_or_default());
+            }
+        }
+    }
+    for f in &report.figures {
+        let _ = writeln!(s, "figure: {f}");
+    }
+    let _ = writeln!(s, "wall time: {:.3} s", report.seconds);
+    Ok(s)
+}

@@ -1,0 +1,159 @@
+//! SVG figures of Section VI: `fig:signals` (the scheduling signals of
+//! `eq:scalar_scheduling_signals`), `fig:trajectory_comparison` (joint angles and rates of joints
+//! 2 and 3 against $\theta_d$, $\dot\theta_d$), `fig:error_comparison` ($e_2, e_3, \dot e_2, \dot e_3$)
+//! and `fig:torques_comparison` ($\tau_2, \tau_3$), for every configuration that completed.
+//!
+//! Curves are drawn every [`FIGURE_STRIDE`] output samples (10 ms): the signals are smooth on
+//! that scale and the files stay small; the tables use every sample.
+
+use std::path::{Path, PathBuf};
+
+use plotters::prelude::*;
+
+use super::closed_loop::{ClosedLoopResult, SimulationConfig};
+use super::trajectory::scheduling_signals;
+use super::RobotError;
+
+/// Every how many output samples a point is drawn.
+pub const FIGURE_STRIDE: usize = 10;
+/// Figure size in pixels.
+const SIZE: (u32, u32) = (1000, 700);
+
+const COLORS: [RGBColor; 4] = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40)];
+
+fn fig_err(name: &str, e: impl std::fmt::Display) -> RobotError {
+    RobotError::Pipeline { step: format!("figure {name}"), reason: e.to_string() }
+}
+
+/// One panel: named series of (t, value).
+struct Panel {
+    title: String,
+    y_label: String,
+    series: Vec<(String, RGBColor, Vec<(f64, f64)>)>,
+}
+
+fn range(panel: &Panel) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (_, _, pts) in &panel.series {
+        for &(_, y) in pts {
+            if y.is_finite() {
+                lo = lo.min(y);
+                hi = hi.max(y);
+            }
+        }
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (-1.0, 1.0);
+    }
+    let pad = 0.05 * (hi - lo).max(1e-9);
+    (lo - pad, hi + pad)
+}
+
+fn draw(path: &Path, name: &str, t_max: f64, panels: &[Panel], layout: (usize, usize)) -> Result<(), RobotError> {
+    let root = SVGBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| fig_err(name, e))?;
+    let areas = root.split_evenly(layout);
+    for (area, panel) in areas.iter().zip(panels) {
+        let (lo, hi) = range(panel);
+        let mut chart = ChartBuilder::on(area)
+            .caption(&panel.title, ("sans-serif", 16))
+            .margin(8)
+            .x_label_area_size(30)
+            .y_label_area_size(55)
+            .build_cartesian_2d(0.0..t_max, lo..hi)
+            .map_err(|e| fig_err(name, e))?;
+        chart.configure_mesh().x_desc("t [s]").y_desc(panel.y_label.as_str()).draw().map_err(|e| fig_err(name, e))?;
+        for (label, color, pts) in &panel.series {
+            let c = *color;
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(1)))
+                .map_err(|e| fig_err(name, e))?
+                .label(label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
+        }
+        chart.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.85)).draw().map_err(|e| fig_err(name, e))?;
+    }
+    root.present().map_err(|e| fig_err(name, e))?;
+    Ok(())
+}
+
+fn series(runs: &[(&str, &ClosedLoopResult)], f: impl Fn(&ClosedLoopResult, usize) -> f64) -> Vec<(String, RGBColor, Vec<(f64, f64)>)> {
+    runs.iter()
+        .enumerate()
+        .map(|(i, (name, r))| {
+            let pts = (0..r.t.len()).step_by(FIGURE_STRIDE).map(|k| (r.t[k], f(r, k))).collect();
+            (name.to_string(), COLORS[i % COLORS.len()], pts)
+        })
+        .collect()
+}
+
+/// Write the four figures into `dir` (created if needed); returns their paths.
+pub fn write_all(dir: &Path, runs: &[(&str, &ClosedLoopResult)], config: &SimulationConfig) -> Result<Vec<PathBuf>, RobotError> {
+    std::fs::create_dir_all(dir).map_err(|e| fig_err(&dir.display().to_string(), e))?;
+    let t_max = config.t_final;
+    let mut out = Vec::new();
+
+    // fig:signals
+    let n = (t_max / 0.01).round() as usize;
+    let sig: Vec<(String, RGBColor, Vec<(f64, f64)>)> = (0..3)
+        .map(|i| {
+            let pts = (0..=n).map(|k| {
+                let t = t_max * k as f64 / n as f64;
+                (t, scheduling_signals(t)[i])
+            });
+            (format!("s_{}", i + 1), COLORS[i], pts.collect())
+        })
+        .collect();
+    let p = dir.join("signals.svg");
+    draw(&p, "signals", t_max, &[Panel { title: "Scheduling signals (fig:signals)".into(), y_label: "s_i(t)".into(), series: sig }], (1, 1))?;
+    out.push(p);
+
+    let reference = |f: &dyn Fn(&ClosedLoopResult, usize) -> f64| -> Option<(String, RGBColor, Vec<(f64, f64)>)> {
+        runs.first().map(|(_, r)| ("reference".to_string(), BLACK, (0..r.t.len()).step_by(FIGURE_STRIDE).map(|k| (r.t[k], f(r, k))).collect()))
+    };
+    let with_ref = |mut s: Vec<(String, RGBColor, Vec<(f64, f64)>)>, r: Option<(String, RGBColor, Vec<(f64, f64)>)>| {
+        if let Some(r) = r {
+            s.insert(0, r);
+        }
+        s
+    };
+
+    // fig:trajectory_comparison
+    let mut panels = Vec::new();
+    for j in [1usize, 2] {
+        panels.push(Panel {
+            title: format!("Joint angle θ_{}", j + 1),
+            y_label: "deg".into(),
+            series: with_ref(series(runs, |r, k| r.q[k][j].to_degrees()), reference(&|r, k| r.theta_d[k][j].to_degrees())),
+        });
+    }
+    for j in [1usize, 2] {
+        panels.push(Panel {
+            title: format!("Joint rate dθ_{}/dt", j + 1),
+            y_label: "deg/s".into(),
+            series: with_ref(series(runs, |r, k| r.q_dot[k][j].to_degrees()), reference(&|r, k| r.theta_d_dot[k][j].to_degrees())),
+        });
+    }
+    let p = dir.join("trajectory_comparison.svg");
+    draw(&p, "trajectory_comparison", t_max, &panels, (2, 2))?;
+    out.push(p);
+
+    // fig:error_comparison
+    let mut panels = Vec::new();
+    for j in [1usize, 2] {
+        panels.push(Panel { title: format!("Angle error e_{}", j + 1), y_label: "deg".into(), series: series(runs, |r, k| (r.q[k][j] - r.theta_d[k][j]).to_degrees()) });
+    }
+    for j in [1usize, 2] {
+        panels.push(Panel { title: format!("Rate error de_{}/dt", j + 1), y_label: "deg/s".into(), series: series(runs, |r, k| (r.q_dot[k][j] - r.theta_d_dot[k][j]).to_degrees()) });
+    }
+    let p = dir.join("error_comparison.svg");
+    draw(&p, "error_comparison", t_max, &panels, (2, 2))?;
+    out.push(p);
+
+    // fig:torques_comparison
+    let panels: Vec<Panel> = [1usize, 2].iter().map(|&j| Panel { title: format!("Joint torque τ_{}", j + 1), y_label: "N·m".into(), series: series(runs, |r, k| r.tau[k][j]) }).collect();
+    let p = dir.join("torques_comparison.svg");
+    draw(&p, "torques_comparison", t_max, &panels, (2, 1))?;
+    out.push(p);
+    Ok(out)
+}
