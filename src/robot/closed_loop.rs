@@ -275,10 +275,23 @@ pub fn simulate(config: &SimulationConfig, controllers: &[ScheduledSubcontroller
         }
         Ok(())
     };
-    // Attach the time to failures inside the loop (a diverging loop shows up as a
-    // non-finite or non-physical state deep inside the plant model).
+    // Attach the time to failures inside the loop. A *trial stage* of a step that is too large
+    // (the step grows once the loop settles, and the fast observer poles make the explicit
+    // stages explode) can leave the physical range: |q| ~ 1e17 rad, where rounding makes the
+    // mass matrix indefinite, or an overflow. scipy's right-hand side returns garbage numbers
+    // there and the step is rejected through its non-finite error norm; returning NaN does
+    // the same here (the integrator rejects NaN error norms, as scipy does). A loop that
+    // really diverges still ends in an error with its time: the step size collapses
+    // (`StepSizeTooSmall`), or an output sample fails in the recomputation below.
     let rhs = |t: f64, y: &[f64], dydt: &mut [f64]| -> Result<(), RobotError> {
-        rhs_inner(t, y, dydt).map_err(|e| RobotError::Simulation { t, source: Box::new(e) })
+        match rhs_inner(t, y, dydt) {
+            Ok(()) => Ok(()),
+            Err(RobotError::MassMatrixNotPositiveDefinite { .. } | RobotError::NonFinite { what: "manipulator acceleration right-hand side" }) => {
+                dydt.fill(f64::NAN);
+                Ok(())
+            }
+            Err(e) => Err(RobotError::Simulation { t, source: Box::new(e) }),
+        }
     };
     let sol = solve_ivp_rk45(rhs, (0.0, config.t_final), &y0, &t_eval, &config.options)?;
 
@@ -303,7 +316,10 @@ pub fn simulate(config: &SimulationConfig, controllers: &[ScheduledSubcontroller
     for (&t, y) in t_eval.iter().zip(&sol.y) {
         let q = Vector3::from_column_slice(&y[0..3]);
         let q_dot = Vector3::from_column_slice(&y[3..6]);
-        let s = loop_signals(controllers, &config.trajectory, t, y)?;
+        let s = loop_signals(controllers, &config.trajectory, t, y).map_err(|e| RobotError::Simulation { t, source: Box::new(e) })?;
+        if !y.iter().all(|v| v.is_finite()) {
+            return Err(RobotError::Simulation { t, source: Box::new(RobotError::NonFinite { what: "closed-loop state at an output time" }) });
+        }
         let e = (q - s.theta_d).map(f64::to_degrees);
         let e_dot = (q_dot - s.theta_d_dot).map(f64::to_degrees);
         for j in 0..3 {

@@ -194,6 +194,8 @@ pub struct MarginEntry {
     pub relative_margin: Option<f64>,
     /// `relative_margin >= -DISSIPATION_RTOL`.
     pub holds: Option<bool>,
+    /// The margin at the final time, relative to `scale` (the slack accumulated over the run).
+    pub final_relative_margin: Option<f64>,
     /// Why there is no margin (failed run).
     pub error: Option<String>,
 }
@@ -300,7 +302,8 @@ fn trapezoid_abs(t: &[f64], f: impl Fn(usize) -> f64) -> f64 {
 
 /// The dissipation margin of a run for the supply `supply` and storages `p` (one per
 /// subcontroller state in the run).
-pub fn dissipation_margin(result: &ClosedLoopResult, supply: &SupplyRate, p: &[&DMatrix<f64>]) -> Result<(f64, f64, f64), RobotError> {
+/// Returns (worst margin, its time, scale, final margin).
+pub fn dissipation_margin(result: &ClosedLoopResult, supply: &SupplyRate, p: &[&DMatrix<f64>]) -> Result<(f64, f64, f64, f64), RobotError> {
     let step = "dissipation margin";
     let v: Vec<Vec<f64>> = result.theta_d_dot.iter().zip(&result.q_dot).map(|(a, b)| (a - b).as_slice().to_vec()).collect();
     let y: Vec<Vec<f64>> = result.u_bar.iter().map(|u| u.as_slice().to_vec()).collect();
@@ -318,10 +321,11 @@ pub fn dissipation_margin(result: &ClosedLoopResult, supply: &SupplyRate, p: &[&
             .sum()
     };
     let v0 = storage(0);
-    let (mut worst, mut worst_t, mut vmax, mut wmax) = (f64::INFINITY, 0.0, 0.0_f64, 0.0_f64);
+    let (mut worst, mut worst_t, mut vmax, mut wmax, mut last) = (f64::INFINITY, 0.0, 0.0_f64, 0.0_f64, 0.0);
     for k in 0..result.t.len() {
         let vk = storage(k);
         let m = w[k] - (vk - v0);
+        last = m;
         vmax = vmax.max(vk);
         wmax = wmax.max(w[k].abs());
         if m < worst {
@@ -329,7 +333,7 @@ pub fn dissipation_margin(result: &ClosedLoopResult, supply: &SupplyRate, p: &[&
             worst_t = result.t[k];
         }
     }
-    Ok((worst, worst_t, vmax + wmax + f64::MIN_POSITIVE))
+    Ok((worst, worst_t, vmax + wmax + f64::MIN_POSITIVE, last))
 }
 
 /// Spectral abscissa of the loop linearized about the final point with the schedules at
@@ -446,11 +450,11 @@ pub fn run(options: &PipelineOptions) -> Result<RobotReport, RobotError> {
                 let rel = published.map(|p| RmsRow::from_array(std::array::from_fn(|j| (row.to_array()[j] - p.to_array()[j]) / p.to_array()[j])));
                 let tau = [trapezoid_abs(&res.t, |k| res.tau[k][1]), trapezoid_abs(&res.t, |k| res.tau[k][2])];
                 table_iii.push(TableRow { configuration: r.name.into(), recomputed: Some(row), published, relative_difference: rel, torque_integrals: Some(tau) });
-                let (worst, t, scale) = dissipation_margin(res, &supply, &ps)?;
+                let (worst, t, scale, last) = dissipation_margin(res, &supply, &ps)?;
                 let relm = worst / scale;
                 margins.insert(
                     r.name.to_string(),
-                    MarginEntry { configuration: r.name.into(), certified, worst_margin: Some(worst), worst_time: Some(t), scale: Some(scale), relative_margin: Some(relm), holds: Some(relm >= -DISSIPATION_RTOL), error: None },
+                    MarginEntry { configuration: r.name.into(), certified, worst_margin: Some(worst), worst_time: Some(t), scale: Some(scale), relative_margin: Some(relm), holds: Some(relm >= -DISSIPATION_RTOL), final_relative_margin: Some(last / scale), error: None },
                 );
             }
             Err(e) => {
@@ -458,7 +462,7 @@ pub fn run(options: &PipelineOptions) -> Result<RobotReport, RobotError> {
                 table_iii.push(TableRow { configuration: r.name.into(), recomputed: None, published, relative_difference: None, torque_integrals: None });
                 margins.insert(
                     r.name.to_string(),
-                    MarginEntry { configuration: r.name.into(), certified, worst_margin: None, worst_time: None, scale: None, relative_margin: None, holds: None, error: Some(e.to_string()) },
+                    MarginEntry { configuration: r.name.into(), certified, worst_margin: None, worst_time: None, scale: None, relative_margin: None, holds: None, final_relative_margin: None, error: Some(e.to_string()) },
                 );
             }
         }
