@@ -6,6 +6,7 @@
 mod certify;
 mod input;
 mod paper_checks;
+mod robot;
 
 use std::path::PathBuf;
 
@@ -109,6 +110,15 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The robot example of Section VI: synthesis, certificates, Theorem 2, stability,
+    /// simulations, Table III, dissipation margins; --out DIR writes the SVG figures.
+    Robot {
+        /// Directory for the figures.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// Run the command line; returns the text to print on stdout.
@@ -118,6 +128,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Index { file, kind, center, json } => run_index(&file, kind, center, json),
         Command::Certify { file, check, json } => certify::run(&file, check, json),
         Command::PaperChecks { out, registry, cases, seed, json } => paper_checks::run(out, registry, cases, seed, json),
+        Command::Robot { out, json } => robot::run(out, json),
     }
 }
 
