@@ -93,6 +93,9 @@ pub struct IndexBracket {
 /// Relative back-off steps tried, in order, when certifying the SDP optimum.
 const BACKOFF_STEPS: [f64; 7] = [1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3];
 
+/// Relative slack of the frequency-bound cap that keeps the index SDP bounded.
+const CAP_SLACK: f64 = 0.1;
+
 /// Golden-section iterations used to refine the frequency bound around the best grid point.
 const FREQUENCY_REFINEMENT_ITERS: usize = 40;
 
@@ -258,6 +261,7 @@ pub fn index(sys: &StateSpace, kind: &IndexKind, settings: &KypSettings) -> Resu
     };
 
     // The optimum over the LMI.
+    let data_cap = sys.scale().max(f64::MIN_POSITIVE);
     let mut prob = Problem::new();
     let theta = prob.scalar();
     let k = build(&mut prob, sys, &f.fam, Some(theta), RANK_RTOL)?;
@@ -268,17 +272,22 @@ pub fn index(sys: &StateSpace, kind: &IndexKind, settings: &KypSettings) -> Resu
     }
     if f.maximize {
         if freq.is_finite() {
-            prob.scalar_ge("θ ≤ frequency bound", theta.expr().scale(-1.0), -freq)?;
+            // A loose cap only keeps degenerate problems bounded: a cap active at the optimum
+            // would make the SDP degenerate (two constraints tight at once).
+            prob.scalar_ge("θ ≤ relaxed frequency bound", theta.expr().scale(-1.0), -(freq + CAP_SLACK * freq.abs().max(data_cap)))?;
         }
         prob.maximize(&theta.expr())?;
     } else {
         if freq.is_finite() {
-            prob.scalar_ge("θ ≥ frequency bound", theta.expr(), freq)?;
+            prob.scalar_ge("θ ≥ relaxed frequency bound", theta.expr(), freq - CAP_SLACK * freq.abs().max(data_cap))?;
         }
         prob.minimize(&theta.expr())?;
     }
     let sol = prob.solve(&settings.lmi)?;
-    if !sol.status.has_solution() {
+    // Certification below is independent of the solver, so a finite last iterate of a solve that
+    // stopped on a numerical difficulty is as good a starting point as a converged one.
+    let usable = sol.status.has_solution() || (!sol.status.is_infeasible() && sol.x.iter().all(|v| v.is_finite()));
+    if !usable {
         return Err(KypError::Numerical { step: "index SDP", reason: format!("no supply of the family '{}' is certifiable (solver status {:?})", kind.name(), sol.status) });
     }
     let theta_star = sol.scalar(theta);

@@ -276,7 +276,11 @@ pub fn verify(sys: &StateSpace, supply: &SupplyRate, settings: &KypSettings) -> 
     let sol = prob.solve(&settings.lmi)?;
 
     let mut last_check: Option<CertificateCheck> = None;
-    if sol.status.has_solution() {
+    // The acceptance below rests only on the solver-free check, so the last iterate of a solve
+    // that stopped on a numerical difficulty is worth checking too (badly scaled, stiff systems
+    // such as the robot's subcontrollers end that way within a small gap of the optimum).
+    let usable = sol.status.has_solution() || (!sol.status.is_infeasible() && sol.x.iter().all(|v| v.is_finite()));
+    if usable {
         let mut p = crate::linalg::symmetrize(&sol.sym(&k.p));
         let mut equality_residual = 0.0;
         if k.w.ncols() > 0 {
