@@ -13,11 +13,13 @@
 //! | Sections IV–V: Lemma 1, Theorem 1, Lemmas 2–3, Corollary 1, Theorem 2, the special cases and the literature bounds | [`theorems`] |
 //! | The exact dissipation checker (Van Loan integrals) and its Monte Carlo cross-check | [`checker`] |
 //! | Random valid instances for property tests | [`generators`] |
+//! | The campaign: gaps between the bounds and the truth on random instances | [`campaign`] |
 //!
 //! Every certificate returned by the crate has passed a check that does not trust the SDP
 //! solver which produced it (Cholesky for $P \succ 0$, a symmetric eigenvalue computation for
 //! the LMI), against tolerances from [`tolerance`] scaled by the data's norm and dimension.
 
+pub mod campaign;
 pub mod checker;
 pub mod cli;
 pub mod generators;

@@ -3,6 +3,7 @@
 //! Exit status: 0 whenever the question was answered (whatever the verdict), 2 for bad input
 //! (the message names the field), 1 for an internal or solver failure.
 
+mod campaign;
 mod certify;
 mod input;
 
@@ -80,6 +81,19 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Measure the gap between the paper's bounds and the truth on random instances (KYP truth
+    /// for frozen schedules, exact-checker bisection for time-varying ones, head-to-head counts).
+    Campaign {
+        /// Number of random instances (at least 1).
+        #[arg(long)]
+        cases: usize,
+        /// Seed of the campaign (case i uses stream i of ChaCha8 seeded with it).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// A best QSR index of an LTI system as a certified bracket. FILE: {"system": {...}}.
     Index {
         file: PathBuf,
@@ -99,6 +113,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Verify { file, json } => run_verify(&file, json),
         Command::Index { file, kind, center, json } => run_index(&file, kind, center, json),
         Command::Certify { file, check, json } => certify::run(&file, check, json),
+        Command::Campaign { cases, seed, json } => campaign::run(cases, seed, json),
     }
 }
 

@@ -1,0 +1,17 @@
+//! `qsr-sched campaign --cases N [--seed S] [--json]`: see [`crate::campaign`].
+
+use super::CliError;
+use crate::campaign::{run_campaign, CampaignError};
+
+/// Run the campaign; the progress bar is shown on stderr (when it is a terminal) unless the
+/// output is JSON.
+pub(crate) fn run(cases: usize, seed: u64, as_json: bool) -> Result<String, CliError> {
+    if cases == 0 {
+        return Err(CliError::Input("--cases must be at least 1 (got 0)".into()));
+    }
+    let report = run_campaign(cases, seed, None, !as_json).map_err(|e| match e {
+        CampaignError::NoCases(_) | CampaignError::NoThreads => CliError::Input(e.to_string()),
+        _ => CliError::Internal(e.to_string()),
+    })?;
+    Ok(if as_json { report.to_json().to_string() } else { report.table() })
+}
