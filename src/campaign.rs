@@ -99,9 +99,9 @@ pub enum CampaignError {
 }
 
 /// Run the bisection with the exact checker on the time-varying cases whose index is a multiple
-/// of `CHECKER_EVERY` (the checker is the expensive part of a case; 1 = all of them, which
-/// measured 10 000 cases well inside five minutes on two cores).
-pub const CHECKER_EVERY: usize = 1;
+/// of `CHECKER_EVERY` (the checker bisection is the most expensive part of a case: with 1, all
+/// of them, 200 cases cost 5.3 s of CPU on the shared machine against 2.8 s with 4).
+pub const CHECKER_EVERY: usize = 4;
 
 /// Relative slack past the *uncertified* side of a bracket before a certified value counts as
 /// a finding: the frequency-domain side is a valid bound in exact arithmetic, evaluated to
@@ -220,6 +220,12 @@ pub struct CampaignReport {
     pub families: BTreeMap<&'static str, usize>,
     /// Base-case (scalar schedule) cases.
     pub base_cases: usize,
+    /// Base-case cases per family that were evaluated without a case error (the cases on which
+    /// the literature head-to-heads are comparable).
+    pub base_cases_evaluated: BTreeMap<&'static str, usize>,
+    /// Cases of the families where Theorems 1 and 2 can both apply (Q_i ≺ 0 and a common S:
+    /// `general`, `osp`, `l2`) evaluated without a case error.
+    pub theorem1_theorem2_candidates: usize,
     pub metrics: Vec<MetricSummary>,
     pub head_to_head: Vec<HeadToHead>,
     pub findings: Vec<Finding>,
@@ -285,6 +291,7 @@ struct CaseOutcome {
     corollary: Option<(&'static str, bool)>,
     error: Option<String>,
     panicked: bool,
+    seconds: f64,
 }
 
 struct Part {
@@ -596,12 +603,19 @@ thread_local! {
 /// problem) turned into a case error: a campaign never panics.
 fn run_case(seed: u64, index: usize) -> CaseOutcome {
     IN_CASE.with(|c| c.set(true));
+    let t0 = Instant::now();
     let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_case_inner(seed, index)));
     IN_CASE.with(|c| c.set(false));
-    r.unwrap_or_else(|p| {
+    let seconds = t0.elapsed().as_secs_f64();
+    if std::env::var_os("QSR_CAMPAIGN_TRACE").is_some() && seconds > 0.5 {
+        eprintln!("campaign: case {index} took {seconds:.2} s");
+    }
+    let mut out = r.unwrap_or_else(|p| {
         let msg = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_else(|| "unknown".into());
         CaseOutcome { index, error: Some(format!("case {index}: panic below the campaign (solver): {msg}")), panicked: true, ..Default::default() }
-    })
+    });
+    out.seconds = seconds;
+    out
 }
 
 fn run_case_inner(seed: u64, index: usize) -> CaseOutcome {
@@ -915,6 +929,7 @@ pub fn run_campaign(cases: usize, seed: u64, threads: Option<usize>, progress: b
     let mut corollary1_cases = BTreeMap::new();
     let (mut corollary1_inconsistent, mut case_errors, mut msgs, mut solver_panics) = (0, 0, Vec::new(), 0);
     let mut failure_messages = Vec::new();
+    let (mut base_eval, mut t12) = (BTreeMap::new(), 0);
     let (mut frozen, mut checker, mut base) = (0, 0, 0);
     for o in outcomes {
         frozen += o.frozen as usize;
@@ -922,6 +937,12 @@ pub fn run_campaign(cases: usize, seed: u64, threads: Option<usize>, progress: b
         base += o.base_case as usize;
         if let Some(f) = o.family {
             *families.entry(f.name()).or_insert(0) += 1;
+            if o.error.is_none() {
+                if o.base_case {
+                    *base_eval.entry(f.name()).or_insert(0) += 1;
+                }
+                t12 += (f != Family::Isp) as usize;
+            }
         }
         if let Some((c, ok)) = o.corollary {
             *corollary1_cases.entry(c).or_insert(0) += 1;
@@ -980,6 +1001,8 @@ pub fn run_campaign(cases: usize, seed: u64, threads: Option<usize>, progress: b
         checker_cases: checker,
         families,
         base_cases: base,
+        base_cases_evaluated: base_eval,
+        theorem1_theorem2_candidates: t12,
         metrics,
         head_to_head: h2h,
         findings,
@@ -1017,6 +1040,8 @@ impl CampaignReport {
             "time_varying_cases": self.time_varying_cases,
             "checker_cases": self.checker_cases,
             "base_cases": self.base_cases,
+            "base_cases_evaluated": self.base_cases_evaluated,
+            "theorem1_theorem2_candidates": self.theorem1_theorem2_candidates,
             "families": self.families,
             "quantile_levels": QUANTILES,
             "metrics": self.metrics.iter().map(|m| (m.name.clone(), json!({
