@@ -14,11 +14,13 @@
 //! | The exact dissipation checker (Van Loan integrals) and its Monte Carlo cross-check | [`checker`] |
 //! | Section VI: the three-link manipulator, LQR, RK45, closed loop, scheduling signals | [`robot`] |
 //! | Random valid instances for property tests | [`generators`] |
+//! | The campaign: gaps between the bounds and the truth on random instances | [`campaign`] |
 //!
 //! Every certificate returned by the crate has passed a check that does not trust the SDP
 //! solver which produced it (Cholesky for $P \succ 0$, a symmetric eigenvalue computation for
 //! the LMI), against tolerances from [`tolerance`] scaled by the data's norm and dimension.
 
+pub mod campaign;
 pub mod checker;
 pub mod cli;
 pub mod generators;
