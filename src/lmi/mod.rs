@@ -41,10 +41,18 @@ use crate::tolerance::{scaled, SYMMETRY_RTOL};
 pub enum LmiError {
     /// Two operands do not conform.
     #[error("dimension mismatch in {op}: {left:?} vs {right:?}")]
-    Dimension { op: &'static str, left: (usize, usize), right: (usize, usize) },
+    Dimension {
+        op: &'static str,
+        left: (usize, usize),
+        right: (usize, usize),
+    },
     /// A semidefinite constraint on a non-square expression.
     #[error("constraint '{constraint}' must be square, got {rows}×{cols}")]
-    NotSquare { constraint: String, rows: usize, cols: usize },
+    NotSquare {
+        constraint: String,
+        rows: usize,
+        cols: usize,
+    },
     /// A semidefinite constraint on a non-symmetric expression.
     #[error("constraint '{constraint}' is not symmetric (asymmetry {asymmetry:e})")]
     NotSymmetric { constraint: String, asymmetry: f64 },
@@ -59,7 +67,10 @@ pub enum LmiError {
     UnknownVariable { what: String },
     /// Invalid settings.
     #[error("LMI settings: {field} {reason}")]
-    Settings { field: &'static str, reason: &'static str },
+    Settings {
+        field: &'static str,
+        reason: &'static str,
+    },
     /// Clarabel refused the problem.
     #[error("Clarabel rejected the problem: {0}")]
     Solver(String),
@@ -87,7 +98,15 @@ pub struct MatVar {
 impl Scalar {
     /// The $1\times1$ expression $x$.
     pub fn expr(&self) -> AffExpr {
-        AffExpr { constant: DMatrix::zeros(1, 1), terms: vec![Term { var: self.0, row: 0, col: 0, coef: 1.0 }] }
+        AffExpr {
+            constant: DMatrix::zeros(1, 1),
+            terms: vec![Term {
+                var: self.0,
+                row: 0,
+                col: 0,
+                coef: 1.0,
+            }],
+        }
     }
     /// The expression $x M$ for a constant matrix $M$.
     pub fn times(&self, m: &DMatrix<f64>) -> AffExpr {
@@ -95,11 +114,19 @@ impl Scalar {
         for j in 0..m.ncols() {
             for i in 0..m.nrows() {
                 if m[(i, j)] != 0.0 {
-                    terms.push(Term { var: self.0, row: i, col: j, coef: m[(i, j)] });
+                    terms.push(Term {
+                        var: self.0,
+                        row: i,
+                        col: j,
+                        coef: m[(i, j)],
+                    });
                 }
             }
         }
-        AffExpr { constant: DMatrix::zeros(m.nrows(), m.ncols()), terms }
+        AffExpr {
+            constant: DMatrix::zeros(m.nrows(), m.ncols()),
+            terms,
+        }
     }
 }
 
@@ -114,10 +141,18 @@ impl SymVar {
         for j in 0..self.n {
             for i in 0..self.n {
                 let (a, b) = if i <= j { (i, j) } else { (j, i) };
-                terms.push(Term { var: self.offset + svec::svec_index(a, b), row: i, col: j, coef: 1.0 });
+                terms.push(Term {
+                    var: self.offset + svec::svec_index(a, b),
+                    row: i,
+                    col: j,
+                    coef: 1.0,
+                });
             }
         }
-        AffExpr { constant: DMatrix::zeros(self.n, self.n), terms }
+        AffExpr {
+            constant: DMatrix::zeros(self.n, self.n),
+            terms,
+        }
     }
 }
 
@@ -127,10 +162,18 @@ impl MatVar {
         let mut terms = Vec::with_capacity(self.rows * self.cols);
         for j in 0..self.cols {
             for i in 0..self.rows {
-                terms.push(Term { var: self.offset + j * self.rows + i, row: i, col: j, coef: 1.0 });
+                terms.push(Term {
+                    var: self.offset + j * self.rows + i,
+                    row: i,
+                    col: j,
+                    coef: 1.0,
+                });
             }
         }
-        AffExpr { constant: DMatrix::zeros(self.rows, self.cols), terms }
+        AffExpr {
+            constant: DMatrix::zeros(self.rows, self.cols),
+            terms,
+        }
     }
 }
 
@@ -159,26 +202,53 @@ const DEFAULT_DIRECT_SOLVE_METHOD: &str = "qdldl";
 
 impl Default for LmiSettings {
     fn default() -> Self {
-        Self { tol_gap_abs: 1e-9, tol_gap_rel: 1e-9, tol_feas: 1e-9, max_iter: 200, verbose: false, direct_solve_method: DEFAULT_DIRECT_SOLVE_METHOD }
+        Self {
+            tol_gap_abs: 1e-9,
+            tol_gap_rel: 1e-9,
+            tol_feas: 1e-9,
+            max_iter: 200,
+            verbose: false,
+            direct_solve_method: DEFAULT_DIRECT_SOLVE_METHOD,
+        }
     }
 }
 
 impl LmiSettings {
     /// Check that every tolerance is finite and positive and the iteration limit is non-zero.
     pub fn validate(&self) -> Result<(), LmiError> {
-        for (field, v) in [("tol_gap_abs", self.tol_gap_abs), ("tol_gap_rel", self.tol_gap_rel), ("tol_feas", self.tol_feas)] {
+        for (field, v) in [
+            ("tol_gap_abs", self.tol_gap_abs),
+            ("tol_gap_rel", self.tol_gap_rel),
+            ("tol_feas", self.tol_feas),
+        ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(LmiError::Settings { field, reason: "must be finite and > 0" });
+                return Err(LmiError::Settings {
+                    field,
+                    reason: "must be finite and > 0",
+                });
             }
         }
         if self.max_iter == 0 {
-            return Err(LmiError::Settings { field: "max_iter", reason: "must be ≥ 1" });
+            return Err(LmiError::Settings {
+                field: "max_iter",
+                reason: "must be ≥ 1",
+            });
         }
         match self.direct_solve_method {
             "qdldl" => {}
             "faer" if cfg!(feature = "faer") => {}
-            "faer" => return Err(LmiError::Settings { field: "direct_solve_method", reason: "\"faer\" needs the crate feature `faer`" }),
-            _ => return Err(LmiError::Settings { field: "direct_solve_method", reason: "must be \"qdldl\" or \"faer\"" }),
+            "faer" => {
+                return Err(LmiError::Settings {
+                    field: "direct_solve_method",
+                    reason: "\"faer\" needs the crate feature `faer`",
+                })
+            }
+            _ => {
+                return Err(LmiError::Settings {
+                    field: "direct_solve_method",
+                    reason: "must be \"qdldl\" or \"faer\"",
+                })
+            }
         }
         Ok(())
     }
@@ -263,9 +333,20 @@ impl LmiSolution {
 
 #[derive(Debug, Clone)]
 enum Constraint {
-    Psd { name: String, expr: AffExpr, margin: f64 },
-    Eq { name: String, expr: AffExpr },
-    Ge { name: String, expr: AffExpr, bound: f64 },
+    Psd {
+        name: String,
+        expr: AffExpr,
+        margin: f64,
+    },
+    Eq {
+        name: String,
+        expr: AffExpr,
+    },
+    Ge {
+        name: String,
+        expr: AffExpr,
+        bound: f64,
+    },
 }
 
 /// An SDP under construction.
@@ -291,7 +372,9 @@ impl Problem {
         self.constraints
             .iter()
             .map(|c| match c {
-                Constraint::Psd { name, .. } | Constraint::Eq { name, .. } | Constraint::Ge { name, .. } => name.as_str(),
+                Constraint::Psd { name, .. }
+                | Constraint::Eq { name, .. }
+                | Constraint::Ge { name, .. } => name.as_str(),
             })
             .collect()
     }
@@ -303,23 +386,34 @@ impl Problem {
     }
     /// A new symmetric $n\times n$ variable.
     pub fn symmetric(&mut self, n: usize) -> SymVar {
-        let v = SymVar { n, offset: self.n_vars };
+        let v = SymVar {
+            n,
+            offset: self.n_vars,
+        };
         self.n_vars += svec::triangular_number(n);
         v
     }
     /// A new full $r\times c$ variable.
     pub fn matrix(&mut self, rows: usize, cols: usize) -> MatVar {
-        let v = MatVar { rows, cols, offset: self.n_vars };
+        let v = MatVar {
+            rows,
+            cols,
+            offset: self.n_vars,
+        };
         self.n_vars += rows * cols;
         v
     }
 
     fn check_expr(&self, what: &str, e: &AffExpr) -> Result<(), LmiError> {
         if !all_finite(&e.constant) || e.terms.iter().any(|t| !t.coef.is_finite()) {
-            return Err(LmiError::NonFinite { what: what.to_string() });
+            return Err(LmiError::NonFinite {
+                what: what.to_string(),
+            });
         }
         if e.max_var().is_some_and(|v| v >= self.n_vars) {
-            return Err(LmiError::UnknownVariable { what: what.to_string() });
+            return Err(LmiError::UnknownVariable {
+                what: what.to_string(),
+            });
         }
         Ok(())
     }
@@ -328,14 +422,25 @@ impl Problem {
     pub fn psd(&mut self, name: &str, expr: AffExpr, margin: f64) -> Result<(), LmiError> {
         self.check_expr(name, &expr)?;
         if !(margin.is_finite() && margin >= 0.0) {
-            return Err(LmiError::Margin { constraint: name.to_string(), margin });
+            return Err(LmiError::Margin {
+                constraint: name.to_string(),
+                margin,
+            });
         }
         let (r, c) = expr.shape();
         if r != c {
-            return Err(LmiError::NotSquare { constraint: name.to_string(), rows: r, cols: c });
+            return Err(LmiError::NotSquare {
+                constraint: name.to_string(),
+                rows: r,
+                cols: c,
+            });
         }
         check_symmetric(name, &expr)?;
-        self.constraints.push(Constraint::Psd { name: name.to_string(), expr, margin });
+        self.constraints.push(Constraint::Psd {
+            name: name.to_string(),
+            expr,
+            margin,
+        });
         Ok(())
     }
 
@@ -347,7 +452,10 @@ impl Problem {
     /// $E = 0$ entrywise.
     pub fn equal(&mut self, name: &str, expr: AffExpr) -> Result<(), LmiError> {
         self.check_expr(name, &expr)?;
-        self.constraints.push(Constraint::Eq { name: name.to_string(), expr });
+        self.constraints.push(Constraint::Eq {
+            name: name.to_string(),
+            expr,
+        });
         Ok(())
     }
 
@@ -355,9 +463,15 @@ impl Problem {
     pub fn scalar_ge(&mut self, name: &str, expr: AffExpr, bound: f64) -> Result<(), LmiError> {
         self.check_expr(name, &expr)?;
         if !bound.is_finite() {
-            return Err(LmiError::NonFinite { what: name.to_string() });
+            return Err(LmiError::NonFinite {
+                what: name.to_string(),
+            });
         }
-        self.constraints.push(Constraint::Ge { name: name.to_string(), expr, bound });
+        self.constraints.push(Constraint::Ge {
+            name: name.to_string(),
+            expr,
+            bound,
+        });
         Ok(())
     }
 
@@ -365,7 +479,11 @@ impl Problem {
     pub fn minimize(&mut self, e: &AffExpr) -> Result<(), LmiError> {
         self.check_expr("objective", e)?;
         if e.shape() != (1, 1) {
-            return Err(LmiError::Dimension { op: "objective", left: e.shape(), right: (1, 1) });
+            return Err(LmiError::Dimension {
+                op: "objective",
+                left: e.shape(),
+                right: (1, 1),
+            });
         }
         self.objective = e.terms.iter().map(|t| (t.var, t.coef)).collect();
         self.objective_constant = e.constant[(0, 0)];
@@ -435,7 +553,11 @@ impl Problem {
                 }
                 b.extend(svec::svec(&c0));
                 for t in &expr.terms {
-                    let (i, j) = if t.row <= t.col { (t.row, t.col) } else { (t.col, t.row) };
+                    let (i, j) = if t.row <= t.col {
+                        (t.row, t.col)
+                    } else {
+                        (t.col, t.row)
+                    };
                     // The symmetric part gives half of an off-diagonal coefficient to (i, j).
                     let w = if i == j { t.coef } else { 0.5 * t.coef };
                     ai.push(row0 + svec::svec_index(i, j));
@@ -455,7 +577,11 @@ impl Problem {
     pub fn solve(&self, settings: &LmiSettings) -> Result<LmiSolution, LmiError> {
         settings.validate()?;
         if self.n_vars == 0 {
-            return Err(LmiError::Dimension { op: "solve (no variables)", left: (0, 0), right: (0, 0) });
+            return Err(LmiError::Dimension {
+                op: "solve (no variables)",
+                left: (0, 0),
+                right: (0, 0),
+            });
         }
         let (q, a, b, cones) = self.compile();
         let p = CscMatrix::zeros((self.n_vars, self.n_vars));
@@ -466,16 +592,52 @@ impl Problem {
         s.tol_feas = settings.tol_feas;
         s.max_iter = settings.max_iter;
         s.direct_solve_method = settings.direct_solve_method.to_string();
-        let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, s).map_err(|e| LmiError::Solver(format!("{e:?}")))?;
-        solver.solve();
-        let sol = &solver.solution;
-        Ok(LmiSolution {
-            status: SolveStatus::from_clarabel(sol.status),
-            x: sol.x.clone(),
-            objective: sol.obj_val + self.objective_constant,
-            iterations: sol.iterations,
-        })
+        // Clarabel can panic on a numerical failure inside LAPACK (e.g. "Eigval error"); that is
+        // a solver failure, reported as an error, not a crash of the caller.
+        quiet_solver_panics();
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(
+            || -> Result<LmiSolution, LmiError> {
+                let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, s)
+                    .map_err(|e| LmiError::Solver(format!("{e:?}")))?;
+                solver.solve();
+                let sol = &solver.solution;
+                Ok(LmiSolution {
+                    status: SolveStatus::from_clarabel(sol.status),
+                    x: sol.x.clone(),
+                    objective: sol.obj_val + self.objective_constant,
+                    iterations: sol.iterations,
+                })
+            },
+        ));
+        match outcome {
+            Ok(r) => r,
+            Err(payload) => {
+                let msg = payload
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| payload.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "unknown panic".into());
+                Err(LmiError::Solver(format!("Clarabel failed: {msg}")))
+            }
+        }
     }
+}
+
+/// Install, once, a panic hook that stays silent for panics raised inside Clarabel (which
+/// [`Problem::solve`] turns into [`LmiError::Solver`]) and defers to the previous hook otherwise.
+fn quiet_solver_panics() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            let in_solver = info
+                .location()
+                .is_some_and(|l| l.file().contains("clarabel"));
+            if !in_solver {
+                previous(info);
+            }
+        }));
+    });
 }
 
 fn check_symmetric(name: &str, e: &AffExpr) -> Result<(), LmiError> {
@@ -492,7 +654,10 @@ fn check_symmetric(name: &str, e: &AffExpr) -> Result<(), LmiError> {
         asym = asym.max((c - mirror).abs());
     }
     if asym > scaled(SYMMETRY_RTOL, scale, n) {
-        return Err(LmiError::NotSymmetric { constraint: name.to_string(), asymmetry: asym });
+        return Err(LmiError::NotSymmetric {
+            constraint: name.to_string(),
+            asymmetry: asym,
+        });
     }
     Ok(())
 }
