@@ -155,3 +155,191 @@ pub(crate) fn block2(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &DMatrix<f64>, d: &D
     out.view_mut((r1, c1), (d.nrows(), d.ncols())).copy_from(d);
     out
 }
+
+/// Singular values of `m` in decreasing order, written into `out` (resized to
+/// $\min(r, c)$), by one-sided (Hestenes) Jacobi on a copy held in `work`.
+///
+/// For the small matrices of the scheduling layer (sampled $\Phi(t_k)$, evaluated at every
+/// sample) this is several times faster than nalgebra's bidiagonal SVD and allocation-free
+/// once `work` and `out` have their capacity; it is also at least as accurate (one-sided
+/// Jacobi computes every singular value to high relative accuracy for well-scaled columns).
+/// Columns are orthogonalised pairwise until every pair satisfies
+/// $|a_p^\top a_q| \le \epsilon\,\|a_p\|\|a_q\|$; the singular values are then the column norms.
+/// Wide matrices are transposed first, so at most $\min(r, c)$ columns are rotated.
+pub(crate) fn singular_values_into(m: &DMatrix<f64>, work: &mut Vec<f64>, out: &mut Vec<f64>) {
+    let (r, c) = (m.nrows(), m.ncols());
+    out.clear();
+    if r == 0 || c == 0 {
+        return;
+    }
+    work.clear();
+    // Column-major copy with the long side as rows.
+    let (rows, cols) = if r >= c {
+        work.extend_from_slice(m.as_slice());
+        (r, c)
+    } else {
+        for i in 0..r {
+            for j in 0..c {
+                work.push(m[(i, j)]);
+            }
+        }
+        (c, r)
+    };
+    jacobi_column_norms(work, rows, cols, out);
+    out.sort_by(|a, b| b.total_cmp(a));
+}
+
+/// One-sided Jacobi on the `rows`×`cols` column-major `a` (`rows ≥ cols`); column norms to `out`.
+fn jacobi_column_norms(a: &mut [f64], rows: usize, cols: usize, out: &mut Vec<f64>) {
+    const MAX_SWEEPS: usize = 60;
+    // A pair counts as orthogonal below `rows`·ε relative (rounding of the dot products).
+    let eps = f64::EPSILON * rows as f64;
+    if cols > 1 {
+        for _ in 0..MAX_SWEEPS {
+            let mut rotated = false;
+            for p in 0..cols - 1 {
+                for q in p + 1..cols {
+                    let (head, tail) = a.split_at_mut(q * rows);
+                    let ap = &mut head[p * rows..(p + 1) * rows];
+                    let aq = &mut tail[..rows];
+                    let (mut alpha, mut beta, mut gamma) = (0.0, 0.0, 0.0);
+                    for k in 0..rows {
+                        alpha += ap[k] * ap[k];
+                        beta += aq[k] * aq[k];
+                        gamma += ap[k] * aq[k];
+                    }
+                    if gamma == 0.0 || gamma.abs() <= eps * (alpha * beta).sqrt() {
+                        continue;
+                    }
+                    rotated = true;
+                    let zeta = (beta - alpha) / (2.0 * gamma);
+                    let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+                    let cs = 1.0 / (1.0 + t * t).sqrt();
+                    let sn = cs * t;
+                    for k in 0..rows {
+                        let (x, y) = (ap[k], aq[k]);
+                        ap[k] = cs * x - sn * y;
+                        aq[k] = sn * x + cs * y;
+                    }
+                }
+            }
+            if !rotated {
+                break;
+            }
+        }
+    }
+    out.extend((0..cols).map(|j| {
+        let col = &a[j * rows..(j + 1) * rows];
+        // Scaled norm: immune to overflow / underflow of the squares.
+        let s = col.iter().fold(0.0_f64, |acc, v| acc.max(v.abs()));
+        if s == 0.0 || !s.is_finite() {
+            s
+        } else {
+            s * col.iter().map(|v| (v / s) * (v / s)).sum::<f64>().sqrt()
+        }
+    }));
+}
+
+#[cfg(test)]
+mod jacobi_tests {
+    use super::*;
+
+    #[test]
+    fn jacobi_matches_svd() {
+        let mut seed = 0x9E3779B97F4A7C15u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut w, mut o) = (Vec::new(), Vec::new());
+        for (r, c) in [(1, 1), (3, 3), (2, 5), (5, 2), (6, 6), (3, 9)] {
+            for _ in 0..200 {
+                let m = DMatrix::from_fn(r, c, |_, _| next());
+                singular_values_into(&m, &mut w, &mut o);
+                let s = singular_values(&m);
+                assert_eq!(o.len(), s.len());
+                for (a, b) in o.iter().zip(&s) {
+                    assert!((a - b).abs() <= 1e-13 * s[0].max(1.0), "{r}x{c}: {o:?} vs {s:?}");
+                }
+            }
+        }
+        // Rank-deficient and zero matrices.
+        let m = DMatrix::from_row_slice(3, 3, &[1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 0.0, 0.0]);
+        singular_values_into(&m, &mut w, &mut o);
+        assert!(o[1] <= 1e-15 && o[2] <= 1e-15 && (o[0] - 70f64.sqrt()).abs() < 1e-13);
+        singular_values_into(&DMatrix::zeros(3, 3), &mut w, &mut o);
+        assert_eq!(o, vec![0.0; 3]);
+    }
+}
+
+/// Cheap two-sided bounds on the extreme singular values of `m`, for pruning exact
+/// computations: `(lo_max, hi_max, lo_min)` with $lo_{\max} \le \sigma_{\max} \le hi_{\max}$ and
+/// $\sigma_{\min} \ge lo_{\min}$ (square $n\le3$ only; 0 otherwise), each widened by a relative
+/// $10^{-10}$ so that rounding in either computation cannot reverse an inequality.
+/// $\|M\|_F/\sqrt{\min(r,c)} \le \sigma_{\max} \le \min(\|M\|_F, \sqrt{\|M\|_1\|M\|_\infty})$ and
+/// $\sigma_{\min} = |\det M| / \prod_{i<n}\sigma_i \ge |\det M| / \sigma_{\max}^{n-1}$.
+pub(crate) fn sv_bounds(m: &DMatrix<f64>) -> (f64, f64, f64) {
+    const WIDEN: f64 = 1e-10;
+    let (r, c) = (m.nrows(), m.ncols());
+    if r == 0 || c == 0 {
+        return (0.0, 0.0, 0.0);
+    }
+    let fro = m.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let norm1 = (0..c).map(|j| m.column(j).iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
+    let norminf = (0..r).map(|i| m.row(i).iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
+    let hi = fro.min((norm1 * norminf).sqrt()) * (1.0 + WIDEN);
+    let lo = fro / (r.min(c) as f64).sqrt() * (1.0 - WIDEN);
+    let det = match (r, c) {
+        (1, 1) => m[(0, 0)].abs(),
+        (2, 2) => (m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)]).abs(),
+        (3, 3) => (m[(0, 0)] * (m[(1, 1)] * m[(2, 2)] - m[(1, 2)] * m[(2, 1)]) - m[(0, 1)] * (m[(1, 0)] * m[(2, 2)] - m[(1, 2)] * m[(2, 0)])
+            + m[(0, 2)] * (m[(1, 0)] * m[(2, 1)] - m[(1, 1)] * m[(2, 0)]))
+            .abs(),
+        _ => return (lo, hi, 0.0),
+    };
+    // The determinant's own rounding is ~ n·ε·‖M‖^n: subtract it before dividing.
+    let det_err = 8.0 * f64::EPSILON * fro.powi(r as i32);
+    let lo_min = if hi > 0.0 && det > det_err { (det - det_err) / hi.powi(r as i32 - 1) * (1.0 - WIDEN) } else { 0.0 };
+    (lo, hi, lo_min)
+}
+
+/// A lower bound on $\sigma_{\max}(M)$ from two power steps on $M^\top M$ started at the
+/// column of largest norm: $\sigma_{\max} \ge \|Mv\|/\|v\|$ for every $v \ne 0$; widened by a
+/// relative $10^{-10}$ against rounding. Usually within a percent of $\sigma_{\max}$.
+pub(crate) fn smax_lower(m: &DMatrix<f64>) -> f64 {
+    let (r, c) = (m.nrows(), m.ncols());
+    if r == 0 || c == 0 || r > 8 || c > 8 {
+        return crate::linalg::max_col_norm(m) * (1.0 - 1e-10);
+    }
+    let mut best_j = 0;
+    let mut best = -1.0;
+    for j in 0..c {
+        let n2: f64 = m.column(j).iter().map(|v| v * v).sum();
+        if n2 > best {
+            best = n2;
+            best_j = j;
+        }
+    }
+    if best <= 0.0 {
+        return 0.0;
+    }
+    // v = Mᵀ a_j (a_j the largest column), then w = M v: σ_max ≥ ‖w‖/‖v‖.
+    let mut v = [0.0f64; 8];
+    for (k, vk) in v.iter_mut().enumerate().take(c) {
+        *vk = (0..r).map(|i| m[(i, k)] * m[(i, best_j)]).sum();
+    }
+    let vn: f64 = v[..c].iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mut wn2 = 0.0;
+    for i in 0..r {
+        let wi: f64 = (0..c).map(|k| m[(i, k)] * v[k]).sum();
+        wn2 += wi * wi;
+    }
+    let est = if vn > 0.0 { wn2.sqrt() / vn } else { 0.0 };
+    est.max(best.sqrt()) * (1.0 - 1e-10)
+}
+
+fn max_col_norm(m: &DMatrix<f64>) -> f64 {
+    (0..m.ncols()).map(|j| m.column(j).norm()).fold(0.0, f64::max)
+}

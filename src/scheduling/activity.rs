@@ -11,16 +11,31 @@
 
 use nalgebra::DMatrix;
 
-use super::bounds::{scan, BoundSettings};
+use super::bounds::{sampled_values, scan, BoundSettings, SvScratch};
 use super::schedule::Schedule;
 use super::ScheduleError;
-use crate::linalg::{norm2, singular_values};
+use crate::linalg::{norm2, singular_values, sv_bounds};
 use crate::tolerance::{scaled, SCHEDULE_RANK_RTOL};
 
 /// Numerical rank of a scheduling matrix (see the module doc for the tolerance).
 pub fn numerical_rank(m: &DMatrix<f64>) -> usize {
     let tol = scaled(SCHEDULE_RANK_RTOL, norm2(m).max(1.0), m.nrows().max(m.ncols()));
     singular_values(m).iter().filter(|&&v| v > tol).count()
+}
+
+/// [`numerical_rank`] with one allocation-free Jacobi SVD (σ_max is the first singular value).
+fn numerical_rank_with(m: &DMatrix<f64>, sc: &mut SvScratch) -> usize {
+    // Decided by cheap bounds when they suffice: zero, or σ_min above the largest tolerance.
+    let (_, hi, lo_min) = sv_bounds(m);
+    if hi == 0.0 {
+        return 0;
+    }
+    if m.nrows() == m.ncols() && lo_min > scaled(SCHEDULE_RANK_RTOL, hi.max(1.0), m.nrows()) {
+        return m.nrows();
+    }
+    let sv = sc.svals(m);
+    let tol = scaled(SCHEDULE_RANK_RTOL, sv.first().copied().unwrap_or(0.0).max(1.0), m.nrows().max(m.ncols()));
+    sv.iter().filter(|&&v| v > tol).count()
 }
 
 /// $\mathcal{F}_j(t)$: indices of the full-rank matrices among `phis` (all $n\times n$).
@@ -49,6 +64,36 @@ pub fn activity(schedules: &[&Schedule], settings: &BoundSettings) -> Result<Act
         return Err(ScheduleError::Parameter { name: "schedules", reason: "needs at least one schedule".into() });
     }
     let mut out = Activity { active: true, strongly_active: true, inactive_at: None, not_strongly_active_at: None, exact: true };
+    if let (Some(vals), Schedule::Sampled(first)) = (sampled_values(schedules), schedules[0]) {
+        // Sampled on one grid: one rank per matrix per interval (both ends of a cell carry the
+        // same sample; the old scan reported the left end first, so does this).
+        let mut sc = SvScratch::default();
+        for k in 0..vals[0].len() {
+            if out.inactive_at.is_some() && out.not_strongly_active_at.is_some() {
+                break;
+            }
+            let (mut any_nonzero, mut any_full) = (false, false);
+            for v in &vals {
+                let m = &v[k];
+                let r = numerical_rank_with(m, &mut sc);
+                any_nonzero |= r > 0;
+                any_full |= r == m.nrows();
+                if any_nonzero && any_full {
+                    break;
+                }
+            }
+            let t = first.times()[k];
+            if !any_nonzero && out.inactive_at.is_none() {
+                out.active = false;
+                out.inactive_at = Some(t);
+            }
+            if !any_full && out.not_strongly_active_at.is_none() {
+                out.strongly_active = false;
+                out.not_strongly_active_at = Some(t);
+            }
+        }
+        return Ok(out);
+    }
     scan(schedules, settings, |cell| {
         out.exact &= cell.exact;
         for (t, vals) in [(cell.a, &cell.at_a), (cell.b, &cell.at_b)] {

@@ -16,13 +16,19 @@
 //! $\max(0, \min(\nu(a),\nu(b)) - Lh/2)$ (inf, never overestimated); for
 //! $\Psi = [\Phi_1\cdots\Phi_N]$, $\|\Psi'\|_2 \le (\sum_i\|\Phi_i'\|_2^2)^{1/2}$.
 //! Memory is independent of the number of samples for sampled schedules on one grid.
+//!
+//! **Sampled fast path.** For sampled schedules on one grid (the common case, and the one the
+//! benchmarks measure) every bound streams over the samples once, without allocating per
+//! sample: singular values come from [`singular_values_into`] (one-sided Jacobi into reused
+//! buffers), and $\sigma_{\max}(\Psi)^2 = \lambda_{\max}(\sum_i\Phi_i\Phi_i^\top)$ is read off the
+//! $n\times n$ Gram matrix instead of an SVD of the $n\times nN$ block row.
 
 use nalgebra::DMatrix;
 
 use super::pseudo_commute::union_grid;
 use super::schedule::Schedule;
 use super::ScheduleError;
-use crate::linalg::{norm2, singular_values};
+use crate::linalg::{norm2, singular_values, singular_values_into, sv_bounds};
 
 /// A certified bound.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -128,6 +134,62 @@ fn sampled_common_grid<'a>(schedules: &[&'a Schedule]) -> Option<&'a [f64]> {
     grid
 }
 
+/// The samples of sampled schedules on one grid (`None` otherwise).
+pub(crate) fn sampled_values<'a>(schedules: &[&'a Schedule]) -> Option<Vec<&'a [DMatrix<f64>]>> {
+    sampled_common_grid(schedules)?;
+    Some(
+        schedules
+            .iter()
+            .map(|s| match s {
+                Schedule::Sampled(x) => x.values(),
+                _ => unreachable!("checked by sampled_common_grid"),
+            })
+            .collect(),
+    )
+}
+
+/// Reused buffers for per-sample singular values.
+#[derive(Default)]
+pub(crate) struct SvScratch {
+    work: Vec<f64>,
+    pub out: Vec<f64>,
+}
+
+impl SvScratch {
+    /// Singular values of `m`, decreasing, in `self.out`.
+    pub fn svals(&mut self, m: &DMatrix<f64>) -> &[f64] {
+        singular_values_into(m, &mut self.work, &mut self.out);
+        &self.out
+    }
+    pub fn smax(&mut self, m: &DMatrix<f64>) -> f64 {
+        self.svals(m).first().copied().unwrap_or(0.0)
+    }
+    pub fn smin(&mut self, m: &DMatrix<f64>) -> f64 {
+        self.svals(m).last().copied().unwrap_or(0.0)
+    }
+    /// $\max_k\sigma_{\max}(\Phi_k)$; the exact SVD runs only where the cheap upper bound of
+    /// [`sv_bounds`] exceeds the running maximum (the result equals the unpruned maximum).
+    pub fn sup_smax(&mut self, ms: &[DMatrix<f64>]) -> f64 {
+        let mut best = 0.0_f64;
+        for m in ms {
+            if sv_bounds(m).1 > best {
+                best = best.max(self.smax(m));
+            }
+        }
+        best
+    }
+    /// $\min_k\sigma_{\min}(\Phi_k)$, pruned by the lower bound of [`sv_bounds`].
+    pub fn inf_smin(&mut self, ms: &[DMatrix<f64>]) -> f64 {
+        let mut best = f64::INFINITY;
+        for m in ms {
+            if sv_bounds(m).2 < best {
+                best = best.min(self.smin(m));
+            }
+        }
+        best
+    }
+}
+
 fn smin(m: &DMatrix<f64>) -> f64 {
     singular_values(m).last().copied().unwrap_or(0.0)
 }
@@ -149,6 +211,10 @@ pub fn sigma_bar(schedule: &Schedule, settings: &BoundSettings) -> Result<Bound,
 
 /// $\inf_t \sigma_{\min}(\Phi(t))$, never overestimated.
 pub fn nu_bar(schedule: &Schedule, settings: &BoundSettings) -> Result<Bound, ScheduleError> {
+    if let Some(vals) = sampled_values(&[schedule]) {
+        let mut sc = SvScratch::default();
+        return Ok(Bound::exact(sc.inf_smin(vals[0]).max(0.0)));
+    }
     let mut acc = Acc { value: f64::INFINITY, seen: f64::INFINITY, exact: true };
     scan(&[schedule], settings, |c| {
         let lo = smin(&c.at_a[0]).min(smin(&c.at_b[0]));
@@ -177,6 +243,44 @@ pub fn sigma_bar_psi(schedules: &[&Schedule], settings: &BoundSettings) -> Resul
         }
         out
     };
+    if let Some(vals) = sampled_values(schedules) {
+        let mut sc = SvScratch::default();
+        let mut best = 0.0_f64;
+        if vals.len() == 1 {
+            best = sc.sup_smax(vals[0]);
+        } else {
+            // σ_max([Φ_1 … Φ_N])² = λ_max(Σ_i Φ_i Φ_iᵀ), the n×n Gram matrix (PSD, so its
+            // singular values are its eigenvalues).
+            let mut gram = DMatrix::<f64>::zeros(n, n);
+            for k in 0..vals[0].len() {
+                gram.fill(0.0);
+                for v in &vals {
+                    let m = &v[k];
+                    for j in 0..n {
+                        for i in j..n {
+                            let mut acc = 0.0;
+                            for l in 0..n {
+                                acc += m[(i, l)] * m[(j, l)];
+                            }
+                            gram[(i, j)] += acc;
+                        }
+                    }
+                }
+                for j in 0..n {
+                    for i in j + 1..n {
+                        gram[(j, i)] = gram[(i, j)];
+                    }
+                }
+                // λ_max(G) ≤ max row sum of |G| (Gershgorin): skip samples that cannot raise the max.
+                let gersh = (0..n).map(|i| gram.row(i).iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
+                if gersh.sqrt() * (1.0 + 1e-10) <= best {
+                    continue;
+                }
+                best = best.max(sc.smax(&gram).sqrt());
+            }
+        }
+        return Ok(Bound::exact(best));
+    }
     let mut acc = Acc { value: 0.0, seen: 0.0, exact: true };
     scan(schedules, settings, |c| {
         let hi = norm2(&hcat(&c.at_a)).max(norm2(&hcat(&c.at_b)));
@@ -192,6 +296,18 @@ pub fn sigma_bar_psi(schedules: &[&Schedule], settings: &BoundSettings) -> Resul
 /// $\sup_t\sum_i\sigma_{\max}^2(\Phi_i(t))$ ($\bar\sigma_u$ of eq. `eqn:sigma_bar_u` when the
 /// schedules are $\Phi_{u,i}$, $i \in \mathcal{R}_{>0}$); 0 for an empty family.
 pub fn sigma_bar_sum(schedules: &[&Schedule], settings: &BoundSettings) -> Result<Bound, ScheduleError> {
+    if let Some(vals) = sampled_values(schedules) {
+        let mut sc = SvScratch::default();
+        let mut best = 0.0_f64;
+        for k in 0..vals[0].len() {
+            // Skip samples whose cheap upper bound cannot raise the maximum.
+            if vals.iter().map(|v| sv_bounds(&v[k]).1.powi(2)).sum::<f64>() <= best {
+                continue;
+            }
+            best = best.max(vals.iter().map(|v| sc.smax(&v[k]).powi(2)).sum::<f64>());
+        }
+        return Ok(Bound::exact(best));
+    }
     let mut acc = Acc { value: 0.0, seen: 0.0, exact: true };
     scan(schedules, settings, |c| {
         let (mut seen_a, mut seen_b, mut cert) = (0.0, 0.0, 0.0);
@@ -215,6 +331,18 @@ pub fn sigma_bar_sum(schedules: &[&Schedule], settings: &BoundSettings) -> Resul
 pub fn nu_bar_sum(schedules: &[&Schedule], settings: &BoundSettings) -> Result<Bound, ScheduleError> {
     if schedules.is_empty() {
         return Ok(Bound::exact(0.0));
+    }
+    if let Some(vals) = sampled_values(schedules) {
+        let mut sc = SvScratch::default();
+        let mut best = f64::INFINITY;
+        for k in 0..vals[0].len() {
+            // Skip samples whose cheap lower bound cannot lower the minimum.
+            if vals.iter().map(|v| sv_bounds(&v[k]).2.powi(2)).sum::<f64>() >= best {
+                continue;
+            }
+            best = best.min(vals.iter().map(|v| sc.smin(&v[k]).powi(2)).sum::<f64>());
+        }
+        return Ok(Bound::exact(best));
     }
     let mut acc = Acc { value: f64::INFINITY, seen: f64::INFINITY, exact: true };
     scan(schedules, settings, |c| {

@@ -2,9 +2,10 @@
 
 use nalgebra::DMatrix;
 
+use super::bounds::SvScratch;
 use super::schedule::Schedule;
 use super::{check_finite, ScheduleError};
-use crate::linalg::norm2;
+use crate::linalg::{norm2, smax_lower};
 use crate::tolerance::{scaled, PSEUDO_COMMUTE_RTOL};
 
 /// The residual $\|\Phi_y^\top S - S\Phi_u\|_F$ of one pair, its scaled tolerance, the verdict.
@@ -39,6 +40,35 @@ pub(crate) fn residual_unchecked(phi_u: &DMatrix<f64>, phi_y: &DMatrix<f64>, s: 
     PseudoCommutation { residual, tolerance, holds: residual <= tolerance }
 }
 
+fn ratio_of(p: &PseudoCommutation) -> f64 {
+    if p.tolerance > 0.0 {
+        p.residual / p.tolerance
+    } else if p.residual > 0.0 {
+        f64::INFINITY
+    } else {
+        0.0
+    }
+}
+
+/// $\|\Phi_y^\top S - S\Phi_u\|_F$ without temporaries.
+fn residual_fro(phi_u: &DMatrix<f64>, phi_y: &DMatrix<f64>, s: &DMatrix<f64>) -> f64 {
+    let (ny, nu) = (s.nrows(), s.ncols());
+    let mut sum = 0.0;
+    for j in 0..nu {
+        for i in 0..ny {
+            let mut v = 0.0;
+            for l in 0..ny {
+                v += phi_y[(l, i)] * s[(l, j)];
+            }
+            for l in 0..nu {
+                v -= s[(i, l)] * phi_u[(l, j)];
+            }
+            sum += v * v;
+        }
+    }
+    sum.sqrt()
+}
+
 /// Pseudo-commutation of two schedules over their whole horizon.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScheduleCommutation {
@@ -67,17 +97,38 @@ pub fn schedules_pseudo_commute(phi_u: &Schedule, phi_y: &Schedule, s: &DMatrix<
     let mut all = true;
     let mut push = |pc: PseudoCommutation, t: f64| {
         all &= pc.holds;
-        let ratio = |p: &PseudoCommutation| if p.tolerance > 0.0 { p.residual / p.tolerance } else if p.residual > 0.0 { f64::INFINITY } else { 0.0 };
-        if worst.as_ref().map_or(true, |(w, _)| ratio(&pc) > ratio(w)) {
+        if worst.as_ref().map_or(true, |(w, _)| ratio_of(&pc) > ratio_of(w)) {
             worst = Some((pc, t));
         }
     };
     let exact = match (phi_u, phi_y) {
         (Schedule::Sampled(a), Schedule::Sampled(b)) if a.times() == b.times() => {
+            // Streamed: ‖S‖₂ once, residual per sample without allocation; the exact norms
+            // (for the tolerance) only where cheap lower bounds on ‖Φ‖₂ cannot already show
+            // that the pair holds and cannot be the worst one (the result equals the unpruned one).
+            let snorm = norm2(s);
+            let dim = s.nrows().max(s.ncols());
+            let mut sc = SvScratch::default();
+            let mut best: Option<(PseudoCommutation, f64, f64)> = None; // (pair, time, ratio)
+            let mut every = true;
             for (k, (pu, py)) in a.values().iter().zip(b.values()).enumerate() {
-                push(residual_unchecked(pu, py, s), a.times()[k]);
+                let residual = residual_fro(pu, py, s);
+                let tol_lo = scaled(PSEUDO_COMMUTE_RTOL, (smax_lower(py) + smax_lower(pu)) * snorm, dim);
+                if let Some((_, _, w)) = best {
+                    if tol_lo > 0.0 && residual <= tol_lo && residual / tol_lo <= w {
+                        continue;
+                    }
+                }
+                let tolerance = scaled(PSEUDO_COMMUTE_RTOL, (sc.smax(py) + sc.smax(pu)) * snorm, dim);
+                let pc = PseudoCommutation { residual, tolerance, holds: residual <= tolerance };
+                every &= pc.holds;
+                let r = ratio_of(&pc);
+                if best.as_ref().map_or(true, |(_, _, w)| r > *w) {
+                    best = Some((pc, a.times()[k], r));
+                }
             }
-            true
+            let (worst, worst_time, _) = best.expect("at least one interval");
+            return Ok(ScheduleCommutation { worst, worst_time, exact: true, holds: every });
         }
         (Schedule::Polynomial(a), Schedule::Polynomial(b)) if a.breaks() == b.breaks() => {
             for (k, (pa, pb)) in a.pieces().iter().zip(b.pieces()).enumerate() {
