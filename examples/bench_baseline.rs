@@ -44,6 +44,19 @@ fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
+    // `--mem K run|build`: build the Theorem 1/2 input for K samples and (with `run`) compute
+    // both theorems once, then exit; compare peak RSS (`/usr/bin/time -v`) of `run` vs `build`
+    // to see what the computation adds on top of its input.
+    if let Some(i) = args.iter().position(|a| a == "--mem") {
+        let k: usize = args[i + 1].parse().expect("--mem K");
+        let subs = instances::theorem_data(3, 3, k, 1).into_subsystems();
+        if args.get(i + 2).map(String::as_str) == Some("run") {
+            let ts = TheoremSettings::default();
+            std::hint::black_box(theorem1(&subs, NuReading::InducedLowerBound, &ts).unwrap());
+            std::hint::black_box(theorem2(&subs, &ts).unwrap());
+        }
+        return;
+    }
     let export = args.iter().position(|a| a == "--export").map(|i| std::path::PathBuf::from(&args[i + 1]));
     let repeats: usize = args.iter().position(|a| a == "--repeats").map(|i| args[i + 1].parse().expect("--repeats N")).unwrap_or(21);
 

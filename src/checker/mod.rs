@@ -274,7 +274,7 @@ pub fn check(plant: &ScheduledLti, supply: &SupplyRate, weights: &[f64], setting
     let mut x = DMatrix::identity(n, n);
     let mut acc = DMatrix::zeros(n, n);
     let mut rel = Vec::with_capacity(kk);
-    let mut worst: Option<(f64, usize, f64, DVector<f64>, f64, f64)> = None;
+    let mut worst: Option<(f64, usize, f64, DMatrix<f64>, f64, f64)> = None;
     for k in 0..kk {
         let (w, e22) = plant.interval(&a, supply, k);
         let d = x.ncols();
@@ -295,15 +295,20 @@ pub fn check(plant: &ScheduledLti, supply: &SupplyRate, weights: &[f64], setting
         }
         let j = symmetrize(&j);
         let scale = (acc.norm() + vend.norm() + pnorm).max(f64::MIN_POSITIVE);
-        let (vals, vecs) = sym_eig(&j);
-        let r = vals[0] / scale;
+        // Eigenvalues only (the same symmetric QR iteration without accumulating vectors, so
+        // λ_min is the value `sym_eig` returns); the eigenvector is computed once, for the worst
+        // horizon, from a copy of its matrix.
+        let lmin_k = j.symmetric_eigenvalues().iter().copied().fold(f64::INFINITY, f64::min);
+        let r = lmin_k / scale;
         rel.push(r);
         let tol = scaled(CHECKER_RTOL, 1.0, dn);
         if worst.as_ref().map_or(true, |w| r < w.0) {
-            worst = Some((r, k + 1, tol, vecs.column(0).into_owned(), vals[0], scale));
+            worst = Some((r, k + 1, tol, j, lmin_k, scale));
         }
     }
-    let (min_relative, worst_horizon, tolerance, vec, lmin, scale) = worst.ok_or(CheckerError::Count { name: "intervals", expected: 1, got: 0 })?;
+    let (min_relative, worst_horizon, tolerance, jw, _, scale) = worst.ok_or(CheckerError::Count { name: "intervals", expected: 1, got: 0 })?;
+    let (vals, vecs) = sym_eig(&jw);
+    let (vec, lmin) = (vecs.column(0).into_owned(), vals[0]);
     let holds = min_relative >= -tolerance;
     let witness = if holds {
         None
