@@ -178,6 +178,28 @@ fn bench_construction(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_verify, bench_l2, bench_theorems, bench_theorem_growth, bench_checker, bench_indices, bench_lemmas, bench_literature, bench_construction);
+/// One closed-loop simulation of Section VI (scalar scheduling of the three synthesized
+/// subcontrollers, 15 s, RK45 at rtol = atol = 1e-5, 1 ms output grid); the synthesis runs once,
+/// outside the timed loop.
+fn bench_robot(c: &mut Criterion) {
+    use qsr_sched::robot::closed_loop::{simulate, ScheduledSubcontroller, SimulationConfig};
+    use qsr_sched::robot::linearization::paper_designs;
+    use qsr_sched::robot::synthesis::{synthesize_all, QcBound};
+    use qsr_sched::robot::trajectory::SchedulingSignal;
+    let designs = paper_designs().unwrap();
+    let synth = synthesize_all(&designs, QcBound::Published, &qsr_sched::lmi::LmiSettings::default()).unwrap();
+    let config = SimulationConfig::paper();
+    let mut g = c.benchmark_group("robot");
+    g.sample_size(10);
+    g.bench_function("closed loop, scalar scheduling, 15 s", |b| {
+        b.iter(|| {
+            let ctrl: Vec<ScheduledSubcontroller> = synth.iter().zip(SchedulingSignal::ALL).map(|(s, sig)| ScheduledSubcontroller::scalar(s.subcontroller().unwrap(), sig)).collect();
+            simulate(&config, &ctrl).unwrap()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_verify, bench_l2, bench_theorems, bench_theorem_growth, bench_checker, bench_indices, bench_lemmas, bench_literature, bench_construction, bench_robot);
 
 criterion_main!(benches);

@@ -343,3 +343,17 @@ pub(crate) fn smax_lower(m: &DMatrix<f64>) -> f64 {
 fn max_col_norm(m: &DMatrix<f64>) -> f64 {
     (0..m.ncols()).map(|j| m.column(j).norm()).fold(0.0, f64::max)
 }
+
+/// Iteration cap of the Schur decompositions behind [`eigenvalues`]; nalgebra's own
+/// `complex_eigenvalues()` iterates without a cap and can loop forever on some matrices.
+pub(crate) const SCHUR_MAX_ITER: usize = 10_000;
+
+/// Eigenvalues of a square matrix by a Schur decomposition with an iteration cap (`None` when
+/// it does not converge, also after retrying on the transpose, whose spectrum is the same).
+pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
+    if m.is_empty() || !all_finite(m) {
+        return None;
+    }
+    let attempt = |x: DMatrix<f64>| nalgebra::linalg::Schur::try_new(x, f64::EPSILON, SCHUR_MAX_ITER).map(|s| s.complex_eigenvalues().iter().copied().collect::<Vec<_>>());
+    attempt(m.clone()).or_else(|| attempt(m.transpose()))
+}

@@ -121,14 +121,19 @@ impl StateSpace {
         max_abs(&self.a).max(max_abs(&self.b)).max(max_abs(&self.c)).max(max_abs(&self.d))
     }
 
-    /// Eigenvalues of $A$.
+    /// Eigenvalues of $A$. If the (iteration-capped) Schur decomposition does not converge, the
+    /// poles are reported as NaN, so that $A$ counts as not Hurwitz rather than hanging.
     pub fn poles(&self) -> Vec<Complex<f64>> {
-        self.a.complex_eigenvalues().iter().copied().collect()
+        crate::linalg::eigenvalues(&self.a).unwrap_or_else(|| vec![Complex::new(f64::NAN, f64::NAN); self.n_x()])
     }
 
     /// Largest real part of the eigenvalues of $A$ (the spectral abscissa).
     pub fn spectral_abscissa(&self) -> f64 {
-        self.poles().iter().fold(f64::NEG_INFINITY, |m, z| m.max(z.re))
+        let poles = self.poles();
+        if poles.iter().any(|z| !z.re.is_finite()) {
+            return f64::NAN;
+        }
+        poles.iter().fold(f64::NEG_INFINITY, |m, z| m.max(z.re))
     }
 
     /// $A$ Hurwitz, with the margin [`IMAG_AXIS_RTOL`] relative to $\|A\|$.

@@ -39,7 +39,7 @@ pub fn hinf_norm(sys: &StateSpace) -> Result<HinfBracket, KypError> {
     }
     // Initial lower bound: D, DC gain, and the poles' frequencies.
     let mut cands = vec![0.0, f64::INFINITY];
-    for p in sys.poles() {
+    for p in sys.poles().into_iter().filter(|p| p.re.is_finite() && p.im.is_finite()) {
         cands.push(p.norm());
         cands.push(p.im.abs());
     }
@@ -92,7 +92,8 @@ fn imaginary_frequencies(sys: &StateSpace, gamma: f64) -> Result<Vec<f64>, KypEr
     let h21 = -(c.transpose() * (DMatrix::identity(sys.n_y(), sys.n_y()) + d * &rinv * d.transpose()) * c);
     let h = crate::linalg::block2(&ak, &h12, &h21, &(-ak.transpose()));
     let scale = max_abs(&h).max(f64::MIN_POSITIVE);
-    Ok(h.complex_eigenvalues().iter().filter(|z| z.re.abs() <= IMAG_AXIS_RTOL * scale * (2 * n) as f64 && z.im > 0.0).map(|z| z.im).collect())
+    let eig = crate::linalg::eigenvalues(&h).ok_or(KypError::Numerical { step: "H∞ Hamiltonian", reason: "the Schur decomposition of H(γ) did not converge".into() })?;
+    Ok(eig.iter().filter(|z| z.re.abs() <= IMAG_AXIS_RTOL * scale * (2 * n) as f64 && z.im > 0.0).map(|z| z.im).collect())
 }
 
 /// Upper side when the Hamiltonian test is unreliable just above `lb`: the smallest

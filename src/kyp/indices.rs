@@ -26,7 +26,7 @@ use serde::Serialize;
 
 use super::hinf::{hinf_norm, HinfBracket};
 use super::lmi::{build, SupplyFamily};
-use super::{popov, verify, Certificate, KypError, KypSettings, Verdict};
+use super::{popov, Certificate, KypError, KypSettings};
 use crate::linalg::{hermitian_embedding, sym_eig};
 use crate::lmi::Problem;
 use crate::lti::{LtiError, StateSpace};
@@ -296,7 +296,8 @@ pub fn index(sys: &StateSpace, kind: &IndexKind, settings: &KypSettings) -> Resu
     for beta in BACKOFF_STEPS {
         let step = beta * theta_star.abs().max(data_scale * 1e-3);
         let th = if f.maximize { theta_star - step } else { theta_star + step };
-        if let Verdict::Dissipative(c) = verify(sys, &supply_at(&f.fam, th)?, settings)? {
+        // Only a certificate is wanted here: no frequency scan, no witness search.
+        if let Some(c) = super::primal_certificate(sys, &supply_at(&f.fam, th)?, settings)?.certificate {
             certified = Some((th, c));
             break;
         }

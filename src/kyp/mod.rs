@@ -316,90 +316,17 @@ pub fn verify(
     if let Some(w) = frequency_witness(sys, supply, settings.frequency_points)? {
         return Ok(Verdict::NotDissipative(w));
     }
-    let fam = lmi::SupplyFamily::fixed(supply);
-    let (qh, sh, rh) = lmi::hats(sys, supply.q(), supply.s(), supply.r());
-    let data_scale = sys
-        .scale()
-        .max(max_abs(&qh))
-        .max(max_abs(&sh))
-        .max(max_abs(&rh))
-        .max(f64::MIN_POSITIVE);
-
-    // Primal: maximise a common margin t on P ⪰ tI and the reduced LMI ⪯ −tI.
-    let mut prob = Problem::new();
-    let k = lmi::build(&mut prob, sys, &fam, None, RANK_RTOL)?;
-    let t = prob.scalar();
-    let n = sys.n_x();
-    let eye_n = DMatrix::identity(n, n);
-    let nr = k.reduced.shape().0;
-    prob.psd("P ⪰ tI", k.p.expr().sub(&t.times(&eye_n))?, 0.0)?;
-    prob.nsd(
-        "reduced KYP LMI ⪯ −tI",
-        k.reduced.add(&t.times(&DMatrix::identity(nr, nr)))?,
-        0.0,
-    )?;
-    if let Some(eq) = &k.equality {
-        prob.equal("(PB − Ŝ)W = 0", eq.clone())?;
+    let attempt = primal_certificate(sys, supply, settings)?;
+    if let Some(c) = attempt.certificate {
+        return Ok(Verdict::Dissipative(c));
     }
-    prob.scalar_ge("t ≤ cap", t.expr().scale(-1.0), -data_scale)?;
-    prob.maximize(&t.expr())?;
-    let mut last_check: Option<CertificateCheck> = None;
-    let mut last_status = crate::lmi::SolveStatus::Other;
-    // First the fast, loose solve; if its point is not accepted (a boundary case such as a
-    // lossless system needs the solver's full accuracy), once more with the tight settings.
-    let attempts: &[&LmiSettings] = if settings.verify_lmi == settings.lmi {
-        &[&settings.verify_lmi]
-    } else {
-        &[&settings.verify_lmi, &settings.lmi]
-    };
-    for lmi_settings in attempts {
-        let sol = prob.solve(lmi_settings)?;
-        last_status = sol.status;
-        // The acceptance below rests only on the solver-free check, so the last iterate of a solve
-        // that stopped on a numerical difficulty is worth checking too (badly scaled, stiff systems
-        // such as the robot's subcontrollers end that way within a small gap of the optimum).
-        let usable = sol.status.has_solution()
-            || (!sol.status.is_infeasible() && sol.x.iter().all(|v| v.is_finite()));
-        if usable {
-            let mut p = crate::linalg::symmetrize(&sol.sym(&k.p));
-            let mut equality_residual = 0.0;
-            if k.w.ncols() > 0 {
-                let bw = sys.b() * &k.w;
-                let target = &sh * &k.w;
-                p = crate::linalg::symmetrize(&lmi::repair_equality(&p, &bw, &target));
-                equality_residual = max_abs(&(&p * &bw - &target));
-            }
-            let check = check_certificate(sys, supply, &p)?;
-            if check.accepted {
-                let reduced = reduced_matrix(sys, &qh, &sh, &rh, &p, &k.w_perp);
-                let reduced_max_eig = lambda_max(&reduced);
-                let strict = reduced_max_eig < -check.boundary_tolerance
-                    && check.lmi_max_eig <= check.rounding_tolerance.max(equality_residual * 4.0);
-                let tolerance = if strict {
-                    check.rounding_tolerance.max(check.lmi_max_eig)
-                } else {
-                    check.boundary_tolerance
-                };
-                return Ok(Verdict::Dissipative(Certificate {
-                    lmi: kyp_matrix(sys, supply, &p),
-                    p,
-                    p_min_eig: check.p_min_eig,
-                    lmi_max_eig: check.lmi_max_eig,
-                    reduced_max_eig,
-                    equality_residual,
-                    tolerance,
-                    strict,
-                }));
-            }
-            last_check = Some(check);
-        }
-    }
-
     // No acceptable certificate: look for a Farkas certificate of infeasibility.
+    let (qh, sh, rh) = lmi::hats(sys, supply.q(), supply.s(), supply.r());
     if let Some(w) = dual_witness(sys, &qh, &sh, &rh, settings)? {
         return Ok(Verdict::NotDissipative(w));
     }
-    let reason = match (&last_check, last_status) {
+    let last_check = attempt.last_check;
+    let reason = match (&last_check, attempt.last_status) {
         (Some(c), _) if !c.p_cholesky => format!("the best storage found is not positive definite (λ_min(P) = {:e}); no witness of non-dissipativity either: the system is on the boundary within the tolerance", c.p_min_eig),
         (Some(c), _) => format!("the best storage found leaves λ_max(M(P)) = {:e} above the tolerance {:e}; no witness of non-dissipativity either: the system is on the boundary within the tolerance", c.lmi_max_eig, c.boundary_tolerance),
         (None, s) if s.is_infeasible() => "the solver reports the LMI infeasible but no checkable witness was found (boundary case)".to_string(),
@@ -410,6 +337,80 @@ pub fn verify(
         p_min_eig: last_check.as_ref().map(|c| c.p_min_eig),
         lmi_max_eig: last_check.as_ref().map(|c| c.lmi_max_eig),
     })
+}
+
+/// Outcome of the primal side of [`verify`].
+pub(crate) struct PrimalAttempt {
+    pub certificate: Option<Certificate>,
+    pub last_check: Option<CertificateCheck>,
+    pub last_status: crate::lmi::SolveStatus,
+}
+
+/// The primal side of [`verify`] alone (no frequency scan, no witness search): the margin SDP,
+/// the repair of the singular case, and the solver-free check. Used directly where only a
+/// certificate is wanted (the certified side of an index).
+pub(crate) fn primal_certificate(sys: &StateSpace, supply: &SupplyRate, settings: &KypSettings) -> Result<PrimalAttempt, KypError> {
+    let fam = lmi::SupplyFamily::fixed(supply);
+    let (qh, sh, rh) = lmi::hats(sys, supply.q(), supply.s(), supply.r());
+    let data_scale = sys.scale().max(max_abs(&qh)).max(max_abs(&sh)).max(max_abs(&rh)).max(f64::MIN_POSITIVE);
+
+    // Maximise a common margin t on P ⪰ tI and the reduced LMI ⪯ −tI.
+    let mut prob = Problem::new();
+    let k = lmi::build(&mut prob, sys, &fam, None, RANK_RTOL)?;
+    let t = prob.scalar();
+    let n = sys.n_x();
+    let eye_n = DMatrix::identity(n, n);
+    let nr = k.reduced.shape().0;
+    prob.psd("P ⪰ tI", k.p.expr().sub(&t.times(&eye_n))?, 0.0)?;
+    prob.nsd("reduced KYP LMI ⪯ −tI", k.reduced.add(&t.times(&DMatrix::identity(nr, nr)))?, 0.0)?;
+    if let Some(eq) = &k.equality {
+        prob.equal("(PB − Ŝ)W = 0", eq.clone())?;
+    }
+    prob.scalar_ge("t ≤ cap", t.expr().scale(-1.0), -data_scale)?;
+    prob.maximize(&t.expr())?;
+    let mut out = PrimalAttempt { certificate: None, last_check: None, last_status: crate::lmi::SolveStatus::Other };
+    // First the fast, loose solve; if its point is not accepted (a boundary case such as a
+    // lossless system needs the solver's full accuracy), once more with the tight settings.
+    let attempts: &[&LmiSettings] = if settings.verify_lmi == settings.lmi { &[&settings.verify_lmi] } else { &[&settings.verify_lmi, &settings.lmi] };
+    for lmi_settings in attempts {
+        let sol = prob.solve(lmi_settings)?;
+        out.last_status = sol.status;
+        // Acceptance rests only on the solver-free check, so the last iterate of a solve that
+        // stopped on a numerical difficulty is worth checking too (badly scaled, stiff systems
+        // such as the robot's subcontrollers end that way within a small gap of the optimum).
+        let usable = sol.status.has_solution() || (!sol.status.is_infeasible() && sol.x.iter().all(|v| v.is_finite()));
+        if !usable {
+            continue;
+        }
+        let mut p = crate::linalg::symmetrize(&sol.sym(&k.p));
+        let mut equality_residual = 0.0;
+        if k.w.ncols() > 0 {
+            let bw = sys.b() * &k.w;
+            let target = &sh * &k.w;
+            p = crate::linalg::symmetrize(&lmi::repair_equality(&p, &bw, &target));
+            equality_residual = max_abs(&(&p * &bw - &target));
+        }
+        let check = check_certificate(sys, supply, &p)?;
+        if check.accepted {
+            let reduced = reduced_matrix(sys, &qh, &sh, &rh, &p, &k.w_perp);
+            let reduced_max_eig = lambda_max(&reduced);
+            let strict = reduced_max_eig < -check.boundary_tolerance && check.lmi_max_eig <= check.rounding_tolerance.max(equality_residual * 4.0);
+            let tolerance = if strict { check.rounding_tolerance.max(check.lmi_max_eig) } else { check.boundary_tolerance };
+            out.certificate = Some(Certificate {
+                lmi: kyp_matrix(sys, supply, &p),
+                p,
+                p_min_eig: check.p_min_eig,
+                lmi_max_eig: check.lmi_max_eig,
+                reduced_max_eig,
+                equality_residual,
+                tolerance,
+                strict,
+            });
+            return Ok(out);
+        }
+        out.last_check = Some(check);
+    }
+    Ok(out)
 }
 
 /// $M_r(P)$ of [`lmi`] at a given $P$.

@@ -46,7 +46,7 @@ pub(crate) fn frequency_grid(sys: &StateSpace, points: usize) -> Vec<f64> {
     let (a, b) = (lo.log10(), hi.log10());
     let mut w: Vec<f64> = (0..points.max(2)).map(|k| 10f64.powf(a + (b - a) * k as f64 / (points.max(2) - 1) as f64)).collect();
     w.push(0.0);
-    for p in &poles {
+    for p in poles.iter().filter(|p| p.re.is_finite() && p.im.is_finite()) {
         w.push(p.norm());
         if p.im.abs() > 0.0 {
             w.push(p.im.abs());

@@ -365,7 +365,7 @@ fn final_point_abscissa(config: &SimulationConfig, synth: &[&SynthesizedSubcontr
         a.view_mut((o, o), (6, 6)).copy_from(&sc.a_c);
         a.view_mut((o, 3), (6, 3)).copy_from(&(-&sc.b_c * &pu));
     }
-    a.complex_eigenvalues().iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max)
+    crate::linalg::eigenvalues(&a).map(|e| e.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max)).unwrap_or(f64::NAN)
 }
 
 /// Run the pipeline.
