@@ -217,3 +217,22 @@ fn certify_finds_supplies_and_takes_polynomial_schedules() {
     assert_eq!(code, 2);
     assert!(err.contains("subsystems[0].supply.structure"), "{err}");
 }
+
+/// The shipped example of the robot's scheduled controller certifies through `certify` with the
+/// same Theorem 2 ε as the `robot` pipeline computes (two independent routes to one number:
+/// exact quartic pieces in the file vs the pipeline's own schedules).
+#[test]
+fn robot_controller_example_matches_the_pipeline() {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/robot_controller.json");
+    let out = Command::new(env!("CARGO_BIN_EXE_qsr-sched")).args(["certify", file, "--json"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["theorem2"]["applies"], true, "{}", v["theorem2"]);
+    let eps_file = v["theorem2"]["epsilon"].as_f64().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_qsr-sched")).args(["robot", "--json"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let r: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let eps_pipeline = r["theorem2"]["matrix_paper"]["epsilon"].as_f64().unwrap();
+    assert!(eps_file > 0.0);
+    assert!(approx::relative_eq!(eps_file, eps_pipeline, epsilon = 1e-12, max_relative = 1e-6), "certify ε = {eps_file}, robot ε = {eps_pipeline}");
+}
