@@ -9,24 +9,11 @@ use nalgebra::DMatrix;
 use qsr_sched::checker::{LtiSubsystem, ScheduledLti};
 use qsr_sched::scheduling::{construct, svd_factors, FreeBlocks, SampledSchedule, Schedule};
 use qsr_sched::theorems::ScheduledSubsystem;
-use qsr_sched::{StateSpace, SupplyRate};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use qsr_sched::SupplyRate;
+use rand::Rng;
 
-pub type Rng8 = ChaCha8Rng;
-
-pub fn rng(seed: u64) -> Rng8 {
-    ChaCha8Rng::seed_from_u64(seed)
-}
-
-pub fn randn(rng: &mut Rng8, r: usize, c: usize) -> DMatrix<f64> {
-    DMatrix::from_fn(r, c, |_, _| rng.gen_range(-1.0..1.0))
-}
-
-pub fn spd(rng: &mut Rng8, n: usize, shift: f64) -> DMatrix<f64> {
-    let g = randn(rng, n, n);
-    &g * g.transpose() + DMatrix::identity(n, n) * shift
-}
+/// The library's seeded generators (the same ones the property tests use).
+pub use qsr_sched::generators::instances::{dissipative, randn, rng, spd, R as Rng8};
 
 /// Uniform grid $t_k = 0.01k$, $k = 0..K$.
 pub fn grid(k: usize) -> Vec<f64> {
@@ -105,30 +92,6 @@ impl TheoremData {
             })
             .collect()
     }
-}
-
-/// A subsystem QSR-dissipative with $(Q, S, R)$ and storage $P$ by construction:
-/// $P\succ0$, $A = P^{-1}(-X + K)$ with $K$ skew so $PA + A^\top P = -2X$, $X$ large enough
-/// that $M_{11} = -2X - C^\top QC \prec 0$, and $R$ the Schur complement making the KYP matrix
-/// $\preceq 0$, plus `margin`.
-pub fn dissipative(g: &mut Rng8, nx: usize, q: &DMatrix<f64>, s: &DMatrix<f64>, margin: f64) -> (StateSpace, DMatrix<f64>, SupplyRate) {
-    let (ny, nu) = (s.nrows(), s.ncols());
-    let p = spd(g, nx, 0.3);
-    let b = randn(g, nx, nu);
-    let c = randn(g, ny, nx);
-    let d = randn(g, ny, nu) * 0.5;
-    let cqc = c.transpose() * q * &c;
-    let alpha = cqc.norm() / 2.0 + 0.3 + g.gen_range(0.0..1.0);
-    let x = spd(g, nx, alpha);
-    let k = randn(g, nx, nx);
-    let k = &k - k.transpose();
-    let a = p.clone().lu().solve(&(-&x + k)).expect("P is SPD");
-    let m11 = -&x * 2.0 - &cqc;
-    let nmat = &p * &b - (c.transpose() * s + c.transpose() * q * &d);
-    let schur = -(nmat.transpose() * m11.clone().lu().solve(&nmat).expect("M11 is negative definite"));
-    let r = schur - d.transpose() * q * &d - d.transpose() * s - s.transpose() * &d + DMatrix::identity(nu, nu) * margin;
-    let r = (&r + r.transpose()) * 0.5;
-    (StateSpace::new(a, b, c, d).expect("shapes"), p, SupplyRate::new(q.clone(), s.clone(), r).expect("valid supply"))
 }
 
 /// The checker instance: `n_sub` subsystems of `nx_each` states, $n_u = n_y = m$, common $S$,

@@ -15,14 +15,9 @@ use super::{CheckRef, Claim, PaperChecksError, Registry, Status};
 /// The live result of one claim.
 #[derive(Debug, Clone, Serialize)]
 pub struct ClaimResult {
-    pub id: String,
-    pub section: String,
-    pub label: String,
-    pub statement: String,
-    pub check: String,
-    /// Status recorded in the registry.
-    pub status: Status,
-    pub evidence: String,
+    /// The registry entry (its status is the recorded one).
+    #[serde(flatten)]
+    pub claim: Claim,
     /// For runner checks: what this run found, its summary and data, and the seconds taken.
     pub found: Option<Status>,
     pub summary: Option<String>,
@@ -63,21 +58,15 @@ pub fn run(registry: &Registry, ctx: &Context, mut tick: impl FnMut(&str)) -> Re
     }
     let mut counts = Vec::new();
     for s in [Status::Confirmed, Status::Refuted, Status::Reproduced, Status::NotReproduced, Status::NotCheckable] {
-        counts.push((s.as_str().to_string(), claims.iter().filter(|c| c.status == s).count()));
+        counts.push((s.as_str().to_string(), claims.iter().filter(|c| c.claim.status == s).count()));
     }
-    let disagreements = claims.iter().filter(|c| !c.agrees).map(|c| format!("{}: registry says {}, this run found {}", c.id, c.status.as_str(), c.found.map(|f| f.as_str()).unwrap_or("?"))).collect();
+    let disagreements = claims.iter().filter(|c| !c.agrees).map(|c| format!("{}: registry says {}, this run found {}", c.claim.id, c.claim.status.as_str(), c.found.map(|f| f.as_str()).unwrap_or("?"))).collect();
     Ok(RunReport { seed: ctx.seed, cases: ctx.cases, claims, counts, disagreements, seconds: start.elapsed().as_secs_f64(), sections: Vec::new() })
 }
 
 fn base(c: &Claim) -> ClaimResult {
     ClaimResult {
-        id: c.id.clone(),
-        section: c.section.clone(),
-        label: c.label.clone(),
-        statement: c.statement.clone(),
-        check: c.check.clone(),
-        status: c.status,
-        evidence: c.evidence.clone(),
+        claim: c.clone(),
         found: None,
         summary: None,
         data: None,
@@ -111,11 +100,12 @@ pub fn markdown(r: &RunReport) -> String {
     }
     s.push_str("\n## Claims\n\n| id | where | statement | status | checked by | evidence |\n|---|---|---|---|---|---|\n");
     for c in &r.claims {
+        let k = &c.claim;
         let ev = match &c.summary {
-            Some(sum) => format!("{} — this run: {}", c.evidence, sum),
-            None => c.evidence.clone(),
+            Some(sum) => format!("{} — this run: {}", k.evidence, sum),
+            None => k.evidence.clone(),
         };
-        s.push_str(&format!("| `{}` | §{} `{}` | {} | **{}** | `{}` | {} |\n", c.id, c.section, c.label, md_escape(&c.statement), c.status.as_str(), c.check, md_escape(ev.trim())));
+        s.push_str(&format!("| `{}` | §{} `{}` | {} | **{}** | `{}` | {} |\n", k.id, k.section, k.label, md_escape(&k.statement), k.status.as_str(), k.check, md_escape(ev.trim())));
     }
     for (title, body, _) in &r.sections {
         s.push_str(&format!("\n## {title}\n\n{body}\n"));
