@@ -236,3 +236,37 @@ fn robot_controller_example_matches_the_pipeline() {
     assert!(eps_file > 0.0);
     assert!(approx::relative_eq!(eps_file, eps_pipeline, epsilon = 1e-12, max_relative = 1e-6), "certify ε = {eps_file}, robot ε = {eps_pipeline}");
 }
+
+/// paper-checks refuses malformed registries, unknown tests, `--cases 0` and unwritable output
+/// directories with exit 2, and writes no report in those cases.
+#[test]
+fn paper_checks_bad_input_writes_no_report() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let reg = std::fs::read_to_string(format!("{root}/paper-checks/claims.toml")).unwrap();
+    let dir = std::env::temp_dir().join(format!("qsr-sched-pc-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases = [
+        ("missing-test.toml", reg.replace("coriolis_forces_do_no_work", "no_such_test_fn"), "do not exist"),
+        ("unknown-runner.toml", reg.replace("runner:robot-stability", "runner:no-such-check"), "unknown runner check"),
+        ("not-toml.toml", "[[claim]\nid =".to_string(), "registry"),
+    ];
+    for (name, text, needle) in cases {
+        let f = dir.join(name);
+        std::fs::write(&f, text).unwrap();
+        let out_dir = dir.join(format!("out-{name}"));
+        let out = Command::new(env!("CARGO_BIN_EXE_qsr-sched"))
+            .current_dir(root)
+            .args(["paper-checks", "--registry", f.to_str().unwrap(), "--out", out_dir.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains(needle), "{name}: {err}");
+        assert!(!out_dir.join("REPORT.md").exists(), "{name}: a report was written");
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_qsr-sched")).args(["paper-checks", "--cases", "0"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let out = Command::new(env!("CARGO_BIN_EXE_qsr-sched")).args(["paper-checks", "--out", "/proc/qsr-sched-nope"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}

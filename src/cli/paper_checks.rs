@@ -19,6 +19,14 @@ pub(crate) fn run(out: Option<PathBuf>, registry: Option<PathBuf>, cases: usize,
         Some(p) => Registry::load(p).map_err(|e| CliError::Input(e.to_string()))?,
         None => Registry::parse(BUILTIN_REGISTRY, "paper-checks/claims.toml (built in)").map_err(|e| CliError::Input(e.to_string()))?,
     };
+    // From a checkout, every test a claim names must exist (the registry test checks the same).
+    if std::path::Path::new("tests").is_dir() && std::path::Path::new("Cargo.toml").is_file() {
+        let missing = reg.missing_tests(std::path::Path::new("."));
+        if !missing.is_empty() {
+            let list = missing.iter().map(|(id, t)| format!("{id} → {t}")).collect::<Vec<_>>().join(", ");
+            return Err(CliError::Input(format!("registry entries name tests that do not exist: {list}")));
+        }
+    }
     let dir = out.unwrap_or_else(|| PathBuf::from("paper-checks"));
     // Fail on an unwritable directory before spending the run.
     std::fs::create_dir_all(&dir).map_err(|e| CliError::Input(format!("--out {}: {e}", dir.display())))?;
