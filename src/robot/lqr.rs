@@ -158,6 +158,16 @@ fn care_residual_matrix(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, x:
     &atx + atx.transpose() - x * g * x + q
 }
 
+/// Shapes of a CARE $(A, B, Q, R)$: $A, Q$ are $n\times n$, $B$ is $n\times m$, $R$ is $m\times m$.
+fn check_care_shapes(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<(usize, usize), RobotError> {
+    let (n, m) = (a.nrows(), b.ncols());
+    check_shape(a, "A", n, n)?;
+    check_shape(b, "B", n, m)?;
+    check_shape(q, "Q", n, n)?;
+    check_shape(r, "R", m, m)?;
+    Ok((n, m))
+}
+
 /// Relative residual $\|\mathcal R(X)\|_F / (\|Q\|_F + 2\|A^\top X\|_F + \|XGX\|_F)$ with
 /// $G = BR^{-1}B^\top$: the residual measured against the size of the terms that cancel.
 pub fn care_relative_residual(
@@ -167,12 +177,7 @@ pub fn care_relative_residual(
     r: &DMatrix<f64>,
     x: &DMatrix<f64>,
 ) -> Result<f64, RobotError> {
-    let n = a.nrows();
-    let m = b.ncols();
-    check_shape(a, "A", n, n)?;
-    check_shape(b, "B", n, m)?;
-    check_shape(q, "Q", n, n)?;
-    check_shape(r, "R", m, m)?;
+    let (n, _) = check_care_shapes(a, b, q, r)?;
     check_shape(x, "X", n, n)?;
     let g = gain_weight(b, r)?;
     Ok(relative_residual_with_g(a, &g, q, x))
@@ -263,12 +268,7 @@ pub fn solve_care_with_tolerance(
             reason: "must be finite and positive",
         });
     }
-    let n = a.nrows();
-    let m = b.ncols();
-    check_shape(a, "A", n, n)?;
-    check_shape(b, "B", n, m)?;
-    check_shape(q, "Q", n, n)?;
-    check_shape(r, "R", m, m)?;
+    let (n, m) = check_care_shapes(a, b, q, r)?;
     if n == 0 || m == 0 {
         return Err(RobotError::DimensionMismatch { what: "A, B (must be non-empty)", expected: (1, 1), got: (n, m) });
     }

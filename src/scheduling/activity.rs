@@ -58,6 +58,20 @@ pub struct Activity {
     pub exact: bool,
 }
 
+impl Activity {
+    /// Record what was seen at time `t`; the first violating time of each property is kept.
+    fn record(&mut self, t: f64, any_nonzero: bool, any_full: bool) {
+        if !any_nonzero && self.inactive_at.is_none() {
+            self.active = false;
+            self.inactive_at = Some(t);
+        }
+        if !any_full && self.not_strongly_active_at.is_none() {
+            self.strongly_active = false;
+            self.not_strongly_active_at = Some(t);
+        }
+    }
+}
+
 /// Decide active / strongly active for schedules on one horizon.
 pub fn activity(schedules: &[&Schedule], settings: &BoundSettings) -> Result<Activity, ScheduleError> {
     if schedules.is_empty() {
@@ -83,14 +97,7 @@ pub fn activity(schedules: &[&Schedule], settings: &BoundSettings) -> Result<Act
                 }
             }
             let t = first.times()[k];
-            if !any_nonzero && out.inactive_at.is_none() {
-                out.active = false;
-                out.inactive_at = Some(t);
-            }
-            if !any_full && out.not_strongly_active_at.is_none() {
-                out.strongly_active = false;
-                out.not_strongly_active_at = Some(t);
-            }
+            out.record(t, any_nonzero, any_full);
         }
         return Ok(out);
     }
@@ -99,14 +106,7 @@ pub fn activity(schedules: &[&Schedule], settings: &BoundSettings) -> Result<Act
         for (t, vals) in [(cell.a, &cell.at_a), (cell.b, &cell.at_b)] {
             let any_nonzero = vals.iter().any(|m| numerical_rank(m) > 0);
             let any_full = vals.iter().any(|m| numerical_rank(m) == m.nrows());
-            if !any_nonzero && out.inactive_at.is_none() {
-                out.active = false;
-                out.inactive_at = Some(t);
-            }
-            if !any_full && out.not_strongly_active_at.is_none() {
-                out.strongly_active = false;
-                out.not_strongly_active_at = Some(t);
-            }
+            out.record(t, any_nonzero, any_full);
         }
         Ok(())
     })?;
