@@ -148,14 +148,56 @@ pub(crate) fn lambda_min(m: &DMatrix<f64>) -> f64 {
     if m.is_empty() {
         return f64::INFINITY;
     }
-    sym_eig(m).0[0]
+    sym_eigenvalues(m)[0]
 }
 
 pub(crate) fn lambda_max(m: &DMatrix<f64>) -> f64 {
     if m.is_empty() {
         return f64::NEG_INFINITY;
     }
-    *sym_eig(m).0.last().expect("non-empty")
+    *sym_eigenvalues(m).last().expect("non-empty")
+}
+
+/// Eigenvalues of a symmetric matrix in increasing order, without eigenvectors: LAPACK `dsyev`
+/// (`JOBZ = 'N'`: tridiagonal reduction and the root-free QR of `dsterf`, about $\tfrac43 n^3$
+/// flops, a few times cheaper than [`sym_eig`]), on $M/2^e$ as in [`sym_eig`]. NaN eigenvalues
+/// for a non-finite entry or when LAPACK reports non-convergence.
+pub(crate) fn sym_eigenvalues(m: &DMatrix<f64>) -> Vec<f64> {
+    let n = m.nrows();
+    if !all_finite(m) {
+        return vec![f64::NAN; n];
+    }
+    if n == 0 || max_abs(m) == 0.0 {
+        return vec![0.0; n];
+    }
+    let scale = exact_scale(m);
+    let mut a = symmetrize(&(m / scale));
+    let mut w = vec![0.0; n];
+    let ni = n as i32;
+    // dsyev with JOBZ = 'N' needs LWORK ≥ max(1, 3N − 1); 3N + 2 leaves room.
+    let mut work = vec![0.0; 3 * n + 2];
+    let lwork = work.len() as i32;
+    let mut info = 0;
+    // SAFETY: `a` is N×N column-major with LDA = N, `w` has N entries, `work` has LWORK
+    // entries as passed; LAPACK reads and writes only within those bounds.
+    unsafe {
+        lapack::dsyev(
+            b'N',
+            b'L',
+            ni,
+            a.as_mut_slice(),
+            ni,
+            &mut w,
+            &mut work,
+            lwork,
+            &mut info,
+        );
+    }
+    if info != 0 {
+        return vec![f64::NAN; n];
+    }
+    w.iter_mut().for_each(|v| *v *= scale);
+    w
 }
 
 /// Real embedding of a Hermitian matrix.

@@ -272,12 +272,28 @@ pub fn verify(
 ) -> Result<Verdict, KypError> {
     settings.validate()?;
     check_dims(sys, supply)?;
+    let mut attempt = PrimalAttempt::new();
+    // The first Riccati tightening (one QZ) decides most dissipative supplies; the frequency
+    // search is then not needed.
+    let search = if settings.riccati {
+        // A failure of the Riccati route (a LAPACK failure) leaves the SDP to decide.
+        riccati::RiccatiSearch::start(sys, supply).unwrap_or(None)
+    } else {
+        None
+    };
+    if let Some(s) = &search {
+        attempt.offer_all(sys, supply, s.first().iter().cloned());
+        if let Some(c) = attempt.certificate.take() {
+            return Ok(Verdict::Dissipative(c));
+        }
+    }
     // Exact frequency search: the imaginary-axis eigenvalues of the even pencil are where an
     // eigenvalue of Π(jω) crosses zero; Π is tested between them ([`pencil`]).
     if let Some(w) = pencil::exact_frequency_witness(sys, supply)? {
         return Ok(Verdict::NotDissipative(w));
     }
-    let attempt = primal_certificate(sys, supply, settings)?;
+    let rest = search.map(|s| s.rest().unwrap_or_default());
+    let attempt = primal_rest(sys, supply, settings, attempt, rest.unwrap_or_default())?;
     if let Some(c) = attempt.certificate {
         return Ok(Verdict::Dissipative(c));
     }
@@ -338,6 +354,34 @@ pub(crate) struct PrimalAttempt {
 }
 
 impl PrimalAttempt {
+    fn new() -> Self {
+        PrimalAttempt {
+            certificate: None,
+            within: None,
+            last_check: None,
+            last_status: crate::lmi::SolveStatus::Other,
+            sdp_skipped: false,
+        }
+    }
+
+    /// Offer the best [`RICCATI_CANDIDATES`] of `cands` (finite ones); true at the first exact
+    /// certificate.
+    fn offer_all(
+        &mut self,
+        sys: &StateSpace,
+        supply: &SupplyRate,
+        cands: impl Iterator<Item = riccati::RiccatiCandidate>,
+    ) -> bool {
+        for c in cands.take(RICCATI_CANDIDATES) {
+            if crate::linalg::all_finite(&c.p)
+                && self.offer(sys, supply, crate::linalg::symmetrize(&c.p))
+            {
+                return true;
+            }
+        }
+        false
+    }
+
     /// Record the check of candidate `p`; true when it is an exact certificate.
     fn offer(&mut self, sys: &StateSpace, supply: &SupplyRate, p: DMatrix<f64>) -> bool {
         let check = assess(sys, supply, &p);
@@ -365,26 +409,25 @@ pub(crate) fn primal_certificate(
     supply: &SupplyRate,
     settings: &KypSettings,
 ) -> Result<PrimalAttempt, KypError> {
-    let mut out = PrimalAttempt {
-        certificate: None,
-        within: None,
-        last_check: None,
-        last_status: crate::lmi::SolveStatus::Other,
-        sdp_skipped: false,
-    };
-    if settings.riccati {
+    let cands = if settings.riccati {
         // A failure of the Riccati route (no definite R̂, a LAPACK failure) leaves the SDP to decide.
-        for c in riccati::riccati_storages(sys, supply)
-            .unwrap_or_default()
-            .into_iter()
-            .take(RICCATI_CANDIDATES)
-        {
-            if crate::linalg::all_finite(&c.p)
-                && out.offer(sys, supply, crate::linalg::symmetrize(&c.p))
-            {
-                return Ok(out);
-            }
-        }
+        riccati::riccati_storages(sys, supply).unwrap_or_default()
+    } else {
+        Vec::new()
+    };
+    primal_rest(sys, supply, settings, PrimalAttempt::new(), cands)
+}
+
+/// Offer the Riccati candidates `cands`, then (unless one is accepted) solve the margin SDP.
+fn primal_rest(
+    sys: &StateSpace,
+    supply: &SupplyRate,
+    settings: &KypSettings,
+    mut out: PrimalAttempt,
+    cands: Vec<riccati::RiccatiCandidate>,
+) -> Result<PrimalAttempt, KypError> {
+    if out.offer_all(sys, supply, cands.into_iter()) {
+        return Ok(out);
     }
     if sys.n_x() > settings.sdp_max_states {
         out.sdp_skipped = true;

@@ -1,0 +1,168 @@
+//! The Hamiltonian route of [`super`] for a well-conditioned $\hat R_\eta = \hat R - \eta I$:
+//! $H = \begin{bmatrix} F & G \\ Q_r & -F^\top \end{bmatrix}$ formed explicitly through the
+//! Cholesky factor $\hat R_\eta = LL^\top$ ($\tilde B = BL^{-\top}$, $\tilde S = \hat SL^{-\top}$,
+//! $F = A - \tilde B\tilde S^\top$, $G = \tilde B\tilde B^\top$,
+//! $Q_r = \hat Q - \eta I - \tilde S\tilde S^\top$), its real Schur form by `dgees` and the
+//! reordering by `dtrsen` (Laub 1979).
+//!
+//! *Why.* A standard Schur form of the $2n\times 2n$ matrix costs about half of the QZ of the
+//! pencil, which is the bulk of a Riccati solve. Forming $\hat R_\eta^{-1}$ loses accuracy only
+//! through $\kappa(\hat R_\eta)$; the route is therefore used only when that condition number
+//! is below [`HAMILTONIAN_MAX_COND`], the Newton refinement that follows works on the data
+//! themselves, and every candidate is still checked independently.
+
+use nalgebra::DMatrix;
+
+use super::super::KypError;
+use super::schur::lapack_err;
+use super::Data;
+use crate::tolerance::{scaled, RICCATI_AXIS_RTOL};
+
+/// Above this condition number of $\hat R_\eta$ (estimated by the squared ratio of the largest
+/// to the smallest diagonal entry of its Cholesky factor, a lower bound), the pencil route is
+/// used instead: forming $\hat R_\eta^{-1}$ would amplify the rounding of the data by more than
+/// the Newton refinement can recover.
+const HAMILTONIAN_MAX_COND: f64 = 1e6;
+
+/// $H$ for the data tightened by `eta`; `None` when $\hat R_\eta$ is not (well-conditioned)
+/// positive definite.
+pub(super) fn hamiltonian(data: &Data, eta: f64) -> Option<DMatrix<f64>> {
+    let (n, m) = (data.a.nrows(), data.b.ncols());
+    let r_eta = &data.rh - DMatrix::identity(m, m) * eta;
+    let chol = r_eta.cholesky()?;
+    let l = chol.l();
+    let diag: Vec<f64> = (0..m).map(|i| l[(i, i)]).collect();
+    let (lo, hi) = diag.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+        (lo.min(*v), hi.max(*v))
+    });
+    if !(lo > 0.0) || (hi / lo).powi(2) > HAMILTONIAN_MAX_COND {
+        return None;
+    }
+    // X L^{-T} = (L^{-1} X^T)^T.
+    let bt = l.solve_lower_triangular(&data.b.transpose())?.transpose();
+    let st = l.solve_lower_triangular(&data.sh.transpose())?.transpose();
+    let f = &data.a - &bt * st.transpose();
+    let g = &bt * bt.transpose();
+    let qr = &data.qh - DMatrix::identity(n, n) * eta - &st * st.transpose();
+    let mut h = DMatrix::zeros(2 * n, 2 * n);
+    h.view_mut((0, 0), (n, n)).copy_from(&f);
+    h.view_mut((0, n), (n, n))
+        .copy_from(&crate::linalg::symmetrize(&g));
+    h.view_mut((n, 0), (n, n))
+        .copy_from(&crate::linalg::symmetrize(&qr));
+    h.view_mut((n, n), (n, n)).copy_from(&(-f.transpose()));
+    crate::linalg::all_finite(&h).then_some(h)
+}
+
+/// A real Schur form $H = ZTZ^\top$ with the eigenvalues.
+pub(super) struct Schur {
+    t: DMatrix<f64>,
+    z: DMatrix<f64>,
+    wr: Vec<f64>,
+    wi: Vec<f64>,
+}
+
+/// Real Schur form of `h` by `dgees` (no ordering).
+pub(super) fn schur(mut h: DMatrix<f64>) -> Result<Schur, KypError> {
+    let k = h.nrows();
+    let ki = k as i32;
+    let (mut wr, mut wi) = (vec![0.0; k], vec![0.0; k]);
+    let mut z = DMatrix::zeros(k, k);
+    let mut sdim = 0;
+    let mut bwork = vec![0; k];
+    // One call of dgees with the workspace `work` (a query when `lwork` is −1); its `info`.
+    let mut dgees = |work: &mut [f64], lwork: i32| -> i32 {
+        let mut info = 0;
+        // SAFETY: N = LDA = LDVS = k with arrays of those sizes, `work` has `lwork` entries
+        // (one for the query); SORT = 'N' so the null selection function is never called.
+        unsafe {
+            lapack::dgees(
+                b'V',
+                b'N',
+                None,
+                ki,
+                h.as_mut_slice(),
+                ki,
+                &mut sdim,
+                &mut wr,
+                &mut wi,
+                z.as_mut_slice(),
+                ki,
+                work,
+                lwork,
+                &mut bwork,
+                &mut info,
+            );
+        }
+        info
+    };
+    let mut query = [0.0; 1];
+    let info = dgees(&mut query, -1);
+    if info != 0 {
+        return Err(lapack_err("Riccati Schur workspace query (dgees)", info));
+    }
+    let lwork = (query[0] as usize).max(3 * k + 16);
+    let mut work = vec![0.0; lwork];
+    let info = dgees(&mut work, lwork as i32);
+    if info != 0 {
+        return Err(lapack_err("Riccati Schur form (dgees)", info));
+    }
+    Ok(Schur { t: h, z, wr, wi })
+}
+
+impl Schur {
+    /// An eigenvalue within [`RICCATI_AXIS_RTOL`] (relative to `scale`, the norm of $H$) of the
+    /// imaginary axis.
+    pub(super) fn has_axis_eigenvalue(&self, scale: f64) -> bool {
+        let tol = scaled(RICCATI_AXIS_RTOL, scale, self.wr.len());
+        self.wr.iter().any(|re| re.abs() <= tol)
+    }
+
+    /// The first `n` Schur vectors after moving the stable (or unstable) eigenvalues to the
+    /// top by `dtrsen`; `None` when the reordering fails or the split is not `n`/`n`.
+    pub(super) fn ordered_basis(&self, stable: bool) -> Result<Option<DMatrix<f64>>, KypError> {
+        let k = self.wr.len();
+        let ki = k as i32;
+        let select: Vec<i32> = self
+            .wr
+            .iter()
+            .map(|re| i32::from((*re < 0.0) == stable))
+            .collect();
+        let (mut t, mut z) = (self.t.clone(), self.z.clone());
+        let (mut wr, mut wi) = (self.wr.clone(), self.wi.clone());
+        let (mut s, mut sep) = ([0.0; 1], [0.0; 1]);
+        let mut work = vec![0.0; k + 16];
+        let mut iwork = [0; 1];
+        let lwork = work.len() as i32;
+        let (mut msel, mut info) = (0, 0);
+        // SAFETY: JOB = 'N', COMPQ = 'V' with LDT = LDQ = k; WORK has k + 16 ≥ max(1, N)
+        // entries and IWORK 1, the documented minima for JOB = 'N'.
+        unsafe {
+            lapack::dtrsen(
+                b'N',
+                b'V',
+                &select,
+                ki,
+                t.as_mut_slice(),
+                ki,
+                z.as_mut_slice(),
+                ki,
+                &mut wr,
+                &mut wi,
+                &mut msel,
+                &mut s,
+                &mut sep,
+                &mut work,
+                lwork,
+                &mut iwork,
+                1,
+                &mut info,
+            );
+        }
+        match info {
+            0 if 2 * msel as usize == k => Ok(Some(z.columns(0, k / 2).into_owned())),
+            0 | 1 => Ok(None),
+            _ => Err(lapack_err("Riccati reordering (dtrsen)", info)),
+        }
+    }
+}

@@ -1,0 +1,519 @@
+//! Candidate storages from algebraic Riccati equations, in $O(n^3)$, for $\hat R \succ 0$.
+//!
+//! **Statement.** Let $\hat R \succ 0$, $(A, B)$ be stabilizable and the Hamiltonian
+//! $H = \begin{bmatrix} F & G \\ Q_r & -F^\top \end{bmatrix}$,
+//! $F = A - B\hat R^{-1}\hat S^\top$, $G = B\hat R^{-1}B^\top$, $Q_r = \hat Q - \hat S\hat R^{-1}\hat S^\top$,
+//! have no eigenvalue on the imaginary axis. Then the Riccati equation
+//! $F^\top P + PF + PGP - Q_r = 0$ has a unique stabilizing solution $P_-$ ($F + GP_-$ Hurwitz)
+//! and, for $(A, B)$ controllable, an anti-stabilizing one $P_+$; every symmetric $P$ with
+//! $M(P) \preceq 0$ satisfies $P_- \preceq P \preceq P_+$, so a storage $P \succ 0$ exists iff
+//! $P_+ \succ 0$ (Willems 1971). Solving the equation for the *tightened* data
+//! $(\hat Q - \eta I, \hat S, \hat R - \eta I)$ gives a $P$ with $M(P) = -\eta I + $ (rounding),
+//! a strict certificate candidate.
+//!
+//! *Proof outline.* By the Schur complement ($\hat R \succ 0$), $M(P) \preceq 0$ iff
+//! $\mathcal R(P) = A^\top P + PA - \hat Q + (PB - \hat S)\hat R^{-1}(B^\top P - \hat S^\top) \preceq 0$,
+//! and $\mathcal R(P) = F^\top P + PF + PGP - Q_r$. A solution of $\mathcal R(P) = 0$ is a
+//! graph subspace $\operatorname{span}[I; P]$ invariant under $H$, with
+//! $H[I; P] = [I; P](F + GP)$; taking the $n$-dimensional stable (unstable) invariant
+//! subspace $[U_1; U_2]$ gives $P_\mp = U_2U_1^{-1}$ (Laub 1979). With tightened data,
+//! $M(P) = M_\eta(P) - \eta I$ and $M_\eta(P) \preceq 0$ because its Schur complement is
+//! $\mathcal R_\eta(P) = 0$ and $\hat R - \eta I \succ 0$.
+//!
+//! **Algorithm** (the route of SLICOT SB02OD and Arnold & Laub 1984, without forming
+//! $\hat R^{-1}$). With the extended $(2n + m)$ pencil
+//! $$\mathcal M - s\mathcal E = \begin{bmatrix} A & 0 & B \\ \hat Q & -A^\top & \hat S \\ \hat S^\top & -B^\top & \hat R\end{bmatrix} - s\begin{bmatrix} I && \\ & I & \\ && 0\end{bmatrix},$$
+//! a vector $[x; Px; u]$ is a generalized eigenvector with eigenvalue $s$ iff
+//! $u = \hat R^{-1}(B^\top P - \hat S^\top)x$ and $(F + GP)x = sx$, given $\mathcal R(P) = 0$.
+//! 1. *Balancing*: a diagonal state scaling $x = T\tilde x$ (and the Jacobi scaling $V$ of
+//!    $\hat R$ on $u$) chosen by LAPACK `dgebal` on $|\mathcal M| + \mathcal E$ and symmetrized
+//!    so that it is a change of coordinates of the system, $\tilde P = TPT$; the tightening is
+//!    applied in these coordinates, so $M(P) \approx -\eta D^{-2}$ with $D = \operatorname{diag}(T, V)$.
+//! 2. *Compression*: $[B; \hat S; \hat R] = Q[R_1; 0]$ (QR); the last $2n$ rows of
+//!    $Q^\top(\mathcal M - s\mathcal E)$ restricted to the first $2n$ columns are a regular
+//!    $2n\times 2n$ pencil with the finite spectrum of $H$.
+//! 3. *QZ* (`dgges`) and *reordering* (`dtgsen`) to put the stable (unstable) eigenvalues
+//!    first; $P = U_2U_1^{-1}$ from the first $n$ right Schur vectors, symmetrized.
+//! 4. *Tightening*: $\eta$ starts at a fraction of the smallest, over
+//!    [`super::popov::frequency_grid`], of the largest $\eta$ with
+//!    $\Pi(j\omega) - \eta(I + X^*X) \succeq 0$, $X = (j\omega I - A)^{-1}B$ (the Popov matrix
+//!    of the tightened data; $X$ by one Hessenberg reduction and $O(n^2)$ solves); it decreases
+//!    by factors of ten while the split or the LMI margin fails, and increases (at most
+//!    twice) when only $\lambda_{\min}(P)$, which grows with $\eta$, is too small.
+//! 5. *Refinement*: Newton (defect-correction) steps on the tightened equation, each a
+//!    Lyapunov equation for the closed loop $A + BK$ solved by Bartels–Stewart (`dgees`,
+//!    `dtrsyl`), kept while the relative residual decreases.
+//!
+//! Acceptance is not decided here: the caller checks every candidate independently.
+//!
+//! **References.** J. C. Willems, "Least squares stationary optimal control and the algebraic
+//! Riccati equation", IEEE TAC 16(6), 1971. A. J. Laub, "A Schur method for solving algebraic
+//! Riccati equations", IEEE TAC 24(6), 1979. W. F. Arnold and A. J. Laub, "Generalized
+//! eigenproblem algorithms and software for algebraic Riccati equations", Proc. IEEE 72(12),
+//! 1984. SLICOT routine SB02OD (and SB02OY for the compression).
+
+mod hamiltonian;
+mod margin;
+mod newton;
+mod schur;
+
+use margin::margin_estimate;
+use newton::refine;
+use schur::{balancing, compressed_pencil, graph_solution, qz};
+
+use nalgebra::DMatrix;
+
+use super::{check_dims, lmi, KypError};
+use crate::linalg::{is_positive_definite, lambda_max, lambda_min, max_abs, symmetrize};
+use crate::lti::StateSpace;
+use crate::supply::SupplyRate;
+use crate::tolerance::{
+    scaled, RANK_RTOL, RICCATI_DEFINITE_RTOL, RICCATI_ETA_FRACTION, RICCATI_MARGIN_FRACTION,
+};
+
+/// Number of tightenings tried, each ten times smaller than the previous one.
+const ETA_TRIES: usize = 6;
+/// Number of larger tightenings (each ten times larger) tried when $P$ is not definite enough.
+const ETA_UP_TRIES: usize = 2;
+/// The tightening stays below this fraction of $\lambda_{\min}(\hat R)$ (balanced), so that
+/// $\hat R - \eta I \succ 0$.
+const ETA_CAP_FRACTION: f64 = 0.9;
+/// Newton refinement steps at most (quadratic convergence from the Schur solution).
+const NEWTON_STEPS: usize = 3;
+/// Logarithmically spaced frequencies of the margin estimate (plus 0, the poles and ∞).
+const ETA_GRID_POINTS: usize = 60;
+
+/// A candidate storage $P$ from a Riccati equation (not yet accepted: see [`super::check_certificate`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RiccatiCandidate {
+    /// $P = P^\top$.
+    pub p: DMatrix<f64>,
+    /// The tightening $\eta$ of the data (in balanced coordinates).
+    pub eta: f64,
+    /// Stabilizing ($P_-$) or anti-stabilizing ($P_+$) solution.
+    pub stabilizing: bool,
+    /// Relative residual of the tightened Riccati equation: $\|\mathcal R_\eta(P)\|_F$ over the
+    /// sum of the Frobenius norms of its terms.
+    pub residual: f64,
+    /// $\lambda_{\min}(P)$.
+    pub p_min_eig: f64,
+    /// $\lambda_{\min}$ of the unit-diagonal $P$, $\operatorname{diag}(P)^{-1/2}P\operatorname{diag}(P)^{-1/2}$:
+    /// definiteness independent of the units of the states (what a shifted-Cholesky test sees).
+    pub p_unit_min_eig: f64,
+    /// $\lambda_{\max}(M(P))$ for the original data.
+    pub lmi_max_eig: f64,
+    /// The balancing $D = \operatorname{diag}(T, V)$ (length $n + m$).
+    pub scaling: Vec<f64>,
+    /// $\lambda_{\max}(DM(P)D)$, about $-\eta$.
+    pub balanced_lmi_max_eig: f64,
+}
+
+impl RiccatiCandidate {
+    /// $P \succ 0$ (Cholesky, and $\lambda_{\min}(P)$ above [`RICCATI_DEFINITE_RTOL`]
+    /// relative), $\lambda_{\max}(M(P)) < 0$ as computed, and the balanced LMI holds with at
+    /// least [`RICCATI_MARGIN_FRACTION`] of the tightening. A search criterion, not acceptance.
+    pub fn works(&self) -> bool {
+        let n = self.p.nrows();
+        is_positive_definite(&self.p)
+            && self.p_min_eig > 0.0
+            && self.p_unit_min_eig > scaled(RICCATI_DEFINITE_RTOL, 1.0, n)
+            && self.lmi_max_eig < 0.0
+            && self.balanced_lmi_max_eig <= -RICCATI_MARGIN_FRACTION * self.eta
+    }
+}
+
+/// Candidate storages from the stabilizing and anti-stabilizing solutions of the tightened
+/// Riccati equation, for every tightening tried, best first ([`RiccatiSearch`]).
+///
+/// Returns `[]` when $\hat R$ is not positive definite (unit-diagonal scaling, [`RANK_RTOL`]),
+/// when the frequency scan finds no positive margin, or when the pencil has eigenvalues on the
+/// imaginary axis (or no clean stable/unstable split) at every tightening tried: the supply
+/// is then not strictly satisfiable by this route and the caller falls back to the SDP.
+pub(crate) fn riccati_storages(
+    sys: &StateSpace,
+    supply: &SupplyRate,
+) -> Result<Vec<RiccatiCandidate>, KypError> {
+    let Some(search) = RiccatiSearch::start(sys, supply)? else {
+        return Ok(Vec::new());
+    };
+    let mut out = search.first().to_vec();
+    out.extend(search.rest()?);
+    sort_best_first(&mut out);
+    Ok(out)
+}
+
+/// The tightening search in two stages, so that [`super::verify`] can look for a frequency
+/// witness between them: [`first`](Self::first) holds the candidates at the first tightening
+/// (one QZ), [`rest`](Self::rest) computes the other tightenings only when no candidate of the
+/// first one works.
+pub(crate) struct RiccatiSearch<'a> {
+    sys: &'a StateSpace,
+    supply: &'a SupplyRate,
+    bal: Data,
+    d: Vec<f64>,
+    eta0: f64,
+    cap: f64,
+    first: Vec<RiccatiCandidate>,
+}
+
+impl<'a> RiccatiSearch<'a> {
+    /// Balancing, the margin estimate and the candidates at the first tightening; `None` when
+    /// this route does not apply ($\hat R$ not definite, no positive margin on the grid).
+    pub(crate) fn start(
+        sys: &'a StateSpace,
+        supply: &'a SupplyRate,
+    ) -> Result<Option<Self>, KypError> {
+        check_dims(sys, supply)?;
+        let (qh, sh, rh) = lmi::hats(sys, supply.q(), supply.s(), supply.r());
+        let orig = Data {
+            a: sys.a().clone(),
+            b: sys.b().clone(),
+            qh,
+            sh,
+            rh,
+        };
+        if !r_hat_definite(&orig.rh) {
+            return Ok(None);
+        }
+        let d = balancing(&orig)?;
+        let bal = orig.scaled(&d);
+        let mu = margin_estimate(sys, supply, &bal, &d)?;
+        if mu.is_nan() || mu <= 0.0 {
+            return Ok(None);
+        }
+        let cap = ETA_CAP_FRACTION * lambda_min(&bal.rh);
+        let eta0 = (RICCATI_ETA_FRACTION * mu).min(cap);
+        let mut first = solve_tightened(sys, supply, &bal, &d, eta0)?;
+        sort_best_first(&mut first);
+        Ok(Some(RiccatiSearch {
+            sys,
+            supply,
+            bal,
+            d,
+            eta0,
+            cap,
+            first,
+        }))
+    }
+
+    /// The candidates at the first tightening, best first.
+    pub(crate) fn first(&self) -> &[RiccatiCandidate] {
+        &self.first
+    }
+
+    /// The candidates at the other tightenings, best first (`[]` when one at the first works):
+    /// when the candidates at the first satisfy the LMI margin but $P$ is not definite enough,
+    /// larger tightenings (up to the cap; $\lambda_{\min}(P)$ grows with $\eta$), otherwise
+    /// smaller ones, until one works.
+    pub(crate) fn rest(&self) -> Result<Vec<RiccatiCandidate>, KypError> {
+        let lmi_ok = |c: &RiccatiCandidate| {
+            c.p_min_eig > 0.0 && c.balanced_lmi_max_eig <= -RICCATI_MARGIN_FRACTION * c.eta
+        };
+        let mut out = Vec::new();
+        if self.first.iter().any(RiccatiCandidate::works) {
+            return Ok(out);
+        }
+        let up = self.first.iter().any(lmi_ok);
+        let mut eta = self.eta0;
+        for _ in 1..if up { ETA_UP_TRIES + 1 } else { ETA_TRIES } {
+            eta = if up { eta * 10.0 } else { eta / 10.0 };
+            if eta >= self.cap {
+                break;
+            }
+            let cands = solve_tightened(self.sys, self.supply, &self.bal, &self.d, eta)?;
+            let (works, clean) = (
+                cands.iter().any(RiccatiCandidate::works),
+                cands.iter().any(lmi_ok),
+            );
+            out.extend(cands);
+            if works || (up && !clean) {
+                break;
+            }
+        }
+        sort_best_first(&mut out);
+        Ok(out)
+    }
+}
+
+/// Best first: the working candidates ([`RiccatiCandidate::works`]) by increasing $\|P\|_F$,
+/// then the others by decreasing $\lambda_{\min}$ of the unit-diagonal $P$.
+fn sort_best_first(cands: &mut [RiccatiCandidate]) {
+    let rank = |c: &RiccatiCandidate| c.p_unit_min_eig;
+    cands.sort_by(|x, y| {
+        y.works().cmp(&x.works()).then_with(|| {
+            if x.works() {
+                x.p.norm().total_cmp(&y.p.norm())
+            } else {
+                rank(y).total_cmp(&rank(x))
+            }
+        })
+    });
+}
+
+/// $\hat R \succ 0$ relative to its own scale, in a way that does not depend on the units of the
+/// inputs: a positive diagonal, and $\lambda_{\min}(V\hat RV) >$ [`RANK_RTOL`]$\cdot m$ for the
+/// Jacobi scaling $V = \operatorname{diag}(\hat R_{ii}^{-1/2})$ (unit diagonal).
+fn r_hat_definite(rh: &DMatrix<f64>) -> bool {
+    let m = rh.nrows();
+    let diag: Vec<f64> = (0..m).map(|i| rh[(i, i)]).collect();
+    if diag.iter().any(|v| v.is_nan() || *v <= 0.0) {
+        return false;
+    }
+    let unit = DMatrix::from_fn(m, m, |i, j| rh[(i, j)] / (diag[i] * diag[j]).sqrt());
+    let r_min = lambda_min(&unit);
+    !r_min.is_nan() && r_min > scaled(RANK_RTOL, 1.0, m)
+}
+
+/// Public wrapper of [`riccati_storages`] for the integration tests (not a stable API).
+#[doc(hidden)]
+pub fn riccati_storages_hidden(
+    sys: &StateSpace,
+    supply: &SupplyRate,
+) -> Result<Vec<RiccatiCandidate>, KypError> {
+    riccati_storages(sys, supply)
+}
+
+/// State-space and supply data in the form the KYP matrix uses.
+#[derive(Debug, Clone)]
+struct Data {
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    qh: DMatrix<f64>,
+    sh: DMatrix<f64>,
+    rh: DMatrix<f64>,
+}
+
+impl Data {
+    /// The data in the coordinates $x = T\tilde x$, $u = V\tilde u$, $D = [T; V]$ (diagonals).
+    fn scaled(&self, d: &[f64]) -> Data {
+        let n = self.a.nrows();
+        let (t, v) = d.split_at(n);
+        Data {
+            a: DMatrix::from_fn(n, n, |i, j| self.a[(i, j)] * t[j] / t[i]),
+            b: DMatrix::from_fn(n, v.len(), |i, j| self.b[(i, j)] * v[j] / t[i]),
+            qh: DMatrix::from_fn(n, n, |i, j| self.qh[(i, j)] * t[i] * t[j]),
+            sh: DMatrix::from_fn(n, v.len(), |i, j| self.sh[(i, j)] * t[i] * v[j]),
+            rh: DMatrix::from_fn(v.len(), v.len(), |i, j| self.rh[(i, j)] * v[i] * v[j]),
+        }
+    }
+}
+
+/// Round to the nearest power of two (exact scaling, no rounding error).
+
+/// The stabilizing candidate at one tightening and, unless it works, the anti-stabilizing one
+/// (`[]` without a clean split).
+fn solve_tightened(
+    sys: &StateSpace,
+    supply: &SupplyRate,
+    bal: &Data,
+    d: &[f64],
+    eta: f64,
+) -> Result<Vec<RiccatiCandidate>, KypError> {
+    // The Hamiltonian matrix when R̂ − ηI is well conditioned (about half the cost of the QZ);
+    // the pencil when it is not, or when the matrix gives no clean split.
+    if let Some(h) = hamiltonian::hamiltonian(bal, eta) {
+        let scale = max_abs(&h).max(f64::MIN_POSITIVE);
+        let schur = hamiltonian::schur(h)?;
+        if !schur.has_axis_eigenvalue(scale) {
+            let out = candidates(sys, supply, bal, d, eta, |stab| schur.ordered_basis(stab))?;
+            if !out.is_empty() {
+                return Ok(out);
+            }
+        }
+    }
+    let (hc, ec) = compressed_pencil(bal, eta);
+    let scale = max_abs(&hc).max(max_abs(&ec)).max(f64::MIN_POSITIVE);
+    let qz = qz(hc, ec)?;
+    if qz.has_axis_eigenvalue(scale) {
+        return Ok(Vec::new());
+    }
+    candidates(sys, supply, bal, d, eta, |stab| qz.ordered_basis(stab))
+}
+
+/// The stabilizing candidate from the invariant subspaces `basis(stable)` and, unless it works,
+/// the anti-stabilizing one, each refined by Newton steps.
+fn candidates(
+    sys: &StateSpace,
+    supply: &SupplyRate,
+    bal: &Data,
+    d: &[f64],
+    eta: f64,
+    basis: impl Fn(bool) -> Result<Option<DMatrix<f64>>, KypError>,
+) -> Result<Vec<RiccatiCandidate>, KypError> {
+    let mut out = Vec::new();
+    for stabilizing in [true, false] {
+        let Some(basis) = basis(stabilizing)? else {
+            continue;
+        };
+        let Some(pt) = graph_solution(&basis) else {
+            continue;
+        };
+        let (pt, residual) = refine(bal, eta, pt)?;
+        let cand = evaluate(sys, supply, d, pt, eta, stabilizing, residual);
+        let done = cand.works();
+        out.push(cand);
+        // P₊ ⪰ P₋ and is usually far worse conditioned: only wanted when P₋ fails.
+        if done {
+            break;
+        }
+    }
+    Ok(out)
+}
+
+/// Back to the original coordinates ($P = T^{-1}\tilde PT^{-1}$) and the diagnostics.
+fn evaluate(
+    sys: &StateSpace,
+    supply: &SupplyRate,
+    d: &[f64],
+    pt: DMatrix<f64>,
+    eta: f64,
+    stabilizing: bool,
+    residual: f64,
+) -> RiccatiCandidate {
+    let n = pt.nrows();
+    let p = DMatrix::from_fn(n, n, |i, j| pt[(i, j)] / (d[i] * d[j]));
+    let p = symmetrize(&p);
+    let m = super::kyp_matrix(sys, supply, &p);
+    let dm = DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] * d[i] * d[j]);
+    let unit = DMatrix::from_fn(n, n, |i, j| {
+        p[(i, j)] / (p[(i, i)] * p[(j, j)]).abs().sqrt()
+    });
+    let p_unit_min_eig = if (0..n).all(|i| p[(i, i)] > 0.0) {
+        lambda_min(&unit)
+    } else {
+        f64::NEG_INFINITY
+    };
+    RiccatiCandidate {
+        p_unit_min_eig,
+        p_min_eig: lambda_min(&p),
+        lmi_max_eig: lambda_max(&m),
+        balanced_lmi_max_eig: lambda_max(&dm),
+        p,
+        eta,
+        stabilizing,
+        residual,
+        scaling: d.to_vec(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::dmatrix;
+
+    fn lag(a: f64) -> StateSpace {
+        StateSpace::new(dmatrix![a], dmatrix![1.0], dmatrix![1.0], dmatrix![0.0]).expect("valid")
+    }
+
+    /// Scalar L2 gain: $2aP + P^2/\gamma^2 + 1 = 0$, $P = \gamma^2(-a \mp \sqrt{a^2 - \gamma^{-2}})$.
+    #[test]
+    fn scalar_closed_form_and_signs() {
+        let (a, gamma) = (-1.0, 2.0);
+        let sys = lag(a);
+        let supply = SupplyRate::l2_gain(1, 1, gamma).expect("valid");
+        let d = vec![1.0, 1.0];
+        let cands = both(&sys, &supply, &data_of(&sys, &supply), &d);
+        assert_eq!(cands.len(), 2);
+        let root = (a * a - 1.0 / (gamma * gamma)).sqrt();
+        for c in &cands {
+            let exact = gamma * gamma * (-a + if c.stabilizing { -root } else { root });
+            assert!(
+                (c.p[(0, 0)] - exact).abs() < 1e-13 * exact.abs(),
+                "{c:?} vs {exact}"
+            );
+            // F + GP = a + P/γ²: stable for the stabilizing solution.
+            let closed = a + c.p[(0, 0)] / (gamma * gamma);
+            assert_eq!(closed < 0.0, c.stabilizing, "{c:?}");
+            assert!(c.residual < 1e-15, "{c:?}");
+        }
+    }
+
+    /// Both solutions of the untightened equation.
+    fn both(
+        sys: &StateSpace,
+        supply: &SupplyRate,
+        data: &Data,
+        d: &[f64],
+    ) -> Vec<RiccatiCandidate> {
+        let (hc, ec) = compressed_pencil(data, 0.0);
+        let qz = qz(hc, ec).expect("QZ converges");
+        [true, false]
+            .into_iter()
+            .map(|stab| {
+                let basis = qz
+                    .ordered_basis(stab)
+                    .expect("no LAPACK error")
+                    .expect("n/n split");
+                let p = graph_solution(&basis).expect("U₁ invertible");
+                let (p, res) = refine(data, 0.0, p).expect("no LAPACK error");
+                evaluate(sys, supply, d, p, 0.0, stab, res)
+            })
+            .collect()
+    }
+
+    fn data_of(sys: &StateSpace, supply: &SupplyRate) -> Data {
+        let (qh, sh, rh) = lmi::hats(sys, supply.q(), supply.s(), supply.r());
+        Data {
+            a: sys.a().clone(),
+            b: sys.b().clone(),
+            qh,
+            sh,
+            rh,
+        }
+    }
+
+    /// A 3-state, 2-input example: $F + GP_\mp$ is Hurwitz / anti-Hurwitz, with the Hamiltonian
+    /// formed explicitly (the sign conventions of the pencil against those of $H$).
+    #[test]
+    fn pencil_matches_hamiltonian_route() {
+        let a = dmatrix![-1.0, 2.0, 0.0; -2.0, -0.5, 1.0; 0.3, 0.0, -3.0];
+        let b = dmatrix![1.0, 0.0; 0.5, 1.0; 0.0, 2.0];
+        let c = dmatrix![1.0, 0.0, 1.0; 0.0, 1.0, -1.0];
+        let dd = dmatrix![0.2, 0.0; 0.1, 0.3];
+        let sys = StateSpace::new(a.clone(), b.clone(), c, dd).expect("valid");
+        let supply = SupplyRate::l2_gain(2, 2, 10.0).expect("valid");
+        let data = data_of(&sys, &supply);
+        let cands = both(&sys, &supply, &data, &[1.0; 5]);
+        assert_eq!(cands.len(), 2);
+        let rinv = data.rh.clone().try_inverse().expect("R̂ ≻ 0");
+        let f = &a - &b * &rinv * data.sh.transpose();
+        let g = &b * &rinv * b.transpose();
+        let qr = &data.qh - &data.sh * &rinv * data.sh.transpose();
+        for cand in &cands {
+            let p = &cand.p;
+            let res = f.transpose() * p + p * &f + p * &g * p - &qr;
+            assert!(max_abs(&res) < 1e-12 * (1.0 + max_abs(p)), "{res}");
+            let eig = crate::linalg::eigenvalues(&(&f + &g * p)).expect("converges");
+            assert!(
+                eig.iter().all(|z| (z.re < 0.0) == cand.stabilizing),
+                "{eig:?}"
+            );
+        }
+    }
+
+    /// The Hamiltonian route ([`hamiltonian`]) and the pencil route give the same stabilizing
+    /// and anti-stabilizing solutions (before refinement) on a 3-state, 2-input example.
+    #[test]
+    fn hamiltonian_route_matches_pencil_route() {
+        let a = dmatrix![-1.0, 2.0, 0.0; -2.0, -0.5, 1.0; 0.3, 0.0, -3.0];
+        let b = dmatrix![1.0, 0.0; 0.5, 1.0; 0.0, 2.0];
+        let c = dmatrix![1.0, 0.0, 1.0; 0.0, 1.0, -1.0];
+        let dd = dmatrix![0.2, 0.0; 0.1, 0.3];
+        let sys = StateSpace::new(a, b, c, dd).expect("valid");
+        let supply = SupplyRate::l2_gain(2, 2, 10.0).expect("valid");
+        let data = data_of(&sys, &supply);
+        let eta = 0.5;
+        let h = hamiltonian::hamiltonian(&data, eta).expect("R̂ − ηI well conditioned");
+        let schur = hamiltonian::schur(h).expect("dgees converges");
+        let (hc, ec) = compressed_pencil(&data, eta);
+        let qz = qz(hc, ec).expect("QZ converges");
+        for stab in [true, false] {
+            let ph = graph_solution(&schur.ordered_basis(stab).expect("ok").expect("split"))
+                .expect("U₁ invertible");
+            let pq = graph_solution(&qz.ordered_basis(stab).expect("ok").expect("split"))
+                .expect("U₁ invertible");
+            let tol = 1e-10 * max_abs(&pq);
+            assert!(max_abs(&(&ph - &pq)) < tol, "stabilizing = {stab}: {ph} vs {pq}");
+        }
+    }
+}
