@@ -15,7 +15,7 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
-pub use crate::atomic::write_set_atomic;
+pub use crate::atomic::{write_set_atomic, OutputSet};
 pub use output::print_stdout;
 use serde_json::{json, Value};
 

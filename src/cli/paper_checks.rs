@@ -7,6 +7,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use super::limits::MAX_PAPER_CASES;
 use super::output::check_out_dir;
 use super::CliError;
+use crate::atomic::OutputSet;
 use crate::paper_checks::checks::Context;
 use crate::paper_checks::{report, Registry};
 
@@ -74,9 +75,17 @@ pub(crate) fn run(
     })
     .map_err(|e| CliError::Internal(e.to_string()))?;
     pb.finish_and_clear();
-    crate::paper_checks::sections::add(&mut rep, &dir)
+    // The report and its figures are staged beside `--out` and replace the previous set in one
+    // step (`OutputSet`): a kill never leaves a report beside figures of another run.
+    let io = |source| CliError::Io {
+        what: format!("--out {}", dir.display()),
+        source,
+    };
+    let set = OutputSet::begin(&dir).map_err(io)?;
+    crate::paper_checks::sections::add_with_figures(&mut rep, &dir, &set.path().join("figures"))
         .map_err(|e| CliError::Internal(e.to_string()))?;
-    report::write(&rep, &dir).map_err(|e| CliError::Internal(e.to_string()))?;
+    report::write(&rep, set.path()).map_err(|e| CliError::Internal(e.to_string()))?;
+    set.commit().map_err(io)?;
     let summary = if as_json {
         serde_json::to_string(&serde_json::json!({"counts": rep.counts, "disagreements": rep.disagreements, "seconds": rep.seconds, "report": dir.join("REPORT.md")})).map_err(|e| CliError::Internal(e.to_string()))?
     } else {

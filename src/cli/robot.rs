@@ -7,6 +7,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use super::CliError;
+use crate::atomic::OutputSet;
 use crate::robot::pipeline::{self, PipelineOptions, RmsEntry};
 use crate::robot::RobotError;
 
@@ -25,11 +26,25 @@ pub(crate) fn run(out: Option<PathBuf>, as_json: bool) -> Result<String, CliErro
         // Before the 1 s of work: an unusable --out is bad input (exit 2), as for paper-checks.
         super::output::check_out_dir(dir, "--out")?;
     }
+    // The figures are staged beside `--out` and replace its previous set in one step.
+    let set = match &out {
+        Some(dir) => Some(OutputSet::begin(dir).map_err(|source| CliError::Io {
+            what: format!("--out {}", dir.display()),
+            source,
+        })?),
+        None => None,
+    };
     let options = PipelineOptions {
-        figures_dir: out,
+        figures_dir: set.as_ref().map(|s| s.path().to_path_buf()),
         ..PipelineOptions::default()
     };
     let report = pipeline::run(&options).map_err(robot_error)?;
+    if let (Some(set), Some(dir)) = (set, &out) {
+        set.commit().map_err(|source| CliError::Io {
+            what: format!("--out {}", dir.display()),
+            source,
+        })?;
+    }
     if as_json {
         return serde_json::to_string(&report)
             .map_err(|e| CliError::Internal(format!("JSON: {e}")));

@@ -8,7 +8,18 @@ use super::PaperChecksError;
 /// Add the sections whose inputs exist, and the robot's Table III with its figures (written to
 /// `DIR/figures/`).
 pub fn add(rep: &mut RunReport, dir: &Path) -> Result<(), PaperChecksError> {
-    let figures = dir.join("figures");
+    add_with_figures(rep, dir, &dir.join("figures"))
+}
+
+/// [`add`] with the figures written to `figures` instead of `DIR/figures/` (a staging directory
+/// that replaces it as one set afterwards); the report still links `figures/…` relative to
+/// `dir`, and the campaign summary is read from `dir`.
+pub fn add_with_figures(
+    rep: &mut RunReport,
+    dir: &Path,
+    figures: &Path,
+) -> Result<(), PaperChecksError> {
+    let figures = figures.to_path_buf();
     let opts = crate::robot::pipeline::PipelineOptions {
         figures_dir: Some(figures.clone()),
         ..Default::default()
