@@ -513,7 +513,10 @@ mod tests {
             let pq = graph_solution(&qz.ordered_basis(stab).expect("ok").expect("split"))
                 .expect("U₁ invertible");
             let tol = 1e-10 * max_abs(&pq);
-            assert!(max_abs(&(&ph - &pq)) < tol, "stabilizing = {stab}: {ph} vs {pq}");
+            assert!(
+                max_abs(&(&ph - &pq)) < tol,
+                "stabilizing = {stab}: {ph} vs {pq}"
+            );
         }
     }
 }

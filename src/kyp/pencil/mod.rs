@@ -36,7 +36,7 @@
 use nalgebra::{Complex, DMatrix};
 
 use super::{lmi, popov, KypError, Witness};
-use crate::linalg::{max_abs, to_complex, CMatrix};
+use crate::linalg::max_abs;
 use crate::lti::{LtiError, StateSpace};
 use crate::supply::SupplyRate;
 use crate::tolerance::{
@@ -68,79 +68,6 @@ pub(crate) struct Sample {
     /// $\|Q\|g^2 + 2\|S\|g + \|R\|$ with $g = \|G(j\omega)\|_{\max}$ (max-entry norms): the size
     /// of the terms summed into $\Pi$, hence of its rounding error (tighter than `scale`).
     pub magnitude: f64,
-}
-
-/// $G(j\omega)$ in $O(n^2 m)$ per frequency after one Hessenberg reduction $A = UHU^\top$:
-/// $G(j\omega) = CU(j\omega I - H)^{-1}U^\top B + D$, the Hessenberg system solved by Gaussian
-/// elimination with partial pivoting between adjacent rows. Also holds the safety-net grid
-/// (which needs the poles, an $O(n^3)$ computation done once).
-pub(crate) struct Evaluator<'a> {
-    pub sys: &'a StateSpace,
-    h: DMatrix<f64>,
-    ub: DMatrix<f64>,
-    cu: DMatrix<f64>,
-    pub grid: Vec<f64>,
-}
-
-impl<'a> Evaluator<'a> {
-    pub(crate) fn new(sys: &'a StateSpace) -> Self {
-        let (u, h) = sys.a().clone().hessenberg().unpack();
-        let ub = u.transpose() * sys.b();
-        let cu = sys.c() * &u;
-        let grid = popov::frequency_grid(sys, SAFETY_GRID_POINTS);
-        Self {
-            sys,
-            h,
-            ub,
-            cu,
-            grid,
-        }
-    }
-
-    /// $G(j\omega)$; `omega = ∞` gives $D$; [`LtiError::PoleOnAxis`] when $j\omega I - H$ is
-    /// singular in floating point.
-    pub(crate) fn response(&self, omega: f64) -> Result<CMatrix, LtiError> {
-        if !omega.is_finite() {
-            return self.sys.freq_response(omega);
-        }
-        let n = self.h.nrows();
-        let mut m: CMatrix = self.h.map(|v| Complex::new(-v, 0.0));
-        for i in 0..n {
-            m[(i, i)] += Complex::new(0.0, omega);
-        }
-        let mut x = to_complex(&self.ub);
-        for k in 0..n.saturating_sub(1) {
-            if m[(k + 1, k)].norm() > m[(k, k)].norm() {
-                m.swap_rows(k, k + 1);
-                x.swap_rows(k, k + 1);
-            }
-            if m[(k, k)].norm() == 0.0 {
-                return Err(LtiError::PoleOnAxis { omega });
-            }
-            let l = m[(k + 1, k)] / m[(k, k)];
-            for j in k..n {
-                let v = m[(k, j)];
-                m[(k + 1, j)] -= l * v;
-            }
-            for j in 0..x.ncols() {
-                let v = x[(k, j)];
-                x[(k + 1, j)] -= l * v;
-            }
-        }
-        for j in 0..x.ncols() {
-            for i in (0..n).rev() {
-                let mut acc = x[(i, j)];
-                for k in i + 1..n {
-                    acc -= m[(i, k)] * x[(k, j)];
-                }
-                x[(i, j)] = acc / m[(i, i)];
-            }
-        }
-        if !x.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
-            return Err(LtiError::PoleOnAxis { omega });
-        }
-        Ok(to_complex(&self.cu) * x + to_complex(self.sys.d()))
-    }
 }
 
 /// The pencil $(\mathcal M, \mathcal N)$ of the module documentation.
@@ -487,75 +414,10 @@ pub(crate) fn exact_frequency_witness(
 
 /// Wrappers for the integration tests (`tests/kyp_pencil.rs`); not part of the API.
 #[doc(hidden)]
-pub mod testing {
-    use super::*;
+pub mod testing;
 
-    /// [`super::popov_crossings`] for the supply $(Q, S, R)$ (hats formed here).
-    pub fn popov_crossings(sys: &StateSpace, supply: &SupplyRate) -> Result<Vec<f64>, KypError> {
-        super::super::check_dims(sys, supply)?;
-        let (qh, sh, rh) = lmi::hats(sys, supply.q(), supply.s(), supply.r());
-        super::popov_crossings(sys, &qh, &sh, &rh)
-    }
-
-    /// [`super::exact_frequency_witness`].
-    pub fn exact_frequency_witness(
-        sys: &StateSpace,
-        supply: &SupplyRate,
-    ) -> Result<Option<Witness>, KypError> {
-        super::exact_frequency_witness(sys, supply)
-    }
-
-    /// $G(j\omega)$ by the Hessenberg [`super::Evaluator`] (compare with `freq_response`).
-    pub fn hessenberg_response(
-        sys: &StateSpace,
-        omega: f64,
-    ) -> Result<DMatrix<Complex<f64>>, LtiError> {
-        super::Evaluator::new(sys).response(omega)
-    }
-
-    /// The existing grid scan of [`super::super::verify`], for comparison.
-    pub fn grid_frequency_witness(
-        sys: &StateSpace,
-        supply: &SupplyRate,
-        points: usize,
-    ) -> Result<Option<Witness>, KypError> {
-        plain_grid_witness(sys, supply, points)
-    }
-
-    /// Scan the Popov matrix over a frequency grid and return the most negative eigenvalue found,
-    /// if it is negative beyond [`WITNESS_RTOL`].
-    fn plain_grid_witness(
-        sys: &StateSpace,
-        supply: &SupplyRate,
-        points: usize,
-    ) -> Result<Option<Witness>, KypError> {
-        let mut worst: Option<Witness> = None;
-        let mut worst_rel = 0.0;
-        for omega in popov::frequency_grid(sys, points) {
-            let g = match sys.freq_response(omega) {
-                Ok(g) => g,
-                Err(LtiError::PoleOnAxis { .. }) => continue,
-                Err(e) => return Err(e.into()),
-            };
-            let pi = popov::popov_from_g(&g, supply.q(), supply.s(), supply.r());
-            let gnorm = g.iter().fold(0.0_f64, |a, z| a.max(z.norm()));
-            let scale = supply.scale().max(f64::MIN_POSITIVE) * (1.0 + gnorm).powi(2);
-            let (lam, v) = crate::linalg::hermitian_min_eig(&pi);
-            let rel = lam / scale;
-            if lam < -scaled(WITNESS_RTOL, scale, pi.nrows()) && rel < worst_rel {
-                worst_rel = rel;
-                worst = Some(Witness::Frequency {
-                    omega,
-                    eigenvalue: lam,
-                    direction_re: v.iter().map(|z| z.re).collect(),
-                    direction_im: v.iter().map(|z| z.im).collect(),
-                    scale,
-                });
-            }
-        }
-        Ok(worst)
-    }
-}
+mod evaluator;
+pub(crate) use evaluator::Evaluator;
 
 #[cfg(test)]
 mod tests {
