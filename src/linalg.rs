@@ -107,41 +107,59 @@ pub(crate) fn asymmetry(m: &DMatrix<f64>) -> f64 {
     max_abs(&(m - m.transpose()))
 }
 
-/// Iteration cap of the symmetric eigen-solver behind [`sym_eig`].
-pub(crate) const SYM_EIG_MAX_ITER: usize = 10_000;
-
-/// Eigenvalues of a symmetric matrix in increasing order, with eigenvectors as columns.
+/// Eigenvalues of a symmetric matrix in increasing order, with orthonormal eigenvectors as
+/// columns (column $k$ belongs to eigenvalue $k$).
 ///
-/// Computed on $M/2^e$ with $2^e \approx \|M\|_{\max}$ when that is far from 1 ([`exact_scale`]:
-/// no overflow of intermediates, and no rounding from the scaling) with the iteration cap
-/// [`SYM_EIG_MAX_ITER`] (nalgebra's `symmetric_eigen()` has none); a non-finite entry or
-/// non-convergence gives NaN eigenvalues (callers must read NaN as a failure; the command line
-/// refuses any verdict printed with a NaN).
+/// LAPACK `dsyev` (`JOBZ = 'V'`: Householder tridiagonalization and implicit QL/QR, with
+/// LAPACK's own iteration limit) on $M/2^e$ with $2^e \approx \|M\|_{\max}$ when that is far
+/// from 1 ([`exact_scale`]: no overflow of intermediates, and no rounding from the scaling).
+/// A non-finite entry or non-convergence gives NaN eigenvalues (callers must read NaN as a
+/// failure; the command line refuses any verdict printed with a NaN).
 pub(crate) fn sym_eig(m: &DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
     let n = m.nrows();
     if !all_finite(m) {
         return (vec![f64::NAN; n], DMatrix::identity(n, n));
     }
-    let scale = exact_scale(m);
-    if max_abs(m) == 0.0 {
+    if n == 0 || max_abs(m) == 0.0 {
         return (vec![0.0; n], DMatrix::identity(n, n));
     }
-    let Some(mut e) = nalgebra::linalg::SymmetricEigen::try_new(
-        symmetrize(&(m / scale)),
-        f64::EPSILON,
-        SYM_EIG_MAX_ITER,
-    ) else {
-        return (vec![f64::NAN; n], DMatrix::identity(n, n));
-    };
-    e.eigenvalues *= scale;
-    let mut idx: Vec<usize> = (0..e.eigenvalues.len()).collect();
-    idx.sort_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]));
-    let vals = idx.iter().map(|&i| e.eigenvalues[i]).collect();
-    let mut vecs = DMatrix::zeros(m.nrows(), m.nrows());
-    for (k, &i) in idx.iter().enumerate() {
-        vecs.set_column(k, &e.eigenvectors.column(i));
+    let scale = exact_scale(m);
+    let mut a = symmetrize(&(m / scale));
+    match dsyev(b'V', &mut a) {
+        Some(mut w) => {
+            w.iter_mut().for_each(|v| *v *= scale);
+            (w, a)
+        }
+        None => (vec![f64::NAN; n], DMatrix::identity(n, n)),
     }
-    (vals, vecs)
+}
+
+/// LAPACK `dsyev` on the lower triangle of `a` (overwritten by the eigenvectors when `jobz` is
+/// `b'V'`); the eigenvalues in increasing order, `None` when LAPACK reports a failure.
+fn dsyev(jobz: u8, a: &mut DMatrix<f64>) -> Option<Vec<f64>> {
+    let n = a.nrows();
+    let ni = n as i32;
+    let mut w = vec![0.0; n];
+    // LWORK ≥ max(1, 3N − 1); a few blocks more lets the tridiagonalization use level 3 BLAS.
+    let mut work = vec![0.0; 34 * n + 2];
+    let lwork = work.len() as i32;
+    let mut info = 0;
+    // SAFETY: `a` is N×N column-major with LDA = N, `w` has N entries, `work` has LWORK
+    // entries as passed; LAPACK reads and writes only within those bounds.
+    unsafe {
+        lapack::dsyev(
+            jobz,
+            b'L',
+            ni,
+            a.as_mut_slice(),
+            ni,
+            &mut w,
+            &mut work,
+            lwork,
+            &mut info,
+        );
+    }
+    (info == 0).then_some(w)
 }
 
 pub(crate) fn lambda_min(m: &DMatrix<f64>) -> f64 {
@@ -172,32 +190,13 @@ pub(crate) fn sym_eigenvalues(m: &DMatrix<f64>) -> Vec<f64> {
     }
     let scale = exact_scale(m);
     let mut a = symmetrize(&(m / scale));
-    let mut w = vec![0.0; n];
-    let ni = n as i32;
-    // dsyev with JOBZ = 'N' needs LWORK ≥ max(1, 3N − 1); 3N + 2 leaves room.
-    let mut work = vec![0.0; 3 * n + 2];
-    let lwork = work.len() as i32;
-    let mut info = 0;
-    // SAFETY: `a` is N×N column-major with LDA = N, `w` has N entries, `work` has LWORK
-    // entries as passed; LAPACK reads and writes only within those bounds.
-    unsafe {
-        lapack::dsyev(
-            b'N',
-            b'L',
-            ni,
-            a.as_mut_slice(),
-            ni,
-            &mut w,
-            &mut work,
-            lwork,
-            &mut info,
-        );
+    match dsyev(b'N', &mut a) {
+        Some(mut w) => {
+            w.iter_mut().for_each(|v| *v *= scale);
+            w
+        }
+        None => vec![f64::NAN; n],
     }
-    if info != 0 {
-        return vec![f64::NAN; n];
-    }
-    w.iter_mut().for_each(|v| *v *= scale);
-    w
 }
 
 /// Real embedding of a Hermitian matrix.
