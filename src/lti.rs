@@ -47,12 +47,34 @@ pub enum LtiError {
 }
 
 /// A state-space realization $(A, B, C, D)$.
+///
+/// Deserialization goes through [`StateSpace::new`], so a deserialized system is as valid as a
+/// constructed one (a 1×2 `a` is refused with an error naming `A`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "StateSpaceFields")]
 pub struct StateSpace {
     a: DMatrix<f64>,
     b: DMatrix<f64>,
     c: DMatrix<f64>,
     d: DMatrix<f64>,
+}
+
+/// The serialized fields of a [`StateSpace`], validated by [`StateSpace::new`] on the way in.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StateSpaceFields {
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    c: DMatrix<f64>,
+    d: DMatrix<f64>,
+}
+
+impl TryFrom<StateSpaceFields> for StateSpace {
+    type Error = LtiError;
+
+    fn try_from(f: StateSpaceFields) -> Result<Self, LtiError> {
+        StateSpace::new(f.a, f.b, f.c, f.d)
+    }
 }
 
 /// Sampled trajectory of a simulation.
@@ -67,6 +89,25 @@ pub struct Trajectory {
 impl StateSpace {
     /// Validate and build. $A$ is $n\times n$ with $n \ge 1$, $B$ is $n\times n_u$, $C$ is
     /// $n_y\times n$, $D$ is $n_y\times n_u$, all finite, $n_u, n_y \ge 1$.
+    ///
+    /// # Errors
+    ///
+    /// [`LtiError::NonFinite`] for a NaN or infinite entry, [`LtiError::Empty`] for no state,
+    /// input or output, and [`LtiError::Shape`] naming `A`, `B`, `C` or `D` when a size does
+    /// not fit.
+    ///
+    /// ```
+    /// use nalgebra::DMatrix;
+    /// use qsr_sched::StateSpace;
+    ///
+    /// let m = |x: f64| DMatrix::from_element(1, 1, x);
+    /// let lag = StateSpace::new(m(-1.0), m(1.0), m(1.0), m(0.0))?; // 1/(s + 1)
+    /// assert_eq!((lag.n_x(), lag.n_u(), lag.n_y()), (1, 1, 1));
+    /// // A 1×2 A is refused, naming A.
+    /// let bad = StateSpace::new(DMatrix::zeros(1, 2), m(1.0), m(1.0), m(0.0));
+    /// assert!(bad.unwrap_err().to_string().starts_with("A must be 1×1"));
+    /// # Ok::<(), qsr_sched::lti::LtiError>(())
+    /// ```
     pub fn new(
         a: DMatrix<f64>,
         b: DMatrix<f64>,

@@ -60,11 +60,32 @@ pub enum SupplyError {
 }
 
 /// The triple $(Q, S, R)$ of a QSR supply rate $w(u, y) = y^\top Q y + 2 y^\top S u + u^\top R u$.
+///
+/// Deserialization goes through [`SupplyRate::new`], so a deserialized supply is as valid as a
+/// constructed one (a 1×2 `q` is refused with an error naming `Q`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "SupplyRateFields")]
 pub struct SupplyRate {
     q: DMatrix<f64>,
     s: DMatrix<f64>,
     r: DMatrix<f64>,
+}
+
+/// The serialized fields of a [`SupplyRate`], validated by [`SupplyRate::new`] on the way in.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SupplyRateFields {
+    q: DMatrix<f64>,
+    s: DMatrix<f64>,
+    r: DMatrix<f64>,
+}
+
+impl TryFrom<SupplyRateFields> for SupplyRate {
+    type Error = SupplyError;
+
+    fn try_from(f: SupplyRateFields) -> Result<Self, SupplyError> {
+        SupplyRate::new(f.q, f.s, f.r)
+    }
 }
 
 /// A special case of QSR-dissipativity listed in Definition `def:QSR-Dissipativity`, with its
@@ -162,6 +183,25 @@ fn dimension(n: usize) -> Result<usize, SupplyError> {
 impl SupplyRate {
     /// Build a supply rate from $Q$ ($n_y\times n_y$), $S$ ($n_y\times n_u$) and $R$ ($n_u\times n_u$),
     /// validating finiteness, shapes and the symmetry of $Q$ and $R$ (then symmetrized).
+    ///
+    /// # Errors
+    ///
+    /// [`SupplyError::NonFinite`] for a NaN or infinite entry, [`SupplyError::Shape`] naming
+    /// `Q`, `S` or `R` when the sizes do not fit ($S$ must be at least 1×1), and
+    /// [`SupplyError::NotSymmetric`] when $Q$ or $R$ is not symmetric within the tolerance.
+    ///
+    /// ```
+    /// use nalgebra::DMatrix;
+    /// use qsr_sched::SupplyRate;
+    ///
+    /// let m = |x: f64| DMatrix::from_element(1, 1, x);
+    /// let osp = SupplyRate::new(m(-1.0), m(0.5), m(0.0))?;
+    /// assert_eq!(osp, SupplyRate::osp(1, 1.0)?);
+    /// // A 1×2 Q for one output is refused, naming Q.
+    /// let bad = SupplyRate::new(DMatrix::zeros(1, 2), m(0.5), m(0.0));
+    /// assert!(bad.unwrap_err().to_string().starts_with("Q must be 1×1"));
+    /// # Ok::<(), qsr_sched::supply::SupplyError>(())
+    /// ```
     pub fn new(q: DMatrix<f64>, s: DMatrix<f64>, r: DMatrix<f64>) -> Result<Self, SupplyError> {
         check_finite("Q", &q)?;
         check_finite("S", &s)?;
@@ -200,6 +240,10 @@ impl SupplyRate {
     }
 
     /// Passive: $Q = 0$, $S = \tfrac12 I_n$, $R = 0$.
+    ///
+    /// # Errors
+    ///
+    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$.
     pub fn passive(n: usize) -> Result<Self, SupplyError> {
         let n = dimension(n)?;
         Self::new(
@@ -210,6 +254,10 @@ impl SupplyRate {
     }
 
     /// Input strictly passive: $Q = 0$, $S = \tfrac12 I$, $R = -\delta I$, $\delta > 0$.
+    ///
+    /// # Errors
+    ///
+    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$ or a `delta` that is not finite and positive.
     pub fn isp(n: usize, delta: f64) -> Result<Self, SupplyError> {
         let n = dimension(n)?;
         let delta = positive("delta", delta)?;
@@ -221,6 +269,10 @@ impl SupplyRate {
     }
 
     /// Output strictly passive: $Q = -\varepsilon I$, $S = \tfrac12 I$, $R = 0$, $\varepsilon > 0$.
+    ///
+    /// # Errors
+    ///
+    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$ or an `epsilon` that is not finite and positive.
     pub fn osp(n: usize, epsilon: f64) -> Result<Self, SupplyError> {
         let n = dimension(n)?;
         let epsilon = positive("epsilon", epsilon)?;
@@ -232,6 +284,10 @@ impl SupplyRate {
     }
 
     /// Very strictly passive: $Q = -\varepsilon I$, $S = \tfrac12 I$, $R = -\delta I$.
+    ///
+    /// # Errors
+    ///
+    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$ or an `epsilon` or `delta` that is not finite and positive.
     pub fn vsp(n: usize, epsilon: f64, delta: f64) -> Result<Self, SupplyError> {
         let n = dimension(n)?;
         let epsilon = positive("epsilon", epsilon)?;
@@ -244,6 +300,10 @@ impl SupplyRate {
     }
 
     /// Finite $\mathcal{L}_2$ gain $\gamma$: $Q = -I_{n_y}$, $S = 0$, $R = \gamma^2 I_{n_u}$ (non-square allowed).
+    ///
+    /// # Errors
+    ///
+    /// [`SupplyError::Parameter`] (naming the parameter) for a zero dimension or a `gamma` that is not finite and positive.
     pub fn l2_gain(n_u: usize, n_y: usize, gamma: f64) -> Result<Self, SupplyError> {
         let (nu, ny) = (dimension(n_u)?, dimension(n_y)?);
         let gamma = positive("gamma", gamma)?;
@@ -255,6 +315,10 @@ impl SupplyRate {
     }
 
     /// Conic with lower and upper bounds $a < b$: $Q = -I$, $S = \tfrac{a+b}{2} I$, $R = -ab\, I$.
+    ///
+    /// # Errors
+    ///
+    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$, a non-finite `a` or `b`, or $b \le a$.
     pub fn conic_ab(n: usize, a: f64, b: f64) -> Result<Self, SupplyError> {
         let n = dimension(n)?;
         if !a.is_finite() {
@@ -286,6 +350,10 @@ impl SupplyRate {
     }
 
     /// Conic with centre $c$ and radius $r > 0$: $Q = -I$, $S = cI$, $R = (r^2 - c^2) I$.
+    ///
+    /// # Errors
+    ///
+    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$, a non-finite `c`, or an `r` that is not finite and positive.
     pub fn conic_cr(n: usize, c: f64, r: f64) -> Result<Self, SupplyError> {
         let n = dimension(n)?;
         if !c.is_finite() {

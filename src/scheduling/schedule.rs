@@ -18,11 +18,48 @@ use std::sync::Arc;
 
 use nalgebra::DMatrix;
 
+use serde::Deserialize;
+
 use super::{check_finite, check_grid, ScheduleError};
 use crate::linalg::norm2;
 
+/// The serialized fields of a [`SampledSchedule`], validated on the way in.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SampledFields {
+    times: Vec<f64>,
+    values: Vec<DMatrix<f64>>,
+}
+
+impl TryFrom<SampledFields> for SampledSchedule {
+    type Error = ScheduleError;
+
+    fn try_from(f: SampledFields) -> Result<Self, ScheduleError> {
+        SampledSchedule::new(f.times, f.values)
+    }
+}
+
+/// The serialized fields of a [`PolySchedule`], validated on the way in.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PolyFields {
+    breaks: Vec<f64>,
+    pieces: Vec<Vec<DMatrix<f64>>>,
+}
+
+impl TryFrom<PolyFields> for PolySchedule {
+    type Error = ScheduleError;
+
+    fn try_from(f: PolyFields) -> Result<Self, ScheduleError> {
+        PolySchedule::new(f.breaks, f.pieces)
+    }
+}
+
 /// Piecewise-constant samples: $\Phi(t) = \Phi_k$ on $[t_k, t_{k+1})$, $k = 0..K-1$.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Deserialization (`{"times", "values"}`) goes through [`SampledSchedule::new`].
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(try_from = "SampledFields")]
 pub struct SampledSchedule {
     times: Vec<f64>,
     values: Vec<DMatrix<f64>>,
@@ -103,7 +140,10 @@ impl SampledSchedule {
 }
 
 /// Piecewise polynomial: on piece $k$, $\Phi(t) = \sum_{j} C_{k,j} (t - t_k)^j$, $t\in[t_k, t_{k+1}]$.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Deserialization (`{"breaks", "pieces"}`) goes through [`PolySchedule::new`].
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(try_from = "PolyFields")]
 pub struct PolySchedule {
     breaks: Vec<f64>,
     pieces: Vec<Vec<DMatrix<f64>>>,
@@ -243,19 +283,42 @@ pub enum Schedule {
     Sampled(SampledSchedule),
     /// Piecewise polynomial.
     Polynomial(PolySchedule),
-    /// A Lipschitz closure on $[t_0, t_1]$ with $\|\Phi(t) - \Phi(s)\|_2 \le L|t - s|$.
-    Closure {
-        /// Matrix size.
-        n: usize,
-        /// Horizon start.
-        t0: f64,
-        /// Horizon end.
-        t1: f64,
-        /// Lipschitz constant in the spectral norm.
-        lipschitz: f64,
-        /// $t \mapsto \Phi(t)$.
-        f: Closure,
-    },
+    /// A Lipschitz closure on $[t_0, t_1]$ with $\|\Phi(t) - \Phi(s)\|_2 \le L|t - s|$, built
+    /// by [`Schedule::closure`] (its fields are private, so $t_0 < t_1$ and $L \ge 0$ hold).
+    Closure(LipschitzSchedule),
+}
+
+/// A closure schedule with its validated horizon and Lipschitz constant; only
+/// [`Schedule::closure`] builds one.
+#[derive(Clone)]
+pub struct LipschitzSchedule {
+    /// Matrix size.
+    n: usize,
+    /// Horizon start.
+    t0: f64,
+    /// Horizon end ($t_1 > t_0$).
+    t1: f64,
+    /// Lipschitz constant in the spectral norm ($\ge 0$).
+    lipschitz: f64,
+    /// $t \mapsto \Phi(t)$.
+    f: Closure,
+}
+
+impl LipschitzSchedule {
+    /// Matrix size $n$.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// The horizon $(t_0, t_1)$.
+    pub fn horizon(&self) -> (f64, f64) {
+        (self.t0, self.t1)
+    }
+
+    /// The Lipschitz constant $L$ in the spectral norm.
+    pub fn lipschitz(&self) -> f64 {
+        self.lipschitz
+    }
 }
 
 impl fmt::Debug for Schedule {
@@ -263,18 +326,12 @@ impl fmt::Debug for Schedule {
         match self {
             Schedule::Sampled(s) => f.debug_tuple("Sampled").field(s).finish(),
             Schedule::Polynomial(p) => f.debug_tuple("Polynomial").field(p).finish(),
-            Schedule::Closure {
-                n,
-                t0,
-                t1,
-                lipschitz,
-                ..
-            } => f
+            Schedule::Closure(c) => f
                 .debug_struct("Closure")
-                .field("n", n)
-                .field("t0", t0)
-                .field("t1", t1)
-                .field("lipschitz", lipschitz)
+                .field("n", &c.n)
+                .field("t0", &c.t0)
+                .field("t1", &c.t1)
+                .field("lipschitz", &c.lipschitz)
                 .finish_non_exhaustive(),
         }
     }
@@ -295,6 +352,22 @@ impl Schedule {
     /// A closure schedule on $[t_0, t_1]$; `lipschitz` must bound $\|\Phi'\|_2$ (it is what makes
     /// sup/inf bounds over the closure certified). The closure must return $n\times n$ finite
     /// matrices; this is checked whenever it is evaluated.
+    ///
+    /// # Errors
+    ///
+    /// [`ScheduleError::Grid`] naming `[t0, t1]` unless $t_0 < t_1$ (both finite), and
+    /// [`ScheduleError::Parameter`] naming `n` for $n = 0$ or `lipschitz` for a negative or
+    /// non-finite constant.
+    ///
+    /// ```
+    /// use nalgebra::DMatrix;
+    /// use qsr_sched::scheduling::Schedule;
+    ///
+    /// let ramp = |t: f64| DMatrix::from_element(1, 1, t);
+    /// assert!(Schedule::closure(1, 0.0, 1.0, 1.0, ramp).is_ok());
+    /// let err = Schedule::closure(1, 0.0, 1.0, -1.0, ramp).unwrap_err();
+    /// assert!(err.to_string().contains("lipschitz"));
+    /// ```
     pub fn closure(
         n: usize,
         t0: f64,
@@ -315,13 +388,13 @@ impl Schedule {
                 reason: format!("must be finite and ≥ 0, got {lipschitz}"),
             });
         }
-        Ok(Schedule::Closure {
+        Ok(Schedule::Closure(LipschitzSchedule {
             n,
             t0,
             t1,
             lipschitz,
             f: Arc::new(f),
-        })
+        }))
     }
 
     /// Matrix size $n$.
@@ -329,7 +402,7 @@ impl Schedule {
         match self {
             Schedule::Sampled(s) => s.n(),
             Schedule::Polynomial(p) => p.n(),
-            Schedule::Closure { n, .. } => *n,
+            Schedule::Closure(c) => c.n,
         }
     }
 
@@ -344,7 +417,7 @@ impl Schedule {
         match self {
             Schedule::Sampled(s) => s.times.clone(),
             Schedule::Polynomial(p) => p.breaks.clone(),
-            Schedule::Closure { t0, t1, .. } => vec![*t0, *t1],
+            Schedule::Closure(c) => vec![c.t0, c.t1],
         }
     }
 
@@ -364,8 +437,8 @@ impl Schedule {
         match self {
             Schedule::Sampled(s) => Ok(s.values[locate(&s.times, inside)].clone()),
             Schedule::Polynomial(p) => Ok(p.eval_piece(p.piece_index(inside), t)),
-            Schedule::Closure { n, f, .. } => {
-                let m = f(t);
+            Schedule::Closure(c) => {
+                let (n, m) = (&c.n, (c.f)(t));
                 if m.nrows() != *n || m.ncols() != *n {
                     return Err(ScheduleError::Shape {
                         name: "closure value",
@@ -386,7 +459,7 @@ impl Schedule {
         match self {
             Schedule::Sampled(_) => 0.0,
             Schedule::Polynomial(p) => p.derivative_bound(p.piece_index(0.5 * (a + b)), b),
-            Schedule::Closure { lipschitz, .. } => *lipschitz,
+            Schedule::Closure(c) => c.lipschitz,
         }
     }
 
