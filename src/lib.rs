@@ -10,6 +10,7 @@
 //! | The KYP LMI of Lemma `eqn:QSR_LMI_Lemma` (appendix): certificates, witnesses, best indices | [`kyp`] |
 //! | The modelling layer over Clarabel used by every SDP | [`lmi`] |
 //! | Section III: scheduling matrices, pseudo-commutativity (`def:pseudo_commutativity`), the construction of `lemma:AS_eq_SB`, activity, the bounds $\bar\sigma$, $\bar\nu$ | [`scheduling`] |
+//! | Certify a scheduled design: found supplies, the theorems, the exact check (what `qsr-sched certify` runs) | [`certify`](mod@certify) |
 //! | Sections IV–V: Lemma 1, Theorem 1, Lemmas 2–3, Corollary 1, Theorem 2, the special cases and the literature bounds | [`theorems`] |
 //! | The exact dissipation checker (Van Loan integrals) and its Monte Carlo cross-check | [`checker`] |
 //! | Section VI: the three-link manipulator, LQR, RK45, closed loop, scheduling signals | [`robot`] |
@@ -25,6 +26,7 @@
 #[cfg(feature = "figures")]
 pub(crate) mod atomic;
 pub mod campaign;
+pub mod certify;
 pub mod checker;
 #[cfg(feature = "cli")]
 pub mod cli;
@@ -41,6 +43,7 @@ pub mod supply;
 pub mod theorems;
 pub mod tolerance;
 
+pub use certify::{certify, CertifyReport, CertifySettings, Design};
 #[doc(hidden)]
 pub use kyp::levelset::testing as __kyp_levelset_testing;
 #[doc(hidden)]

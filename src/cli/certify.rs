@@ -1,5 +1,6 @@
-//! `qsr-sched certify`: the bounds, Lemma 1, Theorems 1 and 2 for a user's scheduled design, and
-//! (with `--check`) the exact dissipation checker on the LTI subsystems.
+//! `qsr-sched certify`: parse a user's scheduled design into a [`Design`], certify it through
+//! the library ([`crate::certify`]: the bounds, Lemma 1, Theorems 1 and 2, and with `--check`
+//! the exact dissipation checker), and print the report.
 
 use serde_json::{json, Value};
 
@@ -8,11 +9,11 @@ use super::limits::{
     MAX_CHECK_INTERVALS, MAX_CHECK_WORK, MAX_INTERVALS, MAX_POLY_COEFFS, MAX_SUBSYSTEMS,
 };
 use super::CliError;
-use crate::checker::{check, CheckerSettings, LtiSubsystem, ScheduledLti};
-use crate::kyp::indices::{index, IndexAnswer, IndexBracket, IndexKind};
-use crate::kyp::{verify, KypSettings, Verdict};
+use crate::certify::{
+    certify, CertifyError, CertifyReport, CertifySettings, Design, DesignSubsystem, Structure,
+    SupplySpec,
+};
 use crate::scheduling::{PolySchedule, SampledSchedule, Schedule};
-use crate::theorems::{lemma1, theorem1, theorem2, NuReading, ScheduledSubsystem, TheoremSettings};
 
 /// Top-level fields of a `certify` file.
 const TOP_FIELDS: &[&str] = &["times", "subsystems"];
@@ -23,22 +24,9 @@ const SCHEDULE_FIELDS: &[&str] = &["breaks", "pieces"];
 /// Fields of a supply given by its structure.
 const STRUCTURE_FIELDS: &[&str] = &["structure", "center"];
 
-struct Parsed {
-    subs: Vec<ScheduledSubsystem>,
-    systems: Vec<Option<crate::lti::StateSpace>>,
-    /// Sampled schedules (all of them, when every schedule is sampled): what the checker needs.
-    sampled: Option<(Vec<SampledSchedule>, Vec<SampledSchedule>)>,
-    /// Supplies the tool found (structure given instead of a triple): (subsystem, structure, bracket).
-    found: Vec<(usize, String, crate::kyp::indices::IndexBracket)>,
-}
-
 /// A schedule: an array of K matrices (piecewise constant on `times`), or
 /// `{"breaks": [t_0..t_K], "pieces": [[C_0, C_1, ...], ...]}` (piecewise polynomial in t − t_k).
-fn schedule(
-    v: &Value,
-    times: Option<&[f64]>,
-    path: &str,
-) -> Result<(Schedule, Option<SampledSchedule>), CliError> {
+fn schedule(v: &Value, times: Option<&[f64]>, path: &str) -> Result<Schedule, CliError> {
     if let Some(obj) = v.as_object() {
         only_fields(v, SCHEDULE_FIELDS, path)?;
         let breaks = numbers(
@@ -86,7 +74,7 @@ fn schedule(
         }
         let ps = PolySchedule::new(breaks, pieces)
             .map_err(|e| CliError::Input(format!("{path}: {e}")))?;
-        return Ok((Schedule::Polynomial(ps), None));
+        return Ok(Schedule::Polynomial(ps));
     }
     let arr = v.as_array().ok_or_else(|| CliError::Input(format!("{path} must be an array of K matrices (one per interval of times) or {{\"breaks\", \"pieces\"}}")))?;
     if arr.len() > MAX_INTERVALS {
@@ -118,7 +106,7 @@ fn schedule(
     }
     let ss = SampledSchedule::new(times.to_vec(), mats)
         .map_err(|e| CliError::Input(format!("{path}: {e}")))?;
-    Ok((Schedule::Sampled(ss.clone()), Some(ss)))
+    Ok(Schedule::Sampled(ss))
 }
 
 /// Refuse up front a `--check` the user would not wait for: the checker takes a symmetric
@@ -162,14 +150,10 @@ fn same_square_shape(mats: &[(String, &nalgebra::DMatrix<f64>)]) -> Result<(), C
 }
 
 /// A supply: `{"Q","S","R"}`, or `{"structure": "osp" | "isp" | "l2" | "conic", "center": c}`,
-/// whose best certified triple the tool finds from the subsystem's `system`.
-fn subsystem_supply(
-    v: &Value,
-    sys: Option<&crate::lti::StateSpace>,
-    path: &str,
-) -> Result<(crate::supply::SupplyRate, Option<(String, IndexBracket)>), CliError> {
+/// whose best certified triple the library finds from the subsystem's `system`.
+fn subsystem_supply(v: &Value, path: &str) -> Result<SupplySpec, CliError> {
     let Some(structure) = v.as_object().and_then(|o| o.get("structure")) else {
-        return Ok((supply(v, path)?, None));
+        return Ok(SupplySpec::Given(supply(v, path)?));
     };
     only_fields(v, STRUCTURE_FIELDS, path)?;
     let name = structure.as_str().ok_or_else(|| {
@@ -177,16 +161,11 @@ fn subsystem_supply(
             "{path}.structure must be one of osp, isp, l2, conic"
         ))
     })?;
-    let sys = sys.ok_or_else(|| {
-        CliError::Input(format!(
-            "{path}.structure needs the subsystem's \"system\" to find the supply"
-        ))
-    })?;
-    let kind = match name {
-        "osp" => IndexKind::Osp,
-        "isp" => IndexKind::Isp,
-        "l2" => IndexKind::L2Gain,
-        "conic" => IndexKind::Conic {
+    let structure = match name {
+        "osp" => Structure::Osp,
+        "isp" => Structure::Isp,
+        "l2" => Structure::L2Gain,
+        "conic" => Structure::Conic {
             center: super::input::number(field(v, "center", path)?, &format!("{path}.center"))?,
         },
         other => {
@@ -195,37 +174,11 @@ fn subsystem_supply(
             )))
         }
     };
-    let answer = index(sys, &kind, &KypSettings::default())
-        .map_err(|e| CliError::Input(format!("{path}: cannot certify a '{name}' supply: {e}")))?;
-    let b = match answer {
-        IndexAnswer::Certified(b) => b,
-        IndexAnswer::Within(b) => {
-            return Err(CliError::Input(format!(
-                "{path}: the '{name}' index of this system is provable only within η = {:e} (its Popov function is singular at some frequency, e.g. a zero on the imaginary axis or a lossless mode), so no supply of this structure is certified; give the supply as {{\"Q\",\"S\",\"R\"}} instead",
-                b.certificate.eta
-            )))
-        }
-        IndexAnswer::NoFiniteIndex(r) => return Err(CliError::Input(format!("{path}: no '{name}' supply exists: {r}"))),
-    };
-    let (n_u, n_y) = (sys.n_u(), sys.n_y());
-    let bad = |e: crate::supply::SupplyError| {
-        CliError::Input(format!(
-            "{path}: the certified index gives no valid supply of this structure ({e})"
-        ))
-    };
-    let sr = match kind {
-        IndexKind::Osp => crate::supply::SupplyRate::osp(n_u, b.value).map_err(bad)?,
-        IndexKind::Isp => crate::supply::SupplyRate::isp(n_u, b.value).map_err(bad)?,
-        IndexKind::L2Gain => crate::supply::SupplyRate::l2_gain(n_u, n_y, b.value).map_err(bad)?,
-        IndexKind::Conic { center } => {
-            crate::supply::SupplyRate::conic_cr(n_u, center, b.value).map_err(bad)?
-        }
-        _ => unreachable!("only the kinds above are parsed"),
-    };
-    Ok((sr, Some((name.to_string(), b))))
+    Ok(SupplySpec::Find(structure))
 }
 
-fn parse(v: &Value) -> Result<Parsed, CliError> {
+/// The `certify` file as a [`Design`], every error naming the field the user wrote.
+fn parse(v: &Value) -> Result<Design, CliError> {
     only_fields(v, TOP_FIELDS, "")?;
     let times = match v.as_object().and_then(|o| o.get("times")) {
         Some(tv) => Some(numbers(tv, "times", MAX_INTERVALS + 1, time)?),
@@ -243,186 +196,154 @@ fn parse(v: &Value) -> Result<Parsed, CliError> {
             subs_v.len()
         )));
     }
-    let mut p = Parsed {
-        subs: Vec::new(),
-        systems: Vec::new(),
-        sampled: Some((Vec::new(), Vec::new())),
-        found: Vec::new(),
-    };
+    let mut subsystems = Vec::with_capacity(subs_v.len());
     for (i, s) in subs_v.iter().enumerate() {
         let path = format!("subsystems[{i}]");
         only_fields(s, SUBSYSTEM_FIELDS, &path)?;
-        let sys = match s.as_object().and_then(|o| o.get("system")) {
+        let system = match s.as_object().and_then(|o| o.get("system")) {
             Some(sv) => Some(system(sv, &format!("{path}.system"))?),
             None => None,
         };
-        let (sup, found) = subsystem_supply(
-            field(s, "supply", &path)?,
-            sys.as_ref(),
-            &format!("{path}.supply"),
-        )?;
-        if let Some((name, b)) = found {
-            p.found.push((i, name, b));
-        }
-        let (pu, su) = schedule(
-            field(s, "phi_u", &path)?,
-            times.as_deref(),
-            &format!("{path}.phi_u"),
-        )?;
-        let (py, sy) = schedule(
-            field(s, "phi_y", &path)?,
-            times.as_deref(),
-            &format!("{path}.phi_y"),
-        )?;
-        match (su, sy, p.sampled.as_mut()) {
-            (Some(a), Some(b), Some((us, ys))) => {
-                us.push(a);
-                ys.push(b);
-            }
-            _ => p.sampled = None,
-        }
-        p.subs.push(ScheduledSubsystem {
-            supply: sup,
-            phi_u: pu,
-            phi_y: py,
+        let supply = subsystem_supply(field(s, "supply", &path)?, &format!("{path}.supply"))?;
+        let sched = |name: &str| {
+            schedule(
+                field(s, name, &path)?,
+                times.as_deref(),
+                &format!("{path}.{name}"),
+            )
+        };
+        let (phi_u, phi_y) = (sched("phi_u")?, sched("phi_y")?);
+        subsystems.push(DesignSubsystem {
+            system,
+            supply,
+            phi_u,
+            phi_y,
         });
-        p.systems.push(sys);
     }
-    Ok(p)
+    Ok(Design::new(subsystems))
 }
 
-fn mat(m: &nalgebra::DMatrix<f64>) -> Value {
-    super::matrix_json(m)
+/// Refuse up front (before any KYP solve) a `--check` beyond the work limit, when the check
+/// can run at all (every system given, every schedule sampled); otherwise the library says
+/// what is missing.
+fn check_limits(design: &Design) -> Result<(), CliError> {
+    let mut n_x = 0;
+    for d in &design.subsystems {
+        match (&d.system, &d.phi_u) {
+            (Some(sys), Schedule::Sampled(_)) => n_x += sys.n_x(),
+            _ => return Ok(()),
+        }
+    }
+    if let Some(Schedule::Sampled(pu)) = design.subsystems.first().map(|d| &d.phi_u) {
+        check_work(n_x, pu.intervals(), pu.n())?;
+    }
+    Ok(())
 }
 
-fn supply_json(s: &Option<crate::supply::SupplyRate>) -> Value {
-    match s {
-        Some(s) => json!({"Q": mat(s.q()), "S": mat(s.s()), "R": mat(s.r())}),
-        None => Value::Null,
+/// Bad input (exit 2) unless the exact checker itself failed (exit 1).
+fn certify_error(e: CertifyError) -> CliError {
+    if e.is_input() {
+        CliError::Input(e.to_string())
+    } else {
+        CliError::Internal(e.to_string())
     }
 }
 
-/// Run `certify`; `check_dynamics` adds the exact checker.
+/// Run `certify`: parse the file into a [`Design`], certify it through the library, print the
+/// report; `check_dynamics` adds the exact checker.
 pub(crate) fn run(
     file: &std::path::Path,
     check_dynamics: bool,
     as_json: bool,
 ) -> Result<String, CliError> {
-    let v = read_json(file)?;
-    let p = parse(&v)?;
-    let st = TheoremSettings::default();
-    let terr = |e: crate::theorems::TheoremError| CliError::Input(e.to_string());
-    let l1: Vec<_> = p
-        .subs
-        .iter()
-        .enumerate()
-        .map(|(i, s)| lemma1(s, i, &st))
-        .collect::<Result<_, _>>()
-        .map_err(terr)?;
-    let t1 = theorem1(&p.subs, NuReading::InducedLowerBound, &st).map_err(terr)?;
-    let t2 = theorem2(&p.subs, &st).map_err(terr)?;
-
-    let mut checks = json!({});
+    let design = parse(&read_json(file)?)?;
     if check_dynamics {
-        if p.systems.iter().any(|s| s.is_none()) {
-            return Err(CliError::Input(
-                "--check needs a \"system\" for every subsystem".into(),
-            ));
-        }
-        if let Some((pu, _)) = &p.sampled {
-            let n_x: usize = p.systems.iter().flatten().map(|s| s.n_x()).sum();
-            check_work(
-                n_x,
-                pu.first().map_or(0, |s| s.intervals()),
-                pu.first().map_or(0, |s| s.n()),
-            )?;
-        }
-        let mut lti = Vec::new();
-        for (i, (sys, sub)) in p.systems.iter().zip(&p.subs).enumerate() {
-            let sys = sys.as_ref().expect("checked above");
-            match verify(sys, &sub.supply, &KypSettings::default()).map_err(|e| CliError::Input(format!("subsystems[{i}]: {e}")))? {
-                Verdict::Dissipative(c) => lti.push(LtiSubsystem { system: sys.clone(), storage: c.p }),
-                other => return Err(CliError::Input(format!("subsystems[{i}].system is not certified dissipative with its supply ({}): the theorems' hypotheses fail", other.name()))),
-            }
-        }
-        let (pu, py) = p.sampled.clone().ok_or_else(|| CliError::Input("--check runs the exact checker, which needs every schedule sampled on \"times\" (piecewise constant)".into()))?;
-        let plant = ScheduledLti::new(lti, pu, py).map_err(|e| CliError::Input(e.to_string()))?;
-        for (name, concl, w) in [
-            ("theorem1", &t1.conclusion, &t1.storage_weights),
-            ("theorem2", &t2.conclusion, &t2.storage_weights),
-        ] {
-            if let (Some(c), Some(w)) = (concl, w) {
-                let rep = check(&plant, c, w, &CheckerSettings::default())
-                    .map_err(|e| CliError::Internal(e.to_string()))?;
-                if !rep.min_relative.is_finite() || !rep.tolerance.is_finite() {
-                    return Err(CliError::Internal(format!("the exact check of {name} computed λ_min(J)/scale = {} (not finite), so it proves nothing: the data's scale is beyond what double precision resolves", rep.min_relative)));
-                }
-                checks[name] = json!({"lambda_min": rep.min_relative, "holds": rep.holds, "worst_horizon": rep.worst_horizon, "tolerance": rep.tolerance, "witness": rep.witness.as_ref().map(|w| json!({"horizon": w.horizon, "exact_value": w.exact_value, "replay_value": w.replay_value, "confirmed": w.confirmed}))});
-            }
-        }
+        check_limits(&design)?;
     }
-    let out = json!({
-        "bounds": {
-            "sigma_bar_y": l1.iter().map(|l| l.sigma_bar_y.value).collect::<Vec<_>>(),
-            "sigma_bar_u": l1.iter().map(|l| l.sigma_bar_u.value).collect::<Vec<_>>(),
-            "nu_bar_u": l1.iter().map(|l| l.nu_bar_u.value).collect::<Vec<_>>(),
-            "sigma_bar_psi": t2.lemma2.sigma_bar_psi.value,
-            "sigma_bar_u_sum": t2.lemma3.sigma_bar_u.value,
-            "nu_bar_u_sum": t2.lemma3.nu_bar_u.value,
-            "exact": l1.iter().all(|l| l.sigma_bar_y.exact && l.sigma_bar_u.exact && l.nu_bar_u.exact),
-        },
-        "lemma1": l1.iter().map(|l| json!({"applies": l.applies, "failed": l.failed, "epsilon": l.epsilon, "delta": l.delta, "storage_weights": l.storage_weights, "conclusion": supply_json(&l.conclusion)})).collect::<Vec<_>>(),
-        "theorem1": {"applies": t1.applies, "failed": t1.failed, "Q": t1.conclusion.as_ref().map(|c| mat(c.q())), "S": t1.conclusion.as_ref().map(|c| mat(c.s())), "R": t1.conclusion.as_ref().map(|c| mat(c.r())),
-                     "storage_weights": t1.storage_weights, "epsilon_min": t1.epsilon_min, "delta_bar": t1.delta_bar, "delta_hat": t1.delta_hat, "nu_s_bar": t1.nu_s_bar},
-        "theorem2": {"applies": t2.applies, "failed": t2.failed, "Q": t2.conclusion.as_ref().map(|c| mat(c.q())), "S": t2.conclusion.as_ref().map(|c| mat(c.s())), "R": t2.conclusion.as_ref().map(|c| mat(c.r())),
-                     "storage_weights": t2.storage_weights, "epsilon": t2.lemma2.epsilon, "delta": t2.lemma3.delta},
-        "check": checks,
-        "found_supplies": p.found.iter().map(|(i, name, b)| json!({"subsystem": i, "structure": name, "value": b.value, "lower": b.lower, "upper": b.upper, "certified_side": b.certified_side})).collect::<Vec<_>>(),
-    });
+    let settings = CertifySettings {
+        check: check_dynamics,
+        ..CertifySettings::default()
+    };
+    let report = certify(&design, &settings).map_err(certify_error)?;
     if as_json {
-        return Ok(out.to_string());
+        return serde_json::to_string(&report)
+            .map_err(|e| CliError::Internal(format!("cannot serialize the report: {e}")));
     }
+    Ok(text(&report))
+}
+
+/// A matrix as JSON rows (the text output prints matrices as in the JSON).
+fn mat(m: &nalgebra::DMatrix<f64>) -> Value {
+    super::matrix_json(m)
+}
+
+/// A list of numbers as in the JSON output.
+fn list(v: &[f64]) -> Value {
+    json!(v)
+}
+
+/// The text output of `certify`.
+fn text(r: &CertifyReport) -> String {
     let mut s = String::new();
-    for (i, name, b) in &p.found {
+    for f in &r.found_supplies {
         s.push_str(&format!(
-            "subsystem {i}: certified {name} index {} (bracket [{}, {}])\n",
-            b.value, b.lower, b.upper
+            "subsystem {}: certified {} index {} (bracket [{}, {}])\n",
+            f.subsystem,
+            f.structure.name(),
+            f.value,
+            f.lower,
+            f.upper
         ));
     }
+    let b = &r.bounds;
     s.push_str(&format!(
         "bounds: σ̄_y,i = {}, σ̄_u,i = {}, ν̄_u,i = {}, σ̄_Ψ = {:.6}\n",
-        out["bounds"]["sigma_bar_y"],
-        out["bounds"]["sigma_bar_u"],
-        out["bounds"]["nu_bar_u"],
-        t2.lemma2.sigma_bar_psi.value
+        list(&b.sigma_bar_y),
+        list(&b.sigma_bar_u),
+        list(&b.nu_bar_u),
+        b.sigma_bar_psi
     ));
     for (name, applies, failed, concl) in [
-        ("Theorem 1", t1.applies, &t1.failed, &t1.conclusion),
-        ("Theorem 2", t2.applies, &t2.failed, &t2.conclusion),
+        (
+            "Theorem 1",
+            r.theorem1.applies,
+            &r.theorem1.failed,
+            &r.theorem1.conclusion,
+        ),
+        (
+            "Theorem 2",
+            r.theorem2.applies,
+            &r.theorem2.failed,
+            &r.theorem2.conclusion,
+        ),
     ] {
-        if applies {
-            let c = concl.as_ref().expect("applies");
-            s.push_str(&format!(
+        match concl {
+            Some(c) if applies => s.push_str(&format!(
                 "{name}: applies; Q = {}, S = {}, R = {}\n",
                 mat(c.q()),
                 mat(c.s()),
                 mat(c.r())
-            ));
-        } else {
-            s.push_str(&format!(
+            )),
+            _ => s.push_str(&format!(
                 "{name}: does not apply; failed hypotheses: {}\n",
-                failed.join("; ")
-            ));
+                failed
+                    .iter()
+                    .map(ToString::to_string)
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            )),
         }
     }
-    if let Some(obj) = out["check"].as_object() {
-        for (k, v) in obj {
+    for (k, c) in [
+        ("theorem1", &r.check.theorem1),
+        ("theorem2", &r.check.theorem2),
+    ] {
+        if let Some(c) = c {
             s.push_str(&format!(
                 "exact check of {k}: λ_min(J)/scale = {:.3e}, holds = {}\n",
-                v["lambda_min"].as_f64().unwrap_or(f64::NAN),
-                v["holds"]
+                c.lambda_min, c.holds
             ));
         }
     }
-    Ok(s)
+    s
 }

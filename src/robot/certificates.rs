@@ -531,18 +531,18 @@ pub fn theorem2_report(
         .hypotheses
         .iter()
         .map(|h| HypothesisReport {
-            name: h.name.to_string(),
-            subsystem: h.subsystem,
+            name: h.hypothesis.name().to_string(),
+            subsystem: h.hypothesis.subsystem(),
             holds: h.holds,
             exact: h.exact,
-            detail: h.detail.clone(),
+            detail: h.hypothesis.detail(),
         })
         .collect();
     let delta = t2.lemma3.delta;
     Ok(Theorem2Report {
         configuration: config.key().to_string(),
         applies: t2.applies,
-        failed: t2.failed.clone(),
+        failed: t2.failed.iter().map(ToString::to_string).collect(),
         hypotheses,
         epsilons: t2.lemma2.epsilons.clone(),
         epsilon_min: t2.lemma2.epsilon_min,

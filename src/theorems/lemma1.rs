@@ -19,9 +19,10 @@
 //! it "by design"). Any upper bound on $\bar\sigma_{y,i},\bar\sigma_{u,i}$ and lower bound on
 //! $\bar\nu_{u,i}$ keeps every step valid.
 
+use super::hypothesis::failed;
 use super::{
-    dims, failed, hyp_pseudo_commute, hyp_q_negative_definite, scalar_supply, Hypothesis,
-    ScheduledSubsystem, TheoremError, TheoremSettings,
+    dims, hyp_pseudo_commute, hyp_q_negative_definite, scalar_supply, CheckedHypothesis,
+    Hypothesis, ScheduledSubsystem, TheoremError, TheoremSettings,
 };
 use crate::linalg::lambda_max;
 use crate::scheduling::{nu_bar, sigma_bar, Bound};
@@ -31,11 +32,11 @@ use crate::supply::SupplyRate;
 #[derive(Debug, Clone)]
 pub struct Lemma1 {
     /// Checked hypotheses.
-    pub hypotheses: Vec<Hypothesis>,
+    pub hypotheses: Vec<CheckedHypothesis>,
     /// All hypotheses hold.
     pub applies: bool,
-    /// Names of the failing hypotheses.
-    pub failed: Vec<String>,
+    /// The failing hypotheses, with their measured values.
+    pub failed: Vec<Hypothesis>,
     /// $(\bar Q_i, \bar S_i, \bar R_i)$ when `applies`.
     pub conclusion: Option<SupplyRate>,
     /// Storage $\bar\sigma_{y,i}^2 V_i$ as the weight $[\bar\sigma_{y,i}^2]$, when `applies`.
@@ -69,12 +70,13 @@ pub fn lemma1(
     let sigma_bar_y = sigma_bar(&sub.phi_y, &settings.bounds)?;
     let sigma_bar_u = sigma_bar(&sub.phi_u, &settings.bounds)?;
     let nu_bar_u = nu_bar(&sub.phi_u, &settings.bounds)?;
-    let hs = Hypothesis {
-        name: "output schedule not identically zero",
-        subsystem: Some(index),
+    let hs = CheckedHypothesis {
+        hypothesis: Hypothesis::OutputScheduleNonzero {
+            subsystem: index,
+            sigma_bar_y: sigma_bar_y.value,
+        },
         holds: sigma_bar_y.value > 0.0,
         exact: sigma_bar_y.exact,
-        detail: format!("σ̄_y = {:e}", sigma_bar_y.value),
     };
     let lr = lambda_max(r);
     let sy2 = sigma_bar_y.value.powi(2);

@@ -19,9 +19,10 @@
 
 use nalgebra::DMatrix;
 
+use super::hypothesis::failed;
 use super::{
-    dims, failed, hyp_q_negative_semidefinite, Hypothesis, ScheduledSubsystem, TheoremError,
-    TheoremSettings,
+    dims, hyp_q_negative_semidefinite, CheckedHypothesis, Hypothesis, ScheduledSubsystem,
+    TheoremError, TheoremSettings,
 };
 use crate::scheduling::{activity, sigma_bar_psi, Bound, Schedule};
 
@@ -29,11 +30,11 @@ use crate::scheduling::{activity, sigma_bar_psi, Bound, Schedule};
 #[derive(Debug, Clone)]
 pub struct Lemma2 {
     /// Checked hypotheses.
-    pub hypotheses: Vec<Hypothesis>,
+    pub hypotheses: Vec<CheckedHypothesis>,
     /// All hold.
     pub applies: bool,
-    /// Failing ones.
-    pub failed: Vec<String>,
+    /// The failing hypotheses, with their measured values.
+    pub failed: Vec<Hypothesis>,
     /// $Q = -\varepsilon\mathbf{1}$, when `applies`.
     pub q: Option<DMatrix<f64>>,
     /// $\varepsilon_i = \max(0, -\lambda_{\max}(Q_i))$.
@@ -63,15 +64,13 @@ pub fn lemma2(
     let ys: Vec<&Schedule> = subsystems.iter().map(|s| &s.phi_y).collect();
     let act = activity(&ys, &settings.bounds)?;
     let sbp = sigma_bar_psi(&ys, &settings.bounds)?;
-    hypotheses.push(Hypothesis {
-        name: "output schedules active",
-        subsystem: None,
+    hypotheses.push(CheckedHypothesis {
+        hypothesis: Hypothesis::OutputSchedulesActive {
+            inactive_at: act.inactive_at,
+            epsilon_min,
+        },
         holds: act.active || epsilon_min == 0.0,
         exact: act.exact,
-        detail: match act.inactive_at {
-            Some(t) => format!("every Φ_y,i is zero at t = {t} (ε_min = {epsilon_min:e})"),
-            None => "active".into(),
-        },
     });
     let epsilon = if epsilon_min == 0.0 {
         0.0

@@ -1,8 +1,9 @@
 //! Certificates for the results of Sections IV and V.
 //!
 //! Every result is a function returning a struct with: the hypotheses, each checked
-//! ([`Hypothesis`]), the failing ones named in `failed` (then `applies = false` and no
-//! conclusion); the conclusion $(Q, S, R)$ as a [`SupplyRate`]; every intermediate quantity;
+//! ([`CheckedHypothesis`]), the failing ones listed in `failed` as typed [`Hypothesis`] values
+//! (which hypothesis, for which subsystem, with the measured value; then `applies = false` and
+//! no conclusion); the conclusion $(Q, S, R)$ as a [`SupplyRate`]; every intermediate quantity;
 //! and the storage of the conclusion as weights $w_i$ on the subsystem storages,
 //! $\tilde V = \sum_i w_i V_i$.
 //!
@@ -12,6 +13,7 @@
 //! give valid, slightly more conservative, conclusions.
 
 pub mod corollary1;
+pub mod hypothesis;
 pub mod lemma1;
 pub mod lemma2;
 pub mod lemma3;
@@ -21,6 +23,7 @@ pub mod theorem1;
 pub mod theorem2;
 
 pub use corollary1::{corollary1, Corollary1, CorollaryCase};
+pub use hypothesis::{CheckedHypothesis, Hypothesis};
 pub use lemma1::{lemma1, Lemma1};
 pub use lemma2::{lemma2, Lemma2};
 pub use lemma3::{lemma3, Lemma3, RSign};
@@ -74,21 +77,6 @@ pub struct ScheduledSubsystem {
     pub phi_y: Schedule,
 }
 
-/// One hypothesis of a result, checked.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Hypothesis {
-    /// Short name, e.g. `"Q_i negative definite"`.
-    pub name: &'static str,
-    /// Which subsystem, when it concerns one.
-    pub subsystem: Option<usize>,
-    /// Verdict.
-    pub holds: bool,
-    /// Decided for all $t$ (not only on an evaluation grid).
-    pub exact: bool,
-    /// Numbers behind the verdict.
-    pub detail: String,
-}
-
 /// Settings shared by the results.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TheoremSettings {
@@ -134,27 +122,31 @@ pub(crate) fn sign_tol(m: &DMatrix<f64>) -> f64 {
     scaled(RANK_RTOL, max_abs(m), m.nrows())
 }
 
-pub(crate) fn hyp_q_negative_definite(i: usize, q: &DMatrix<f64>) -> (Hypothesis, f64) {
-    let l = lambda_max(q);
-    let h = Hypothesis {
-        name: "Q_i negative definite",
-        subsystem: Some(i),
-        holds: l < -sign_tol(q),
+pub(crate) fn hyp_q_negative_definite(i: usize, q: &DMatrix<f64>) -> (CheckedHypothesis, f64) {
+    let (l, tolerance) = (lambda_max(q), sign_tol(q));
+    let h = CheckedHypothesis {
+        hypothesis: Hypothesis::QNegativeDefinite {
+            subsystem: i,
+            lambda_max_q: l,
+            tolerance,
+        },
+        holds: l < -tolerance,
         exact: true,
-        detail: format!("λ_max(Q_{i}) = {l:e}"),
     };
     (h, l)
 }
 
-pub(crate) fn hyp_q_negative_semidefinite(i: usize, q: &DMatrix<f64>) -> (Hypothesis, f64) {
-    let l = lambda_max(q);
+pub(crate) fn hyp_q_negative_semidefinite(i: usize, q: &DMatrix<f64>) -> (CheckedHypothesis, f64) {
+    let (l, tolerance) = (lambda_max(q), sign_tol(q));
     // Soundness: a positive λ_max above rounding is a failure; ε_i = max(0, -λ_max).
-    let h = Hypothesis {
-        name: "Q_i negative semidefinite",
-        subsystem: Some(i),
-        holds: l <= sign_tol(q),
+    let h = CheckedHypothesis {
+        hypothesis: Hypothesis::QNegativeSemidefinite {
+            subsystem: i,
+            lambda_max_q: l,
+            tolerance,
+        },
+        holds: l <= tolerance,
         exact: true,
-        detail: format!("λ_max(Q_{i}) = {l:e}"),
     };
     (h, l)
 }
@@ -164,28 +156,18 @@ pub(crate) fn hyp_pseudo_commute(
     sub: &ScheduledSubsystem,
     s: &DMatrix<f64>,
     settings: &TheoremSettings,
-) -> Result<Hypothesis, TheoremError> {
+) -> Result<CheckedHypothesis, TheoremError> {
     let c = schedules_pseudo_commute(&sub.phi_u, &sub.phi_y, s, settings.commute_resolution)?;
-    Ok(Hypothesis {
-        name: "schedules pseudo-commute with S_i",
-        subsystem: Some(i),
+    Ok(CheckedHypothesis {
+        hypothesis: Hypothesis::PseudoCommute {
+            subsystem: i,
+            residual: c.worst.residual,
+            tolerance: c.worst.tolerance,
+            worst_time: c.worst_time,
+        },
         holds: c.holds,
         exact: c.exact,
-        detail: format!(
-            "worst residual {:e} (tolerance {:e}) at t = {}",
-            c.worst.residual, c.worst.tolerance, c.worst_time
-        ),
     })
-}
-
-pub(crate) fn failed(h: &[Hypothesis]) -> Vec<String> {
-    h.iter()
-        .filter(|h| !h.holds)
-        .map(|h| match h.subsystem {
-            Some(i) => format!("{} (subsystem {i})", h.name),
-            None => h.name.to_string(),
-        })
-        .collect()
 }
 
 pub(crate) fn scalar_supply(

@@ -30,9 +30,11 @@
 
 use nalgebra::DMatrix;
 
+use super::hypothesis::failed;
 use super::lemma1::{lemma1, Lemma1};
 use super::{
-    dims, failed, scalar_supply, Hypothesis, ScheduledSubsystem, TheoremError, TheoremSettings,
+    dims, scalar_supply, CheckedHypothesis, Hypothesis, ScheduledSubsystem, TheoremError,
+    TheoremSettings,
 };
 use crate::linalg::{norm2, singular_values};
 use crate::supply::SupplyRate;
@@ -51,11 +53,11 @@ pub enum NuReading {
 #[derive(Debug, Clone)]
 pub struct Theorem1 {
     /// Checked hypotheses (those of Lemma 1 for every subsystem).
-    pub hypotheses: Vec<Hypothesis>,
+    pub hypotheses: Vec<CheckedHypothesis>,
     /// All hypotheses hold.
     pub applies: bool,
-    /// Names of the failing hypotheses.
-    pub failed: Vec<String>,
+    /// The failing hypotheses, with their measured values.
+    pub failed: Vec<Hypothesis>,
     /// $(Q, S, R)$ when `applies`.
     pub conclusion: Option<SupplyRate>,
     /// $w_i = N\bar\sigma_{y,i}^2$, when `applies`.
@@ -101,7 +103,8 @@ pub fn theorem1(
         .enumerate()
         .map(|(i, s)| lemma1(s, i, settings))
         .collect::<Result<_, _>>()?;
-    let hypotheses: Vec<Hypothesis> = per.iter().flat_map(|l| l.hypotheses.clone()).collect();
+    let hypotheses: Vec<CheckedHypothesis> =
+        per.iter().flat_map(|l| l.hypotheses.clone()).collect();
     let failed = failed(&hypotheses);
     let applies = failed.is_empty();
     let sigma_s: Vec<f64> = subsystems.iter().map(|s| norm2(s.supply.s())).collect();

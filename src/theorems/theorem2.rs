@@ -12,10 +12,12 @@
 
 use nalgebra::DMatrix;
 
+use super::hypothesis::failed;
 use super::lemma2::{lemma2, Lemma2};
 use super::lemma3::{lemma3, Lemma3};
 use super::{
-    dims, failed, hyp_pseudo_commute, Hypothesis, ScheduledSubsystem, TheoremError, TheoremSettings,
+    dims, hyp_pseudo_commute, CheckedHypothesis, Hypothesis, ScheduledSubsystem, TheoremError,
+    TheoremSettings,
 };
 use crate::linalg::{max_abs, norm2};
 use crate::supply::SupplyRate;
@@ -25,11 +27,11 @@ use crate::tolerance::{scaled, RANK_RTOL};
 #[derive(Debug, Clone)]
 pub struct Theorem2 {
     /// Checked hypotheses (Lemma 2's, common $S$, pseudo-commutation).
-    pub hypotheses: Vec<Hypothesis>,
+    pub hypotheses: Vec<CheckedHypothesis>,
     /// All hold.
     pub applies: bool,
-    /// Failing ones.
-    pub failed: Vec<String>,
+    /// The failing hypotheses, with their measured values.
+    pub failed: Vec<Hypothesis>,
     /// $(-\varepsilon\mathbf{1}, S, \delta\mathbf{1})$, when `applies`.
     pub conclusion: Option<SupplyRate>,
     /// $w_i = 1$, when `applies`.
@@ -57,12 +59,13 @@ pub fn theorem2(
         .iter()
         .map(|x| max_abs(&(x.supply.s() - &s)))
         .fold(0.0, f64::max);
-    hypotheses.push(Hypothesis {
-        name: "common S_i = S",
-        subsystem: None,
+    hypotheses.push(CheckedHypothesis {
+        hypothesis: Hypothesis::CommonS {
+            max_deviation: worst,
+            tolerance: tol,
+        },
         holds: worst <= tol,
         exact: true,
-        detail: format!("max |S_i - S_0| = {worst:e} (tolerance {tol:e})"),
     });
     for (i, x) in subsystems.iter().enumerate() {
         hypotheses.push(hyp_pseudo_commute(i, x, &s, settings)?);
