@@ -1,4 +1,6 @@
-//! Theorem conclusions validated by the exact checker, hypotheses, and Section V comparisons.
+//! Section IV: the conclusions of Lemma 1 and Theorems 1 and 2 validated by the exact checker,
+//! their hypotheses (typed failures), and counterexamples without them. Section V is in
+//! `tests/special_cases.rs`.
 mod common;
 
 use approx::relative_eq;
@@ -9,8 +11,6 @@ use proptest::test_runner::{Config, TestCaseError, TestRunner};
 use qsr_sched::checker::pointwise::{lemma2_pointwise, lemma3_pointwise};
 use qsr_sched::checker::{check, CheckerSettings};
 use qsr_sched::scheduling::{SampledSchedule, Schedule};
-use qsr_sched::theorems::literature::*;
-use qsr_sched::theorems::special_cases::osp_theorem1_r;
 use qsr_sched::theorems::*;
 use qsr_sched::SupplyRate;
 use rand::Rng;
@@ -26,6 +26,7 @@ fn st() -> TheoremSettings {
 proptest! {
     #![proptest_config(cfg(48))]
 
+    /// Theorem 1: every $\bar{\mathcal G}$ with $Q_i \prec 0$ and pseudo-commuting pairs satisfies the dissipation inequality of $(-\varepsilon_{\min}\mathbf 1, \varepsilon_{\min}\bar S, \hat\delta\mathbf 1)$ with $\tilde V = N\sum_i\bar\sigma_{y,i}^2V_i$ (exact checker), and $\nu_{\bar S} = 0$ when $n_u > n_y$.
     #[test]
     fn theorem1_conclusion_checks(seed in any::<u64>(), n in 1usize..=4, nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=5) {
         let inst = theorem1_instance(seed, n, nu, ny, k);
@@ -36,6 +37,7 @@ proptest! {
         if nu > ny { prop_assert_eq!(th.nu_s_bar, 0.0); }
     }
 
+    /// Lemma 1: $\bar{\mathcal G}_i$ satisfies the dissipation inequality of $(-\varepsilon_i\mathbf 1, \bar\sigma_{y,i}^2S_i, \delta_i\mathbf 1)$ with storage $\bar\sigma_{y,i}^2V_i$ (exact checker).
     #[test]
     fn lemma1_conclusion_checks(seed in any::<u64>(), nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=6) {
         let inst = theorem1_instance(seed, 1, nu, ny, k);
@@ -45,6 +47,7 @@ proptest! {
         prop_assert!(rep.holds, "min relative eigenvalue {}", rep.min_relative);
     }
 
+    /// Theorem 2: with $Q_i \preceq 0$, common $S$ and pseudo-commuting pairs, $(-\varepsilon\mathbf 1, S, \delta\mathbf 1)$ holds with $\tilde V = \sum_iV_i$ (exact checker), and Lemmas 2 and 3 hold pointwise at every sample.
     #[test]
     fn theorem2_conclusion_and_pointwise_lemmas(seed in any::<u64>(), n in 1usize..=4, nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=5) {
         let inst = theorem2_instance(seed, n, nu, ny, k, true, true);
@@ -142,7 +145,7 @@ fn theorem2_formula_without_pseudo_commutation_has_counterexample() {
         assert!(th
             .failed
             .iter()
-            .any(|f| f.starts_with("schedules pseudo-commute")));
+            .any(|f| matches!(f, Hypothesis::PseudoCommute { residual, tolerance, .. } if residual > tolerance)));
         let claim = SupplyRate::new(
             DMatrix::identity(ny, ny) * -th.lemma2.epsilon,
             th.s.clone(),
@@ -170,7 +173,13 @@ fn theorem2_formula_without_common_s_has_counterexample() {
     let found = search(strat, 64, |(seed, n, nu, ny, k)| {
         let inst = theorem2_instance(seed, n, nu, ny, k, false, true);
         let th = theorem2(&inst.subs, &st()).unwrap();
-        assert!(!th.applies && th.failed.iter().any(|f| f == "common S_i = S"));
+        assert!(
+            !th.applies
+                && th.failed.iter().any(|f| matches!(
+                    f,
+                    Hypothesis::CommonS { max_deviation, tolerance } if max_deviation > tolerance
+                ))
+        );
         let claim = SupplyRate::new(
             DMatrix::identity(ny, ny) * -th.lemma2.epsilon,
             th.s.clone(),
@@ -251,16 +260,34 @@ fn failing_hypotheses_are_named() {
     let inst = instance(vec![(sys, p, sup, u, y)]);
     let t1 = theorem1(&inst.subs, NuReading::InducedLowerBound, &st()).unwrap();
     assert!(!t1.applies && t1.conclusion.is_none() && t1.storage_weights.is_none());
+    // Which hypothesis, for which subsystem, with the measured value: λ_max(Q_0) = 0.5.
+    let q_fails = |f: &Hypothesis| match f {
+        Hypothesis::QNegativeDefinite {
+            subsystem: 0,
+            lambda_max_q,
+            ..
+        }
+        | Hypothesis::QNegativeSemidefinite {
+            subsystem: 0,
+            lambda_max_q,
+            ..
+        } => relative_eq!(*lambda_max_q, 0.5, max_relative = 1e-12),
+        _ => false,
+    };
+    assert!(t1.failed.iter().any(q_fails), "{:?}", t1.failed);
     assert!(t1
         .failed
-        .contains(&"Q_i negative definite (subsystem 0)".to_string()));
-    assert!(t1
-        .failed
-        .contains(&"schedules pseudo-commute with S_i (subsystem 0)".to_string()));
+        .iter()
+        .any(|f| matches!(f, Hypothesis::PseudoCommute { subsystem: 0, .. })));
+    let names: Vec<String> = t1.failed.iter().map(ToString::to_string).collect();
+    assert!(names.contains(&"Q_i negative definite (subsystem 0)".to_string()));
+    assert!(names.contains(&"schedules pseudo-commute with S_i (subsystem 0)".to_string()));
     let t2 = theorem2(&inst.subs, &st()).unwrap();
+    assert!(t2.failed.iter().any(q_fails), "{:?}", t2.failed);
     assert!(t2
         .failed
-        .contains(&"Q_i negative semidefinite (subsystem 0)".to_string()));
+        .iter()
+        .any(|f| f.to_string() == "Q_i negative semidefinite (subsystem 0)"));
 }
 
 #[test]
@@ -286,348 +313,11 @@ fn nu_s_bar_readings_differ_only_for_wide_s_bar() {
     assert!((&wide * &u).norm() < nu_of(&wide, NuReading::SmallestOfMinDimension) * u.norm());
 }
 
-// ---------------- Section V comparisons ----------------
-
 proptest! {
     #![proptest_config(cfg(64))]
 
-    /// OSP via Theorem 1: R ⪰ 0 (AM–QM), in either order of sizes.
-    #[test]
-    fn osp_theorem1_r_nonnegative(eps in prop::collection::vec(0.05f64..5.0, 1..6), seed in any::<u64>()) {
-        let mut g = rng(seed);
-        let s2: Vec<f64> = eps.iter().map(|_| g.gen_range(0.01..4.0)).collect();
-        prop_assert!(osp_theorem1_r(&eps, &s2) >= -1e-12 * (1.0 + s2.iter().sum::<f64>()));
-    }
-
-    /// Forbes–Damaren γ² never exceeds Theorem 1's base-case R (AM–QM).
-    #[test]
-    fn forbes_damaren_never_more_conservative_than_theorem1(gam in prop::collection::vec(0.05f64..5.0, 1..6), seed in any::<u64>(), k in 1usize..8) {
-        let mut g = rng(seed);
-        let s: Vec<Vec<f64>> = gam.iter().map(|_| (0..k).map(|_| g.gen_range(-2.0..2.0)).collect()).collect();
-        let fd = forbes_damaren_gamma(&gam, &s).unwrap();
-        let t1 = l2_theorem1_r_base_case(&gam, &s).unwrap();
-        prop_assert!(fd * fd <= t1 * (1.0 + 1e-12) + 1e-300);
-    }
-}
-
-#[test]
-fn osp_r_zero_iff_claim_is_false() {
-    // Paper: R = 0 iff σ̄²/√ε = k. Here σ̄²/√ε = 1 for both, yet R ≠ 0.
-    let r = osp_theorem1_r(&[1.0, 4.0], &[1.0, 2.0]);
-    assert!(relative_eq!(
-        r,
-        0.4375,
-        epsilon = 1e-12,
-        max_relative = 1e-12
-    ));
-    // Correct condition: equal ε and equal σ̄ ⇒ R = 0.
-    assert!(relative_eq!(
-        osp_theorem1_r(&[2.0, 2.0, 2.0], &[1.5, 1.5, 1.5]),
-        0.0,
-        epsilon = 1e-12,
-        max_relative = 1e-12
-    ));
-    // Equal ε alone is not enough.
-    assert!(osp_theorem1_r(&[2.0, 2.0], &[1.0, 2.0]) > 1e-3);
-}
-
-#[test]
-fn isp_base_case_and_ryan_neither_dominates() {
-    // Switching: inf of sum beats sum of infima.
-    let s = vec![vec![1.0, 0.0], vec![0.0, 1.0]];
-    let d = [1.0, 1.0];
-    assert!(isp_delta_base_case(&d, &s).unwrap() > ryan_isp_delta(&d, &s).unwrap());
-    // Constant schedules with unequal δ_i: the sum of δ_i beats δ_min.
-    let s = vec![vec![1.0, 1.0], vec![1.0, 1.0]];
-    let d = [1.0, 10.0];
-    assert!(ryan_isp_delta(&d, &s).unwrap() > isp_delta_base_case(&d, &s).unwrap());
-}
-
-#[test]
-fn l2_gamma_base_case_and_forbes_damaren_neither_dominates() {
-    let s = vec![vec![1.0, 0.0], vec![0.0, 1.0]];
-    assert!(
-        l2_gamma_base_case(&[1.0, 1.0], &s).unwrap()
-            < forbes_damaren_gamma(&[1.0, 1.0], &s).unwrap()
-    );
-    let s = vec![vec![1.0], vec![1.0]];
-    assert!(
-        l2_gamma_base_case(&[1.0, 10.0], &s).unwrap()
-            > forbes_damaren_gamma(&[1.0, 10.0], &s).unwrap()
-    );
-}
-
-fn scalar_subs(
-    supplies: Vec<SupplyRate>,
-    s: &[Vec<f64>],
-    times: &[f64],
-    n: usize,
-) -> Vec<ScheduledSubsystem> {
-    supplies
-        .into_iter()
-        .zip(s)
-        .map(|(sup, si)| {
-            let sch = Schedule::Sampled(SampledSchedule::scalar(times.to_vec(), si, n).unwrap());
-            ScheduledSubsystem {
-                supply: sup,
-                phi_u: sch.clone(),
-                phi_y: sch,
-            }
-        })
-        .collect()
-}
-
-fn same(a: &SupplyRate, b: &SupplyRate) -> bool {
-    let eq = |x: &DMatrix<f64>, y: &DMatrix<f64>| {
-        x.iter()
-            .zip(y.iter())
-            .all(|(p, q)| relative_eq!(*p, *q, epsilon = 1e-10, max_relative = 1e-9))
-    };
-    eq(a.q(), b.q()) && eq(a.s(), b.s()) && eq(a.r(), b.r())
-}
-
-#[test]
-fn special_case_formulas_match_general_theorems_base_case() {
-    let times = vec![0.0, 1.0, 2.5, 3.0];
-    let s = vec![
-        vec![1.0, 0.5, 0.0],
-        vec![0.2, 1.0, 2.0],
-        vec![0.0, 0.3, 1.0],
-    ];
-    let n = 2;
-    // ISP
-    let subs = scalar_subs(
-        vec![
-            SupplyRate::isp(n, 0.5).unwrap(),
-            SupplyRate::isp(n, 2.0).unwrap(),
-            SupplyRate::isp(n, 1.0).unwrap(),
-        ],
-        &s,
-        &times,
-        n,
-    );
-    let sc = special_cases(&subs, &st()).unwrap();
-    assert!(matches!(sc.kind, SpecialCaseKind::Isp { .. }));
-    let t2 = sc.theorem2.as_ref().unwrap();
-    assert!(same(
-        t2.conclusion.as_ref().unwrap(),
-        sc.simplified_theorem2.as_ref().unwrap()
-    ));
-    let lit = isp_delta_base_case(&[0.5, 2.0, 1.0], &s).unwrap();
-    assert!(relative_eq!(
-        -t2.lemma3.delta,
-        lit,
-        epsilon = 1e-12,
-        max_relative = 1e-12
-    ));
-    assert!(lit > 0.0); // strongly active ⇒ ISP
-                        // OSP
-    let eps = [0.5, 2.0, 1.0];
-    let subs = scalar_subs(
-        eps.iter()
-            .map(|e| SupplyRate::osp(n, *e).unwrap())
-            .collect(),
-        &s,
-        &times,
-        n,
-    );
-    let sc = special_cases(&subs, &st()).unwrap();
-    assert!(same(
-        sc.theorem2.as_ref().unwrap().conclusion.as_ref().unwrap(),
-        sc.simplified_theorem2.as_ref().unwrap()
-    ));
-    assert!(same(
-        sc.theorem1.as_ref().unwrap().conclusion.as_ref().unwrap(),
-        sc.simplified_theorem1.as_ref().unwrap()
-    ));
-    // ε = 1/γ with γ of eqn:QSR_finite_L2_scalar_scheduling_gamma, ε_i = 1/γ_i.
-    let gam: Vec<f64> = eps.iter().map(|e| 1.0 / e).collect();
-    let e = sc.theorem2.as_ref().unwrap().lemma2.epsilon;
-    assert!(relative_eq!(
-        1.0 / e,
-        l2_gamma_base_case(&gam, &s).unwrap(),
-        epsilon = 1e-12,
-        max_relative = 1e-12
-    ));
-    assert!(e > 0.0);
-    // L2: Theorem 2's scaled gain equals the same γ ("the exact same γ"), Theorem 1's R equals eqn:QSR_finite_L2_using_theorem_1_scalar.
-    let subs = scalar_subs(
-        gam.iter()
-            .map(|g| SupplyRate::l2_gain(n, n, *g).unwrap())
-            .collect(),
-        &s,
-        &times,
-        n,
-    );
-    let sc = special_cases(&subs, &st()).unwrap();
-    assert!(same(
-        sc.theorem2.as_ref().unwrap().conclusion.as_ref().unwrap(),
-        sc.simplified_theorem2.as_ref().unwrap()
-    ));
-    assert!(same(
-        sc.theorem1.as_ref().unwrap().conclusion.as_ref().unwrap(),
-        sc.simplified_theorem1.as_ref().unwrap()
-    ));
-    assert!(relative_eq!(
-        sc.l2_gain_theorem2.unwrap(),
-        l2_gamma_base_case(&gam, &s).unwrap(),
-        epsilon = 1e-12,
-        max_relative = 1e-12
-    ));
-    let r1 = sc.theorem1.as_ref().unwrap().delta_hat;
-    assert!(relative_eq!(
-        r1,
-        l2_theorem1_r_base_case(&gam, &s).unwrap(),
-        epsilon = 1e-12,
-        max_relative = 1e-12
-    ));
-    // VSP
-    let subs = scalar_subs(
-        vec![
-            SupplyRate::vsp(n, 1.0, 0.5).unwrap(),
-            SupplyRate::vsp(n, 0.3, 2.0).unwrap(),
-            SupplyRate::vsp(n, 2.0, 1.0).unwrap(),
-        ],
-        &s,
-        &times,
-        n,
-    );
-    let sc = special_cases(&subs, &st()).unwrap();
-    assert!(same(
-        sc.theorem2.as_ref().unwrap().conclusion.as_ref().unwrap(),
-        sc.simplified_theorem2.as_ref().unwrap()
-    ));
-    // Passive
-    let subs = scalar_subs(vec![SupplyRate::passive(n).unwrap(); 3], &s, &times, n);
-    let sc = special_cases(&subs, &st()).unwrap();
-    assert!(same(
-        sc.theorem2.as_ref().unwrap().conclusion.as_ref().unwrap(),
-        &SupplyRate::passive(n).unwrap()
-    ));
-    // Conic: general Theorem 1 = simplified = literature base case; r̄ and r̄₂ agree.
-    let (cs, rs) = ([0.5, -1.0, 0.0], [1.0, 0.5, 2.0]);
-    let subs = scalar_subs(
-        cs.iter()
-            .zip(&rs)
-            .map(|(c, r)| SupplyRate::conic_cr(n, *c, *r).unwrap())
-            .collect(),
-        &s,
-        &times,
-        n,
-    );
-    let sc = special_cases(&subs, &st()).unwrap();
-    assert!(same(
-        sc.theorem1.as_ref().unwrap().conclusion.as_ref().unwrap(),
-        sc.simplified_theorem1.as_ref().unwrap()
-    ));
-    for (a, b) in sc.conic_r_bar.iter().zip(&sc.conic_r_bar_2) {
-        assert!(relative_eq!(
-            *a,
-            b.unwrap(),
-            epsilon = 1e-12,
-            max_relative = 1e-12
-        ));
-    }
-    let (c, r) = conic_base_case(&cs, &rs, &s).unwrap();
-    let concl = sc.theorem1.as_ref().unwrap().conclusion.clone().unwrap();
-    assert!(relative_eq!(
-        concl.s()[(0, 0)],
-        c,
-        epsilon = 1e-12,
-        max_relative = 1e-12
-    ));
-    assert!(relative_eq!(
-        concl.r()[(0, 0)],
-        r * r - c * c,
-        epsilon = 1e-12,
-        max_relative = 1e-12
-    ));
-}
-
-#[test]
-fn isp_not_strongly_active_gives_delta_zero() {
-    let times = vec![0.0, 1.0, 2.0];
-    let s = vec![vec![1.0, 0.0], vec![0.5, 0.0]]; // nobody active on the second interval
-    let subs = scalar_subs(
-        vec![
-            SupplyRate::isp(1, 1.0).unwrap(),
-            SupplyRate::isp(1, 2.0).unwrap(),
-        ],
-        &s,
-        &times,
-        1,
-    );
-    let c = corollary1(&subs, &st()).unwrap();
-    assert_eq!(c.case, CorollaryCase::NonPositive);
-    assert_eq!(c.lemma3.delta, 0.0);
-    let s = vec![vec![1.0, 0.0], vec![0.0, 0.5]];
-    let subs = scalar_subs(
-        vec![
-            SupplyRate::isp(1, 1.0).unwrap(),
-            SupplyRate::isp(1, 2.0).unwrap(),
-        ],
-        &s,
-        &times,
-        1,
-    );
-    let c = corollary1(&subs, &st()).unwrap();
-    assert_eq!(c.case, CorollaryCase::Negative);
-    assert!(c.consistent && c.lemma3.delta < 0.0);
-}
-
-#[test]
-fn corollary1_cases_decided_from_data() {
-    let times = vec![0.0, 1.0, 2.0];
-    let mk = |r: &[f64], s: &[Vec<f64>]| {
-        let sup: Vec<SupplyRate> = r
-            .iter()
-            .map(|v| {
-                SupplyRate::new(
-                    DMatrix::identity(1, 1) * -1.0,
-                    DMatrix::zeros(1, 1),
-                    DMatrix::identity(1, 1) * *v,
-                )
-                .unwrap()
-            })
-            .collect();
-        corollary1(&scalar_subs(sup, s, &times, 1), &st()).unwrap()
-    };
-    let c = mk(&[1.0, 0.0], &[vec![0.0, 0.5], vec![1.0, 1.0]]);
-    assert_eq!(c.case, CorollaryCase::Positive);
-    assert!(c.consistent && c.lemma3.delta > 0.0);
-    let c = mk(&[1.0, 0.0], &[vec![0.0, 0.0], vec![1.0, 1.0]]);
-    assert_eq!(c.case, CorollaryCase::NonNegative);
-    assert!(c.consistent && c.lemma3.delta == 0.0);
-    let c = mk(&[0.0, 0.0], &[vec![1.0, 1.0], vec![1.0, 1.0]]);
-    assert_eq!(c.case, CorollaryCase::Zero);
-    let c = mk(&[1.0, -3.0], &[vec![1.0, 1.0], vec![1.0, 1.0]]);
-    assert_eq!(c.case, CorollaryCase::Undetermined);
-    assert!(c.lemma3.delta < 0.0); // 1·1 − 3·1: the mixed case can be negative ...
-    let c = mk(&[3.0, -1.0], &[vec![1.0, 1.0], vec![1.0, 1.0]]);
-    assert!(c.lemma3.delta > 0.0); // ... or positive.
-}
-
-#[test]
-fn corollary_2_1_fails_on_an_infinite_horizon() {
-    // Φ_u(t) = e^{-t}: strongly active for every t, but inf_t ν² → 0 as the horizon grows.
-    let b = qsr_sched::scheduling::BoundSettings {
-        cells_per_piece: 256,
-    };
-    let mut last = f64::INFINITY;
-    for &t1 in &[1.0, 5.0, 20.0] {
-        let sch =
-            Schedule::closure(1, 0.0, t1, 1.0, |t| DMatrix::identity(1, 1) * (-t).exp()).unwrap();
-        let nb = qsr_sched::scheduling::nu_bar_sum(&[&sch], &b).unwrap();
-        assert!(nb.value <= (-2.0f64 * t1).exp() + 1e-15);
-        assert!(nb.value <= last);
-        last = nb.value;
-    }
-    assert!(last < 1e-16);
-}
-
-proptest! {
-    #![proptest_config(cfg(64))]
-
+    /// Theorems 1 and 2 on the full ranges: each conclusion satisfies its dissipation inequality (exact checker).
+    ///
     /// The full ranges of the brief (N 1..5, state sizes 1..6, n_u and n_y 1..4 both ways,
     /// horizons up to 8 intervals): expensive, so ignored in the default run; CI runs it in
     /// release mode with `--ignored`.

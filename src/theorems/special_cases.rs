@@ -226,27 +226,89 @@ pub fn conic_r_bar_2(c: f64, r: f64, sigma_y: f64, sigma_u: f64, nu: f64) -> f64
     }
 }
 
-/// Section V for `subsystems`.
+/// The data every special case reads: sizes, schedules and their bounds.
+struct Data<'a> {
+    subsystems: &'a [ScheduledSubsystem],
+    settings: &'a TheoremSettings,
+    nu: usize,
+    ny: usize,
+    us: Vec<&'a Schedule>,
+    ys: Vec<&'a Schedule>,
+    /// $\bar\sigma_{y,i}$.
+    sy: Vec<f64>,
+    /// $\bar\sigma_{u,i}$.
+    su: Vec<f64>,
+}
+
+impl Data<'_> {
+    fn eye_u(&self) -> DMatrix<f64> {
+        DMatrix::identity(self.nu, self.nu)
+    }
+    fn eye_y(&self) -> DMatrix<f64> {
+        DMatrix::identity(self.ny, self.ny)
+    }
+    fn theorem1(&self) -> Result<Theorem1, TheoremError> {
+        theorem1(self.subsystems, NuReading::InducedLowerBound, self.settings)
+    }
+    fn theorem2(&self) -> Result<Theorem2, TheoremError> {
+        theorem2(self.subsystems, self.settings)
+    }
+}
+
+fn min(v: &[f64]) -> f64 {
+    v.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
+fn max(v: &[f64]) -> f64 {
+    v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Section V for `subsystems`: the shared special case, the general theorems the paper applies
+/// to it, and the simplified formulas of their conclusions.
+///
+/// # Errors
+///
+/// [`TheoremError::Empty`] without subsystems, [`TheoremError::Dimension`] for sizes that do
+/// not fit, and the errors of the bounds and of the theorems evaluated.
+///
+/// ```
+/// use qsr_sched::scheduling::SampledSchedule;
+/// use qsr_sched::theorems::{special_cases, ScheduledSubsystem, SpecialCaseKind, TheoremSettings};
+/// use qsr_sched::SupplyRate;
+///
+/// let s = SampledSchedule::scalar(vec![0.0, 1.0], &[1.0], 1)?;
+/// let sub = |e| -> Result<_, Box<dyn std::error::Error>> {
+///     Ok(ScheduledSubsystem { supply: SupplyRate::osp(1, e)?, phi_u: s.clone().into(), phi_y: s.clone().into() })
+/// };
+/// let sc = special_cases(&[sub(1.0)?, sub(2.0)?], &TheoremSettings::default())?;
+/// assert_eq!(sc.kind, SpecialCaseKind::Osp { epsilons: vec![1.0, 2.0] });
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn special_cases(
     subsystems: &[ScheduledSubsystem],
     settings: &TheoremSettings,
 ) -> Result<SpecialCases, TheoremError> {
     let (nu, ny) = dims(subsystems)?;
     let kind = merge(subsystems.iter().map(|s| classify(&s.supply)).collect());
-    let n = subsystems.len() as f64;
-    let eye_u = DMatrix::<f64>::identity(nu, nu);
-    let eye_y = DMatrix::<f64>::identity(ny, ny);
     let us: Vec<&Schedule> = subsystems.iter().map(|s| &s.phi_u).collect();
     let ys: Vec<&Schedule> = subsystems.iter().map(|s| &s.phi_y).collect();
     let b = &settings.bounds;
-    let sy: Vec<f64> = ys
-        .iter()
-        .map(|s| sigma_bar(s, b).map(|x| x.value))
-        .collect::<Result<_, _>>()?;
-    let su: Vec<f64> = us
-        .iter()
-        .map(|s| sigma_bar(s, b).map(|x| x.value))
-        .collect::<Result<_, _>>()?;
+    let sup = |v: &[&Schedule]| -> Result<Vec<f64>, TheoremError> {
+        Ok(v.iter()
+            .map(|s| sigma_bar(s, b).map(|x| x.value))
+            .collect::<Result<_, _>>()?)
+    };
+    let (sy, su) = (sup(&ys)?, sup(&us)?);
+    let d = Data {
+        subsystems,
+        settings,
+        nu,
+        ny,
+        us,
+        ys,
+        sy,
+        su,
+    };
     let mut out = SpecialCases {
         kind: kind.clone(),
         theorem2: None,
@@ -257,99 +319,117 @@ pub fn special_cases(
         conic_r_bar_2: vec![],
         l2_gain_theorem2: None,
     };
-    let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
-    let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let half = &eye_u * 0.5;
     match &kind {
         SpecialCaseKind::Passive => {
-            out.theorem2 = Some(theorem2(subsystems, settings)?);
+            out.theorem2 = Some(d.theorem2()?);
             out.simplified_theorem2 = Some(SupplyRate::passive(nu)?);
         }
         SpecialCaseKind::Isp { deltas } => {
-            out.theorem2 = Some(theorem2(subsystems, settings)?);
-            let d = min(deltas) * nu_bar_sum(&us, b)?.value;
-            out.simplified_theorem2 =
-                Some(SupplyRate::new(DMatrix::zeros(ny, ny), half, -&eye_u * d)?);
-        }
-        SpecialCaseKind::Osp { epsilons } | SpecialCaseKind::Vsp { epsilons, .. } => {
-            out.theorem2 = Some(theorem2(subsystems, settings)?);
-            let eps = min(epsilons) / sigma_bar_psi(&ys, b)?.value.powi(2);
-            let delta = match &kind {
-                SpecialCaseKind::Vsp { deltas, .. } => min(deltas) * nu_bar_sum(&us, b)?.value,
-                _ => 0.0,
-            };
+            out.theorem2 = Some(d.theorem2()?);
+            let delta = min(deltas) * nu_bar_sum(&d.us, b)?.value;
             out.simplified_theorem2 = Some(SupplyRate::new(
-                -&eye_y * eps,
-                half.clone(),
-                -&eye_u * delta,
-            )?);
-            if matches!(kind, SpecialCaseKind::Osp { .. }) {
-                out.theorem1 = Some(theorem1(
-                    subsystems,
-                    NuReading::InducedLowerBound,
-                    settings,
-                )?);
-                let sy2: Vec<f64> = sy.iter().map(|v| v * v).collect();
-                let emin = min(epsilons);
-                let sc: f64 = epsilons.iter().zip(&sy2).map(|(e, s)| s / (2.0 * e)).sum();
-                out.simplified_theorem1 = Some(SupplyRate::new(
-                    -&eye_y * emin,
-                    &eye_u * (emin * sc),
-                    &eye_u * osp_theorem1_r(epsilons, &sy2),
-                )?);
-            }
-        }
-        SpecialCaseKind::L2 { gammas } => {
-            out.theorem2 = Some(theorem2(subsystems, settings)?);
-            let psi = sigma_bar_psi(&ys, b)?.value;
-            let sbu = sigma_bar_sum(&us, b)?.value;
-            let g2 = max(&gammas.iter().map(|g| g * g).collect::<Vec<_>>());
-            out.simplified_theorem2 = Some(SupplyRate::new(
-                -&eye_y / (psi * psi),
-                DMatrix::zeros(ny, nu),
-                &eye_u * (sbu * g2),
-            )?);
-            out.l2_gain_theorem2 = Some(psi * sbu.sqrt() * g2.sqrt());
-            out.theorem1 = Some(theorem1(
-                subsystems,
-                NuReading::InducedLowerBound,
-                settings,
-            )?);
-            let r: f64 = n * gammas
-                .iter()
-                .enumerate()
-                .map(|(i, g)| g * g * sy[i] * sy[i] * su[i] * su[i])
-                .sum::<f64>();
-            out.simplified_theorem1 = Some(SupplyRate::new(
-                -eye_y.clone(),
-                DMatrix::zeros(ny, nu),
-                &eye_u * r,
+                DMatrix::zeros(ny, ny),
+                d.eye_u() * 0.5,
+                -d.eye_u() * delta,
             )?);
         }
-        SpecialCaseKind::Conic { centres, radii } => {
-            out.theorem1 = Some(theorem1(
-                subsystems,
-                NuReading::InducedLowerBound,
-                settings,
-            )?);
-            let c: f64 = centres.iter().zip(&sy).map(|(c, s)| c * s * s).sum();
-            for i in 0..subsystems.len() {
-                let nuu = nu_bar(us[i], b)?.value;
-                out.conic_r_bar
-                    .push(conic_r_bar(centres[i], radii[i], sy[i], su[i], nuu));
-                out.conic_r_bar_2.push(
-                    (centres[i] != 0.0 || radii[i] > 0.0)
-                        .then(|| conic_r_bar_2(centres[i], radii[i], sy[i], su[i], nuu)),
-                );
-            }
-            let r2 = n * out.conic_r_bar.iter().map(|v| v * v).sum::<f64>();
-            out.simplified_theorem1 = Some(SupplyRate::new(
-                -eye_y.clone(),
-                &eye_u * c,
-                &eye_u * (r2 - c * c),
-            )?);
-        }
-        _ => {}
+        SpecialCaseKind::Osp { epsilons } => osp_vsp(&d, epsilons, None, &mut out)?,
+        SpecialCaseKind::Vsp { epsilons, deltas } => osp_vsp(&d, epsilons, Some(deltas), &mut out)?,
+        SpecialCaseKind::L2 { gammas } => l2(&d, gammas, &mut out)?,
+        SpecialCaseKind::Conic { centres, radii } => conic(&d, centres, radii, &mut out)?,
+        SpecialCaseKind::None => {}
     }
     Ok(out)
+}
+
+/// OSP (`deltas = None`) and VSP: Theorem 2's simplified conclusion, and for OSP Theorem 1's.
+fn osp_vsp(
+    d: &Data,
+    epsilons: &[f64],
+    deltas: Option<&[f64]>,
+    out: &mut SpecialCases,
+) -> Result<(), TheoremError> {
+    let b = &d.settings.bounds;
+    out.theorem2 = Some(d.theorem2()?);
+    let eps = min(epsilons) / sigma_bar_psi(&d.ys, b)?.value.powi(2);
+    let delta = match deltas {
+        Some(deltas) => min(deltas) * nu_bar_sum(&d.us, b)?.value,
+        None => 0.0,
+    };
+    out.simplified_theorem2 = Some(SupplyRate::new(
+        -d.eye_y() * eps,
+        d.eye_u() * 0.5,
+        -d.eye_u() * delta,
+    )?);
+    if deltas.is_none() {
+        out.theorem1 = Some(d.theorem1()?);
+        let sy2: Vec<f64> = d.sy.iter().map(|v| v * v).collect();
+        let emin = min(epsilons);
+        let sc: f64 = epsilons.iter().zip(&sy2).map(|(e, s)| s / (2.0 * e)).sum();
+        out.simplified_theorem1 = Some(SupplyRate::new(
+            -d.eye_y() * emin,
+            d.eye_u() * (emin * sc),
+            d.eye_u() * osp_theorem1_r(epsilons, &sy2),
+        )?);
+    }
+    Ok(())
+}
+
+/// Finite $\mathcal L_2$ gains: both theorems, their simplified conclusions, Theorem 2's gain.
+fn l2(d: &Data, gammas: &[f64], out: &mut SpecialCases) -> Result<(), TheoremError> {
+    let b = &d.settings.bounds;
+    let n = d.subsystems.len() as f64;
+    out.theorem2 = Some(d.theorem2()?);
+    let psi = sigma_bar_psi(&d.ys, b)?.value;
+    let sbu = sigma_bar_sum(&d.us, b)?.value;
+    let g2 = max(&gammas.iter().map(|g| g * g).collect::<Vec<_>>());
+    out.simplified_theorem2 = Some(SupplyRate::new(
+        -d.eye_y() / (psi * psi),
+        DMatrix::zeros(d.ny, d.nu),
+        d.eye_u() * (sbu * g2),
+    )?);
+    out.l2_gain_theorem2 = Some(psi * sbu.sqrt() * g2.sqrt());
+    out.theorem1 = Some(d.theorem1()?);
+    let (sy, su) = (&d.sy, &d.su);
+    let r: f64 = n * gammas
+        .iter()
+        .enumerate()
+        .map(|(i, g)| g * g * sy[i] * sy[i] * su[i] * su[i])
+        .sum::<f64>();
+    out.simplified_theorem1 = Some(SupplyRate::new(
+        -d.eye_y(),
+        DMatrix::zeros(d.ny, d.nu),
+        d.eye_u() * r,
+    )?);
+    Ok(())
+}
+
+/// Conic: Theorem 1, $\bar r_i$ by both formulas, and the simplified conclusion.
+fn conic(
+    d: &Data,
+    centres: &[f64],
+    radii: &[f64],
+    out: &mut SpecialCases,
+) -> Result<(), TheoremError> {
+    let b = &d.settings.bounds;
+    let n = d.subsystems.len() as f64;
+    let (sy, su) = (&d.sy, &d.su);
+    out.theorem1 = Some(d.theorem1()?);
+    let c: f64 = centres.iter().zip(sy).map(|(c, s)| c * s * s).sum();
+    for i in 0..d.subsystems.len() {
+        let nuu = nu_bar(d.us[i], b)?.value;
+        out.conic_r_bar
+            .push(conic_r_bar(centres[i], radii[i], sy[i], su[i], nuu));
+        out.conic_r_bar_2.push(
+            (centres[i] != 0.0 || radii[i] > 0.0)
+                .then(|| conic_r_bar_2(centres[i], radii[i], sy[i], su[i], nuu)),
+        );
+    }
+    let r2 = n * out.conic_r_bar.iter().map(|v| v * v).sum::<f64>();
+    out.simplified_theorem1 = Some(SupplyRate::new(
+        -d.eye_y(),
+        d.eye_u() * c,
+        d.eye_u() * (r2 - c * c),
+    )?);
+    Ok(())
 }

@@ -1,0 +1,337 @@
+//! Section V: the special cases against the general theorems, the literature bounds, and
+//! Corollary 1.
+mod common;
+
+use approx::relative_eq;
+use common::*;
+use nalgebra::DMatrix;
+use proptest::prelude::*;
+use proptest::test_runner::Config;
+use qsr_sched::scheduling::{SampledSchedule, Schedule};
+use qsr_sched::theorems::literature::*;
+use qsr_sched::theorems::special_cases::osp_theorem1_r;
+use qsr_sched::theorems::*;
+use qsr_sched::SupplyRate;
+use rand::Rng;
+
+fn cfg(cases: u32) -> Config {
+    qsr_sched::generators::proptest_config(cases, "proptest-regressions/special_cases.txt")
+}
+
+fn st() -> TheoremSettings {
+    TheoremSettings::default()
+}
+
+proptest! {
+    #![proptest_config(cfg(64))]
+
+    /// OSP via Theorem 1: R ⪰ 0 (AM–QM), in either order of sizes.
+    #[test]
+    fn osp_theorem1_r_nonnegative(eps in prop::collection::vec(0.05f64..5.0, 1..6), seed in any::<u64>()) {
+        let mut g = rng(seed);
+        let s2: Vec<f64> = eps.iter().map(|_| g.gen_range(0.01..4.0)).collect();
+        prop_assert!(osp_theorem1_r(&eps, &s2) >= -1e-12 * (1.0 + s2.iter().sum::<f64>()));
+    }
+
+    /// Forbes–Damaren γ² never exceeds Theorem 1's base-case R (AM–QM).
+    #[test]
+    fn forbes_damaren_never_more_conservative_than_theorem1(gam in prop::collection::vec(0.05f64..5.0, 1..6), seed in any::<u64>(), k in 1usize..8) {
+        let mut g = rng(seed);
+        let s: Vec<Vec<f64>> = gam.iter().map(|_| (0..k).map(|_| g.gen_range(-2.0..2.0)).collect()).collect();
+        let fd = forbes_damaren_gamma(&gam, &s).unwrap();
+        let t1 = l2_theorem1_r_base_case(&gam, &s).unwrap();
+        prop_assert!(fd * fd <= t1 * (1.0 + 1e-12) + 1e-300);
+    }
+}
+
+#[test]
+fn osp_r_zero_iff_claim_is_false() {
+    // Paper: R = 0 iff σ̄²/√ε = k. Here σ̄²/√ε = 1 for both, yet R ≠ 0.
+    let r = osp_theorem1_r(&[1.0, 4.0], &[1.0, 2.0]);
+    assert!(relative_eq!(
+        r,
+        0.4375,
+        epsilon = 1e-12,
+        max_relative = 1e-12
+    ));
+    // Correct condition: equal ε and equal σ̄ ⇒ R = 0.
+    assert!(relative_eq!(
+        osp_theorem1_r(&[2.0, 2.0, 2.0], &[1.5, 1.5, 1.5]),
+        0.0,
+        epsilon = 1e-12,
+        max_relative = 1e-12
+    ));
+    // Equal ε alone is not enough.
+    assert!(osp_theorem1_r(&[2.0, 2.0], &[1.0, 2.0]) > 1e-3);
+}
+
+#[test]
+fn isp_base_case_and_ryan_neither_dominates() {
+    // Switching: inf of sum beats sum of infima.
+    let s = vec![vec![1.0, 0.0], vec![0.0, 1.0]];
+    let d = [1.0, 1.0];
+    assert!(isp_delta_base_case(&d, &s).unwrap() > ryan_isp_delta(&d, &s).unwrap());
+    // Constant schedules with unequal δ_i: the sum of δ_i beats δ_min.
+    let s = vec![vec![1.0, 1.0], vec![1.0, 1.0]];
+    let d = [1.0, 10.0];
+    assert!(ryan_isp_delta(&d, &s).unwrap() > isp_delta_base_case(&d, &s).unwrap());
+}
+
+#[test]
+fn l2_gamma_base_case_and_forbes_damaren_neither_dominates() {
+    let s = vec![vec![1.0, 0.0], vec![0.0, 1.0]];
+    assert!(
+        l2_gamma_base_case(&[1.0, 1.0], &s).unwrap()
+            < forbes_damaren_gamma(&[1.0, 1.0], &s).unwrap()
+    );
+    let s = vec![vec![1.0], vec![1.0]];
+    assert!(
+        l2_gamma_base_case(&[1.0, 10.0], &s).unwrap()
+            > forbes_damaren_gamma(&[1.0, 10.0], &s).unwrap()
+    );
+}
+
+fn scalar_subs(
+    supplies: Vec<SupplyRate>,
+    s: &[Vec<f64>],
+    times: &[f64],
+    n: usize,
+) -> Vec<ScheduledSubsystem> {
+    supplies
+        .into_iter()
+        .zip(s)
+        .map(|(sup, si)| {
+            let sch = Schedule::Sampled(SampledSchedule::scalar(times.to_vec(), si, n).unwrap());
+            ScheduledSubsystem {
+                supply: sup,
+                phi_u: sch.clone(),
+                phi_y: sch,
+            }
+        })
+        .collect()
+}
+
+fn same(a: &SupplyRate, b: &SupplyRate) -> bool {
+    let eq = |x: &DMatrix<f64>, y: &DMatrix<f64>| {
+        x.iter()
+            .zip(y.iter())
+            .all(|(p, q)| relative_eq!(*p, *q, epsilon = 1e-10, max_relative = 1e-9))
+    };
+    eq(a.q(), b.q()) && eq(a.s(), b.s()) && eq(a.r(), b.r())
+}
+
+/// The base case of Section V: three subsystems scalar-scheduled by $s_i$ on three intervals.
+fn base_case() -> (Vec<f64>, Vec<Vec<f64>>, usize) {
+    let times = vec![0.0, 1.0, 2.5, 3.0];
+    let s = vec![
+        vec![1.0, 0.5, 0.0],
+        vec![0.2, 1.0, 2.0],
+        vec![0.0, 0.3, 1.0],
+    ];
+    (times, s, 2)
+}
+
+fn close(a: f64, b: f64) -> bool {
+    relative_eq!(a, b, epsilon = 1e-12, max_relative = 1e-12)
+}
+
+/// ISP: Theorem 2's conclusion is the simplified formula and $-\delta$ is
+/// `eqn:QSR_delta_ISP_base_case`, positive when strongly active.
+#[test]
+fn special_case_isp_matches_theorem2_and_the_base_case() {
+    let (times, s, n) = base_case();
+    let supplies = [0.5, 2.0, 1.0].map(|d| SupplyRate::isp(n, d).unwrap());
+    let subs = scalar_subs(supplies.to_vec(), &s, &times, n);
+    let sc = special_cases(&subs, &st()).unwrap();
+    assert!(matches!(sc.kind, SpecialCaseKind::Isp { .. }));
+    let t2 = sc.theorem2.as_ref().unwrap();
+    assert!(same(
+        t2.conclusion.as_ref().unwrap(),
+        sc.simplified_theorem2.as_ref().unwrap()
+    ));
+    let lit = isp_delta_base_case(&[0.5, 2.0, 1.0], &s).unwrap();
+    assert!(close(-t2.lemma3.delta, lit));
+    assert!(lit > 0.0); // strongly active ⇒ ISP
+}
+
+/// OSP and $\mathcal L_2$: both theorems give their simplified formulas; Theorem 2's
+/// $1/\varepsilon$ and scaled gain are the $\gamma$ of
+/// `eqn:QSR_finite_L2_scalar_scheduling_gamma`, Theorem 1's $R$ is
+/// `eqn:QSR_finite_L2_using_theorem_1_scalar`.
+#[test]
+fn special_case_osp_and_l2_match_both_theorems_and_the_base_case() {
+    let (times, s, n) = base_case();
+    let eps = [0.5, 2.0, 1.0];
+    let subs = scalar_subs(
+        eps.iter()
+            .map(|e| SupplyRate::osp(n, *e).unwrap())
+            .collect(),
+        &s,
+        &times,
+        n,
+    );
+    let sc = special_cases(&subs, &st()).unwrap();
+    assert!(same(
+        sc.theorem2.as_ref().unwrap().conclusion.as_ref().unwrap(),
+        sc.simplified_theorem2.as_ref().unwrap()
+    ));
+    assert!(same(
+        sc.theorem1.as_ref().unwrap().conclusion.as_ref().unwrap(),
+        sc.simplified_theorem1.as_ref().unwrap()
+    ));
+    // ε = 1/γ with γ of eqn:QSR_finite_L2_scalar_scheduling_gamma, ε_i = 1/γ_i.
+    let gam: Vec<f64> = eps.iter().map(|e| 1.0 / e).collect();
+    let e = sc.theorem2.as_ref().unwrap().lemma2.epsilon;
+    assert!(close(1.0 / e, l2_gamma_base_case(&gam, &s).unwrap()));
+    assert!(e > 0.0);
+    // L2: Theorem 2's scaled gain equals the same γ ("the exact same γ").
+    let subs = scalar_subs(
+        gam.iter()
+            .map(|g| SupplyRate::l2_gain(n, n, *g).unwrap())
+            .collect(),
+        &s,
+        &times,
+        n,
+    );
+    let sc = special_cases(&subs, &st()).unwrap();
+    assert!(same(
+        sc.theorem2.as_ref().unwrap().conclusion.as_ref().unwrap(),
+        sc.simplified_theorem2.as_ref().unwrap()
+    ));
+    assert!(same(
+        sc.theorem1.as_ref().unwrap().conclusion.as_ref().unwrap(),
+        sc.simplified_theorem1.as_ref().unwrap()
+    ));
+    let gamma = l2_gamma_base_case(&gam, &s).unwrap();
+    assert!(close(sc.l2_gain_theorem2.unwrap(), gamma));
+    let r1 = sc.theorem1.as_ref().unwrap().delta_hat;
+    assert!(close(r1, l2_theorem1_r_base_case(&gam, &s).unwrap()));
+}
+
+/// VSP and passive: Theorem 2's conclusion is the simplified formula (passive stays passive).
+#[test]
+fn special_case_vsp_and_passive_match_theorem2() {
+    let (times, s, n) = base_case();
+    let vsp = [(1.0, 0.5), (0.3, 2.0), (2.0, 1.0)].map(|(e, d)| SupplyRate::vsp(n, e, d).unwrap());
+    let sc = special_cases(&scalar_subs(vsp.to_vec(), &s, &times, n), &st()).unwrap();
+    assert!(same(
+        sc.theorem2.as_ref().unwrap().conclusion.as_ref().unwrap(),
+        sc.simplified_theorem2.as_ref().unwrap()
+    ));
+    let subs = scalar_subs(vec![SupplyRate::passive(n).unwrap(); 3], &s, &times, n);
+    let sc = special_cases(&subs, &st()).unwrap();
+    assert!(same(
+        sc.theorem2.as_ref().unwrap().conclusion.as_ref().unwrap(),
+        &SupplyRate::passive(n).unwrap()
+    ));
+}
+
+/// Conic: general Theorem 1 = simplified formula = the literature base case; $\bar r_i$ by
+/// `eqn:QSR_conic_r_bar` and `eqn:QSR_conic_r_bar_2` agree.
+#[test]
+fn special_case_conic_matches_theorem1_and_the_base_case() {
+    let (times, s, n) = base_case();
+    let (cs, rs) = ([0.5, -1.0, 0.0], [1.0, 0.5, 2.0]);
+    let subs = scalar_subs(
+        cs.iter()
+            .zip(&rs)
+            .map(|(c, r)| SupplyRate::conic_cr(n, *c, *r).unwrap())
+            .collect(),
+        &s,
+        &times,
+        n,
+    );
+    let sc = special_cases(&subs, &st()).unwrap();
+    assert!(same(
+        sc.theorem1.as_ref().unwrap().conclusion.as_ref().unwrap(),
+        sc.simplified_theorem1.as_ref().unwrap()
+    ));
+    for (a, b) in sc.conic_r_bar.iter().zip(&sc.conic_r_bar_2) {
+        assert!(close(*a, b.unwrap()));
+    }
+    let (c, r) = conic_base_case(&cs, &rs, &s).unwrap();
+    let concl = sc.theorem1.as_ref().unwrap().conclusion.clone().unwrap();
+    assert!(close(concl.s()[(0, 0)], c));
+    assert!(close(concl.r()[(0, 0)], r * r - c * c));
+}
+
+#[test]
+fn isp_not_strongly_active_gives_delta_zero() {
+    let times = vec![0.0, 1.0, 2.0];
+    let s = vec![vec![1.0, 0.0], vec![0.5, 0.0]]; // nobody active on the second interval
+    let subs = scalar_subs(
+        vec![
+            SupplyRate::isp(1, 1.0).unwrap(),
+            SupplyRate::isp(1, 2.0).unwrap(),
+        ],
+        &s,
+        &times,
+        1,
+    );
+    let c = corollary1(&subs, &st()).unwrap();
+    assert_eq!(c.case, CorollaryCase::NonPositive);
+    assert_eq!(c.lemma3.delta, 0.0);
+    let s = vec![vec![1.0, 0.0], vec![0.0, 0.5]];
+    let subs = scalar_subs(
+        vec![
+            SupplyRate::isp(1, 1.0).unwrap(),
+            SupplyRate::isp(1, 2.0).unwrap(),
+        ],
+        &s,
+        &times,
+        1,
+    );
+    let c = corollary1(&subs, &st()).unwrap();
+    assert_eq!(c.case, CorollaryCase::Negative);
+    assert!(c.consistent && c.lemma3.delta < 0.0);
+}
+
+#[test]
+fn corollary1_cases_decided_from_data() {
+    let times = vec![0.0, 1.0, 2.0];
+    let mk = |r: &[f64], s: &[Vec<f64>]| {
+        let sup: Vec<SupplyRate> = r
+            .iter()
+            .map(|v| {
+                SupplyRate::new(
+                    DMatrix::identity(1, 1) * -1.0,
+                    DMatrix::zeros(1, 1),
+                    DMatrix::identity(1, 1) * *v,
+                )
+                .unwrap()
+            })
+            .collect();
+        corollary1(&scalar_subs(sup, s, &times, 1), &st()).unwrap()
+    };
+    let c = mk(&[1.0, 0.0], &[vec![0.0, 0.5], vec![1.0, 1.0]]);
+    assert_eq!(c.case, CorollaryCase::Positive);
+    assert!(c.consistent && c.lemma3.delta > 0.0);
+    let c = mk(&[1.0, 0.0], &[vec![0.0, 0.0], vec![1.0, 1.0]]);
+    assert_eq!(c.case, CorollaryCase::NonNegative);
+    assert!(c.consistent && c.lemma3.delta == 0.0);
+    let c = mk(&[0.0, 0.0], &[vec![1.0, 1.0], vec![1.0, 1.0]]);
+    assert_eq!(c.case, CorollaryCase::Zero);
+    let c = mk(&[1.0, -3.0], &[vec![1.0, 1.0], vec![1.0, 1.0]]);
+    assert_eq!(c.case, CorollaryCase::Undetermined);
+    assert!(c.lemma3.delta < 0.0); // 1·1 − 3·1: the mixed case can be negative ...
+    let c = mk(&[3.0, -1.0], &[vec![1.0, 1.0], vec![1.0, 1.0]]);
+    assert!(c.lemma3.delta > 0.0); // ... or positive.
+}
+
+#[test]
+fn corollary_2_1_fails_on_an_infinite_horizon() {
+    // Φ_u(t) = e^{-t}: strongly active for every t, but inf_t ν² → 0 as the horizon grows.
+    let b = qsr_sched::scheduling::BoundSettings {
+        cells_per_piece: 256,
+    };
+    let mut last = f64::INFINITY;
+    for &t1 in &[1.0, 5.0, 20.0] {
+        let sch =
+            Schedule::closure(1, 0.0, t1, 1.0, |t| DMatrix::identity(1, 1) * (-t).exp()).unwrap();
+        let nb = qsr_sched::scheduling::nu_bar_sum(&[&sch], &b).unwrap();
+        assert!(nb.value <= (-2.0f64 * t1).exp() + 1e-15);
+        assert!(nb.value <= last);
+        last = nb.value;
+    }
+    assert!(last < 1e-16);
+}
