@@ -22,6 +22,15 @@
 //! shifted Cholesky factorizations with a-priori rounding bounds, including the error of
 //! forming the KYP matrix); what floating point cannot prove exactly is reported as
 //! `dissipative_within` with its $\eta$, never as `dissipative`.
+//!
+//! ## Using the library
+//!
+//! [`certify()`] runs what `qsr-sched certify` runs, on a [`Design`] built in Rust; the README's
+//! two-lag design with Theorem 2 and the exact check (`examples/certify_two_lags.rs`):
+//!
+//! ```
+#![doc = include_str!("../examples/certify_two_lags.rs")]
+//! ```
 
 #[cfg(feature = "figures")]
 pub(crate) mod atomic;

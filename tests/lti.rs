@@ -90,3 +90,23 @@ proptest! {
         prop_assert!(relative_eq!(xs, expected, epsilon = 1e-8, max_relative = 1e-8));
     }
 }
+
+/// Deserialization cannot bypass validation: a 1×2 `A` is refused with an error naming `A`,
+/// and a valid system round-trips.
+#[test]
+fn deserialization_validates_like_the_constructor() {
+    let sys = StateSpace::new(dmatrix![-1.0], dmatrix![1.0], dmatrix![1.0], dmatrix![0.0]).unwrap();
+    let mut v = serde_json::to_value(&sys).unwrap();
+    assert_eq!(
+        serde_json::from_value::<StateSpace>(v.clone()).unwrap(),
+        sys
+    );
+    v["a"] = serde_json::to_value(DMatrix::<f64>::zeros(1, 2)).unwrap();
+    let err = serde_json::from_value::<StateSpace>(v.clone())
+        .unwrap_err()
+        .to_string();
+    assert!(err.starts_with("A must be 1×1, got 1×2"), "{err}");
+    v["a"] = serde_json::to_value(dmatrix![-1.0]).unwrap();
+    v["e"] = serde_json::json!(1.0);
+    assert!(serde_json::from_value::<StateSpace>(v).is_err());
+}

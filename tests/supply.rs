@@ -159,3 +159,27 @@ proptest! {
         }
     }
 }
+
+/// Deserialization cannot bypass validation: a 1×2 `Q` is refused with an error naming `Q`, an
+/// asymmetric `R` naming `R`, and a valid supply round-trips.
+#[test]
+fn deserialization_validates_like_the_constructor() {
+    let osp = SupplyRate::osp(1, 1.0).unwrap();
+    let mut v = serde_json::to_value(&osp).unwrap();
+    assert_eq!(
+        serde_json::from_value::<SupplyRate>(v.clone()).unwrap(),
+        osp
+    );
+    v["q"] = serde_json::to_value(DMatrix::<f64>::zeros(1, 2)).unwrap();
+    let err = serde_json::from_value::<SupplyRate>(v.clone())
+        .unwrap_err()
+        .to_string();
+    assert!(err.starts_with("Q must be 1×1, got 1×2"), "{err}");
+    let l2 = SupplyRate::l2_gain(2, 1, 1.0).unwrap();
+    let mut v = serde_json::to_value(&l2).unwrap();
+    v["r"] = serde_json::to_value(dmatrix![1.0, 1.0; 0.0, 1.0]).unwrap();
+    let err = serde_json::from_value::<SupplyRate>(v)
+        .unwrap_err()
+        .to_string();
+    assert!(err.starts_with("R must be symmetric"), "{err}");
+}

@@ -150,6 +150,12 @@ pub struct CertifySettings {
 }
 
 impl CertifySettings {
+    /// The same settings with the exact check on or off.
+    pub fn with_check(mut self, check: bool) -> Self {
+        self.check = check;
+        self
+    }
+
     /// Check every setting.
     ///
     /// # Errors
