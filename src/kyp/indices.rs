@@ -416,8 +416,26 @@ fn family_has_nonpositive_q(kind: &IndexKind) -> bool {
 /// Compute an index of `sys` as a bracket whose certified side passed the rigorous check.
 ///
 /// # Errors
-/// A kind that does not fit the system (e.g. OSP of a non-square system), bad settings, or a
-/// solver failure. "No finite index" is an answer ([`IndexAnswer::NoFiniteIndex`]).
+///
+/// [`KypError::Dimension`] or [`KypError::Parameter`] for a kind that does not fit the system
+/// (e.g. OSP of a non-square system), [`KypError::Parameter`] or [`KypError::Lmi`] for bad
+/// settings, or [`KypError::Numerical`] / [`KypError::Lmi`] for a solver failure. "No finite
+/// index" is an answer ([`IndexAnswer::NoFiniteIndex`]).
+///
+/// ```
+/// use nalgebra::DMatrix;
+/// use qsr_sched::kyp::indices::{index, IndexAnswer, IndexKind};
+/// use qsr_sched::kyp::KypSettings;
+/// use qsr_sched::StateSpace;
+///
+/// let m = |x: f64| DMatrix::from_element(1, 1, x);
+/// let lag = StateSpace::new(m(-1.0), m(1.0), m(1.0), m(0.0))?; // 1/(s + 1): gain 1
+/// let IndexAnswer::Certified(b) = index(&lag, &IndexKind::L2Gain, &KypSettings::default())? else {
+///     panic!("the L2 gain of a stable lag is certified")
+/// };
+/// assert!(b.lower <= 1.0 && 1.0 <= b.upper && (b.value - 1.0).abs() < 1e-6);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn index(
     sys: &StateSpace,
     kind: &IndexKind,

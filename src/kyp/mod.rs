@@ -263,8 +263,26 @@ fn certificate_from(
 /// checked by [`check_certificate`]'s rigorous test; then a dual (Farkas) witness.
 ///
 /// # Errors
-/// Bad settings, a supply that does not fit the system, or a solver failure the verdict cannot
-/// carry. A system that is not dissipative is an `Ok` verdict, not an error.
+///
+/// [`KypError::Parameter`] or [`KypError::Lmi`] for bad settings, [`KypError::Dimension`] for a
+/// supply that does not fit the system, or [`KypError::Numerical`] / [`KypError::Lmi`] for a
+/// solver failure the verdict cannot carry. A system that is not dissipative is an `Ok`
+/// verdict, not an error.
+///
+/// ```
+/// use nalgebra::DMatrix;
+/// use qsr_sched::kyp::KypSettings;
+/// use qsr_sched::{verify, StateSpace, SupplyRate, Verdict};
+///
+/// let m = |x: f64| DMatrix::from_element(1, 1, x);
+/// let lag = StateSpace::new(m(-1.0), m(1.0), m(1.0), m(0.0))?; // 1/(s + 1)
+/// let passive = SupplyRate::passive(1)?;
+/// assert!(matches!(verify(&lag, &passive, &KypSettings::default())?, Verdict::Dissipative(_)));
+/// // Its L2 gain is 1: the gain 1/2 is refuted (with a witness).
+/// let half = SupplyRate::l2_gain(1, 1, 0.5)?;
+/// assert!(matches!(verify(&lag, &half, &KypSettings::default())?, Verdict::NotDissipative(_)));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn verify(
     sys: &StateSpace,
     supply: &SupplyRate,

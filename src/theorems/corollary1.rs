@@ -48,7 +48,21 @@ pub struct Corollary1 {
     pub consistent: bool,
 }
 
-/// Corollary 1.
+/// Corollary 1: the sign of Lemma 3's $\delta$ decided from the data.
+///
+/// # Errors
+///
+/// Those of [`lemma3`](super::lemma3()) and of the bounds it evaluates.
+///
+/// ```
+/// use qsr_sched::generators::instances::theorem2_instance;
+/// use qsr_sched::theorems::{corollary1, TheoremSettings};
+///
+/// let inst = theorem2_instance(7, 2, 2, 2, 3, true, true);
+/// let c = corollary1(&inst.subs, &TheoremSettings::default())?;
+/// assert!(c.consistent);
+/// # Ok::<(), qsr_sched::theorems::TheoremError>(())
+/// ```
 pub fn corollary1(
     subsystems: &[ScheduledSubsystem],
     settings: &TheoremSettings,

@@ -57,7 +57,25 @@ pub struct Lemma1 {
     pub delta: f64,
 }
 
-/// Lemma 1 for `sub` (its index `index` is only used in messages).
+/// Lemma 1 for `sub` (its index `index` is only used to name it in the hypotheses).
+///
+/// # Errors
+///
+/// [`TheoremError::Dimension`] when a supply or a
+/// schedule does not have the common $n_u$, $n_y$, and [`TheoremError::Schedule`] when a bound
+/// or the pseudo-commutation test cannot be computed. A hypothesis that fails is not an error:
+/// it is listed in `failed`.
+///
+/// ```
+/// use qsr_sched::generators::instances::theorem1_instance;
+/// use qsr_sched::theorems::{lemma1, TheoremSettings};
+///
+/// // Q_i ≺ 0 and schedules that pseudo-commute with S_i: the lemma applies.
+/// let inst = theorem1_instance(7, 1, 2, 2, 3);
+/// let l = lemma1(&inst.subs[0], 0, &TheoremSettings::default())?;
+/// assert!(l.applies && l.failed.is_empty() && l.epsilon > 0.0);
+/// # Ok::<(), qsr_sched::theorems::TheoremError>(())
+/// ```
 pub fn lemma1(
     sub: &ScheduledSubsystem,
     index: usize,

@@ -47,7 +47,24 @@ pub struct Lemma2 {
     pub epsilon: f64,
 }
 
-/// Lemma 2.
+/// Lemma 2: $Q = -\varepsilon\mathbf 1$ with $\varepsilon = \varepsilon_{\min}/\bar\sigma_\Psi^2$.
+///
+/// # Errors
+///
+/// [`TheoremError::Empty`] without subsystems, [`TheoremError::Dimension`] when a supply or a
+/// schedule does not have the common $n_u$, $n_y$, and [`TheoremError::Schedule`] when a bound
+/// or the pseudo-commutation test cannot be computed. A hypothesis that fails is not an error:
+/// it is listed in `failed`.
+///
+/// ```
+/// use qsr_sched::generators::instances::theorem2_instance;
+/// use qsr_sched::theorems::{lemma2, TheoremSettings};
+///
+/// let inst = theorem2_instance(7, 2, 2, 2, 3, true, true);
+/// let l = lemma2(&inst.subs, &TheoremSettings::default())?;
+/// assert!(l.applies && l.epsilon >= 0.0);
+/// # Ok::<(), qsr_sched::theorems::TheoremError>(())
+/// ```
 pub fn lemma2(
     subsystems: &[ScheduledSubsystem],
     settings: &TheoremSettings,

@@ -57,7 +57,22 @@ pub struct Lemma3 {
     pub r: DMatrix<f64>,
 }
 
-/// Lemma 3.
+/// Lemma 3: $R = \delta\mathbf 1$ with $\delta = \delta_{\max}\bar\sigma_u - \delta_{\min}\bar\nu_u$.
+///
+/// # Errors
+///
+/// [`TheoremError::Empty`] without subsystems, [`TheoremError::Dimension`] for sizes that do
+/// not fit, and [`TheoremError::Schedule`] when a bound cannot be computed.
+///
+/// ```
+/// use qsr_sched::generators::instances::theorem2_instance;
+/// use qsr_sched::theorems::{lemma3, TheoremSettings};
+///
+/// let inst = theorem2_instance(7, 2, 2, 2, 3, true, true);
+/// let l = lemma3(&inst.subs, &TheoremSettings::default())?;
+/// assert_eq!(l.r.nrows(), 2);
+/// # Ok::<(), qsr_sched::theorems::TheoremError>(())
+/// ```
 pub fn lemma3(
     subsystems: &[ScheduledSubsystem],
     settings: &TheoremSettings,

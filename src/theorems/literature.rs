@@ -52,6 +52,20 @@ fn inf_abs(v: &[f64]) -> f64 {
 }
 
 /// `eqn:QSR_delta_ISP_base_case` ($s_i\ne0$ is full rank, so the sum over $\mathcal{F}_u(t)$ is the sum over all $i$).
+///
+/// # Errors
+///
+/// [`TheoremError::Empty`] without signals, [`TheoremError::Parameter`] naming `s` when there
+/// is not one non-empty finite signal per subsystem, all of one length.
+///
+/// ```
+/// use qsr_sched::theorems::literature::isp_delta_base_case;
+///
+/// // δ_min · inf_t Σ s_i(t)² = 0.5 · min(1 + 0, 0.25 + 1) = 0.5.
+/// let d = isp_delta_base_case(&[0.5, 2.0], &[vec![1.0, 0.5], vec![0.0, 1.0]])?;
+/// assert_eq!(d, 0.5);
+/// # Ok::<(), qsr_sched::theorems::TheoremError>(())
+/// ```
 pub fn isp_delta_base_case(deltas: &[f64], s: &[Vec<f64>]) -> Result<f64, TheoremError> {
     let k = check(s, deltas.len())?;
     let dmin = deltas.iter().copied().fold(f64::INFINITY, f64::min);
@@ -62,6 +76,11 @@ pub fn isp_delta_base_case(deltas: &[f64], s: &[Vec<f64>]) -> Result<f64, Theore
 }
 
 /// `eqn:ryans_delta_ISP`.
+///
+/// # Errors
+///
+/// [`TheoremError::Empty`] without signals, [`TheoremError::Parameter`] naming `s` when there
+/// is not one non-empty finite signal per subsystem, all of one length.
 pub fn ryan_isp_delta(deltas: &[f64], s: &[Vec<f64>]) -> Result<f64, TheoremError> {
     check(s, deltas.len())?;
     Ok(deltas
@@ -72,6 +91,11 @@ pub fn ryan_isp_delta(deltas: &[f64], s: &[Vec<f64>]) -> Result<f64, TheoremErro
 }
 
 /// `eqn:QSR_finite_L2_scalar_scheduling_gamma`.
+///
+/// # Errors
+///
+/// [`TheoremError::Empty`] without signals, [`TheoremError::Parameter`] naming `s` when there
+/// is not one non-empty finite signal per subsystem, all of one length.
 pub fn l2_gamma_base_case(gammas: &[f64], s: &[Vec<f64>]) -> Result<f64, TheoremError> {
     let k = check(s, gammas.len())?;
     let gmax = gammas.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -82,6 +106,11 @@ pub fn l2_gamma_base_case(gammas: &[f64], s: &[Vec<f64>]) -> Result<f64, Theorem
 }
 
 /// `eqn:QSR_finite_L2_using_theorem_1_scalar`: $R = N\sum\gamma_i^2\|s_i\|_\infty^4$.
+///
+/// # Errors
+///
+/// [`TheoremError::Empty`] without signals, [`TheoremError::Parameter`] naming `s` when there
+/// is not one non-empty finite signal per subsystem, all of one length.
 pub fn l2_theorem1_r_base_case(gammas: &[f64], s: &[Vec<f64>]) -> Result<f64, TheoremError> {
     check(s, gammas.len())?;
     let n = gammas.len() as f64;
@@ -93,6 +122,11 @@ pub fn l2_theorem1_r_base_case(gammas: &[f64], s: &[Vec<f64>]) -> Result<f64, Th
 }
 
 /// [Forbes–Damaren, Thm 5.2] (reconstructed): $\gamma = \sum_i\gamma_i\|s_i\|_\infty^2$.
+///
+/// # Errors
+///
+/// [`TheoremError::Empty`] without signals, [`TheoremError::Parameter`] naming `s` when there
+/// is not one non-empty finite signal per subsystem, all of one length.
 pub fn forbes_damaren_gamma(gammas: &[f64], s: &[Vec<f64>]) -> Result<f64, TheoremError> {
     check(s, gammas.len())?;
     Ok(gammas
@@ -103,6 +137,12 @@ pub fn forbes_damaren_gamma(gammas: &[f64], s: &[Vec<f64>]) -> Result<f64, Theor
 }
 
 /// Conic base case: $(c, r)$ of the scheduled system.
+///
+/// # Errors
+///
+/// [`TheoremError::Empty`] without signals, [`TheoremError::Parameter`] naming `s` when there
+/// is not one non-empty finite signal per subsystem, all of one length.
+/// Also naming `radii` when there is not one radius per centre.
 pub fn conic_base_case(
     centres: &[f64],
     radii: &[f64],

@@ -91,6 +91,23 @@ pub fn nu_of(s_bar: &DMatrix<f64>, reading: NuReading) -> f64 {
 }
 
 /// Theorem 1 with the sound reading of $\nu_{\bar S}$ unless told otherwise.
+///
+/// # Errors
+///
+/// [`TheoremError::Empty`] without subsystems, [`TheoremError::Dimension`] when a supply or a
+/// schedule does not have the common $n_u$, $n_y$, and [`TheoremError::Schedule`] when a bound
+/// or the pseudo-commutation test cannot be computed. A hypothesis that fails is not an error:
+/// it is listed in `failed`.
+///
+/// ```
+/// use qsr_sched::generators::instances::theorem1_instance;
+/// use qsr_sched::theorems::{theorem1, NuReading, TheoremSettings};
+///
+/// let inst = theorem1_instance(7, 2, 2, 2, 3);
+/// let t = theorem1(&inst.subs, NuReading::InducedLowerBound, &TheoremSettings::default())?;
+/// assert!(t.applies && t.conclusion.is_some() && t.storage_weights.is_some());
+/// # Ok::<(), qsr_sched::theorems::TheoremError>(())
+/// ```
 pub fn theorem1(
     subsystems: &[ScheduledSubsystem],
     reading: NuReading,

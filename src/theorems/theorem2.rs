@@ -44,7 +44,29 @@ pub struct Theorem2 {
     pub s: DMatrix<f64>,
 }
 
-/// Theorem 2.
+/// Theorem 2: $(-\varepsilon\mathbf 1, S, \delta\mathbf 1)$ with storage $\sum_i V_i$, or the
+/// failed hypotheses.
+///
+/// # Errors
+///
+/// [`TheoremError::Empty`] without subsystems, [`TheoremError::Dimension`] when a supply or a
+/// schedule does not have the common $n_u$, $n_y$, and [`TheoremError::Schedule`] when a bound
+/// or the pseudo-commutation test cannot be computed. A hypothesis that fails is not an error:
+/// it is listed in `failed`. A [`TheoremError::Supply`] if the conclusion cannot be
+/// formed (a non-finite $\varepsilon$ or $\delta$).
+///
+/// ```
+/// use qsr_sched::generators::instances::theorem2_instance;
+/// use qsr_sched::theorems::{theorem2, Hypothesis, TheoremSettings};
+///
+/// // Q_i ⪯ 0 and a common S, but the schedules do not pseudo-commute with it.
+/// let inst = theorem2_instance(7, 2, 2, 2, 3, true, false);
+/// let t = theorem2(&inst.subs, &TheoremSettings::default())?;
+/// if !t.applies {
+///     assert!(t.failed.iter().all(|h| matches!(h, Hypothesis::PseudoCommute { .. })));
+/// }
+/// # Ok::<(), qsr_sched::theorems::TheoremError>(())
+/// ```
 pub fn theorem2(
     subsystems: &[ScheduledSubsystem],
     settings: &TheoremSettings,
