@@ -2,9 +2,11 @@
 
 use crate::checker::CheckerError;
 use crate::kyp::indices::NoFiniteIndex;
-use crate::kyp::KypError;
+use crate::kyp::{KypError, Verdict};
 use crate::supply::SupplyError;
 use crate::theorems::TheoremError;
+
+use super::{Structure, Theorem};
 
 /// Errors of [`certify`](super::certify). Subsystems are named `subsystems[i]`, as in the
 /// command line's input file.
@@ -33,8 +35,8 @@ pub enum CertifyError {
     FindSupply {
         /// The subsystem.
         subsystem: usize,
-        /// The structure's name.
-        structure: &'static str,
+        /// The structure.
+        structure: Structure,
         /// Why.
         #[source]
         source: KypError,
@@ -45,8 +47,8 @@ pub enum CertifyError {
     SupplyWithin {
         /// The subsystem.
         subsystem: usize,
-        /// The structure's name.
-        structure: &'static str,
+        /// The structure.
+        structure: Structure,
         /// The $\eta$ of the best storage found.
         eta: f64,
     },
@@ -55,8 +57,8 @@ pub enum CertifyError {
     NoSupply {
         /// The subsystem.
         subsystem: usize,
-        /// The structure's name.
-        structure: &'static str,
+        /// The structure.
+        structure: Structure,
         /// Why there is no finite index.
         reason: NoFiniteIndex,
     },
@@ -89,12 +91,12 @@ pub enum CertifyError {
     },
     /// A subsystem is not certified dissipative with its supply, so the theorems' hypotheses
     /// (each $\mathcal G_i$ QSR-dissipative) fail.
-    #[error("subsystems[{subsystem}].system is not certified dissipative with its supply ({verdict}): the theorems' hypotheses fail")]
+    #[error("subsystems[{subsystem}].system is not certified dissipative with its supply ({}): the theorems' hypotheses fail", .verdict.name())]
     NotCertified {
         /// The subsystem.
         subsystem: usize,
-        /// The verdict's name (`dissipative_within`, `not_dissipative`, `inconclusive`).
-        verdict: &'static str,
+        /// The verdict (`dissipative_within`, `not_dissipative` or `inconclusive`).
+        verdict: Box<Verdict>,
     },
     /// The scheduled plant of the exact checker could not be built.
     #[error("{0}")]
@@ -102,8 +104,8 @@ pub enum CertifyError {
     /// The exact checker failed.
     #[error("the exact check of {theorem} failed: {source}")]
     Check {
-        /// `theorem1` or `theorem2`.
-        theorem: &'static str,
+        /// Which conclusion.
+        theorem: Theorem,
         /// Why.
         #[source]
         source: CheckerError,
@@ -111,8 +113,8 @@ pub enum CertifyError {
     /// The exact check computed a non-finite value, so it proves nothing.
     #[error("the exact check of {theorem} computed λ_min(J)/scale = {lambda_min} (not finite), so it proves nothing: the data's scale is beyond what double precision resolves")]
     NonFiniteCheck {
-        /// `theorem1` or `theorem2`.
-        theorem: &'static str,
+        /// Which conclusion.
+        theorem: Theorem,
         /// The value computed.
         lambda_min: f64,
     },

@@ -68,6 +68,25 @@ use crate::theorems::{
     lemma1, theorem1, theorem2, NuReading, ScheduledSubsystem, Theorem1, Theorem2,
 };
 
+/// A theorem whose conclusion the exact check decides.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Theorem {
+    /// Theorem `theorem:1`.
+    Theorem1,
+    /// Theorem `theorem:2`.
+    Theorem2,
+}
+
+/// `theorem1`, `theorem2`: the keys of the report's `check`.
+impl std::fmt::Display for Theorem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Theorem::Theorem1 => "theorem1",
+            Theorem::Theorem2 => "theorem2",
+        })
+    }
+}
+
 /// A step of [`certify_with_progress`], reported before it starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
@@ -84,10 +103,10 @@ pub enum Progress {
         /// The subsystem.
         subsystem: usize,
     },
-    /// Running the exact checker on the conclusion of `theorem` (`theorem1`, `theorem2`).
+    /// Running the exact checker on the conclusion of `theorem`.
     Checking {
         /// The theorem.
-        theorem: &'static str,
+        theorem: Theorem,
     },
 }
 
@@ -191,7 +210,6 @@ fn find_supply(
     structure: Structure,
     settings: &CertifySettings,
 ) -> Result<(SupplyRate, FoundSupply), CertifyError> {
-    let name = structure.name();
     let sys = d
         .system
         .as_ref()
@@ -199,7 +217,7 @@ fn find_supply(
     let answer = index(sys, &structure.index_kind(), &settings.kyp).map_err(|source| {
         CertifyError::FindSupply {
             subsystem: i,
-            structure: name,
+            structure,
             source,
         }
     })?;
@@ -208,14 +226,14 @@ fn find_supply(
         IndexAnswer::Within(b) => {
             return Err(CertifyError::SupplyWithin {
                 subsystem: i,
-                structure: name,
+                structure,
                 eta: b.certificate.eta,
             })
         }
         IndexAnswer::NoFiniteIndex(reason) => {
             return Err(CertifyError::NoSupply {
                 subsystem: i,
-                structure: name,
+                structure,
                 reason,
             })
         }
@@ -277,7 +295,7 @@ fn exact_checks(
             other => {
                 return Err(CertifyError::NotCertified {
                     subsystem: i,
-                    verdict: other.name(),
+                    verdict: Box::new(other),
                 })
             }
         }
@@ -286,13 +304,13 @@ fn exact_checks(
     let mut out = ExactChecks::default();
     for (theorem, concl, w, slot) in [
         (
-            "theorem1",
+            Theorem::Theorem1,
             &t1.conclusion,
             &t1.storage_weights,
             &mut out.theorem1,
         ),
         (
-            "theorem2",
+            Theorem::Theorem2,
             &t2.conclusion,
             &t2.storage_weights,
             &mut out.theorem2,
