@@ -1,9 +1,11 @@
 //! QSR supply rates (paper: Definition `def:QSR-Dissipativity`) and truncated inner products.
 //!
 //! A causal system $\mathcal{G}: u \mapsto y$ with state $x$ is *QSR-dissipative* with
-//! $Q \in \mathbb{S}^{n_y}$, $S \in \mathbb{R}^{n_y\times n_u}$, $R \in \mathbb{S}^{n_u}$ if there is a
+//! $Q \in \mathbb{S}^{n_y}$, $S \in \mathbb{R}^{n_y\times n_u}$, $R \in \mathbb{S}^{n_u}$ if there
+//! is a
 //! storage $V \ge 0$ with
-//! $$\langle y, Qy\rangle_T + 2\langle y, Su\rangle_T + \langle u, Ru\rangle_T \ge V(x(T)) - V(x(0))
+//! $$\langle y, Qy\rangle_T + 2\langle y, Su\rangle_T + \langle u, Ru\rangle_T \ge V(x(T)) -
+//! V(x(0))
 //! \quad \forall u \in \mathcal{L}_{2e},\ T \ge 0,$$
 //! where $\langle u, y\rangle_T = \int_0^T u^\top y\,dt$ (Definition "Truncated Inner Product").
 //!
@@ -15,7 +17,8 @@
 //! Truncated inner products of sampled signals are computed exactly for the two interpolations
 //! of the samples a user can mean ([`Interpolation`]): piecewise constant (sample held on
 //! $[t_k, t_{k+1})$, integral $h_k\, a_k^\top b_k$) and piecewise linear (the trapezoid-like
-//! rule $\tfrac{h_k}{6}(2a_k^\top b_k + a_k^\top b_{k+1} + a_{k+1}^\top b_k + 2a_{k+1}^\top b_{k+1})$,
+//! rule $\tfrac{h_k}{6}(2a_k^\top b_k + a_k^\top b_{k+1} + a_{k+1}^\top b_k + 2a_{k+1}^\top
+//! b_{k+1})$,
 //! which is exact for the product of two linear functions).
 
 mod truncated;
@@ -185,7 +188,8 @@ fn dimension(n: usize) -> Result<usize, SupplyError> {
 }
 
 impl SupplyRate {
-    /// Build a supply rate from $Q$ ($n_y\times n_y$), $S$ ($n_y\times n_u$) and $R$ ($n_u\times n_u$),
+    /// Build a supply rate from $Q$ ($n_y\times n_y$), $S$ ($n_y\times n_u$) and $R$ ($n_u\times
+    /// n_u$),
     /// validating finiteness, shapes and the symmetry of $Q$ and $R$ (then symmetrized).
     ///
     /// # Errors
@@ -261,7 +265,8 @@ impl SupplyRate {
     ///
     /// # Errors
     ///
-    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$ or a `delta` that is not finite and positive.
+    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$ or a `delta` that is not
+    /// finite and positive.
     pub fn isp(n: usize, delta: f64) -> Result<Self, SupplyError> {
         let n = dimension(n)?;
         let delta = positive("delta", delta)?;
@@ -276,7 +281,8 @@ impl SupplyRate {
     ///
     /// # Errors
     ///
-    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$ or an `epsilon` that is not finite and positive.
+    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$ or an `epsilon` that is not
+    /// finite and positive.
     pub fn osp(n: usize, epsilon: f64) -> Result<Self, SupplyError> {
         let n = dimension(n)?;
         let epsilon = positive("epsilon", epsilon)?;
@@ -291,7 +297,8 @@ impl SupplyRate {
     ///
     /// # Errors
     ///
-    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$ or an `epsilon` or `delta` that is not finite and positive.
+    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$ or an `epsilon` or `delta`
+    /// that is not finite and positive.
     pub fn vsp(n: usize, epsilon: f64, delta: f64) -> Result<Self, SupplyError> {
         let n = dimension(n)?;
         let epsilon = positive("epsilon", epsilon)?;
@@ -303,11 +310,13 @@ impl SupplyRate {
         )
     }
 
-    /// Finite $\mathcal{L}_2$ gain $\gamma$: $Q = -I_{n_y}$, $S = 0$, $R = \gamma^2 I_{n_u}$ (non-square allowed).
+    /// Finite $\mathcal{L}_2$ gain $\gamma$: $Q = -I_{n_y}$, $S = 0$, $R = \gamma^2 I_{n_u}$
+    /// (non-square allowed).
     ///
     /// # Errors
     ///
-    /// [`SupplyError::Parameter`] (naming the parameter) for a zero dimension or a `gamma` that is not finite and positive.
+    /// [`SupplyError::Parameter`] (naming the parameter) for a zero dimension or a `gamma` that is
+    /// not finite and positive.
     pub fn l2_gain(n_u: usize, n_y: usize, gamma: f64) -> Result<Self, SupplyError> {
         let (nu, ny) = (dimension(n_u)?, dimension(n_y)?);
         let gamma = positive("gamma", gamma)?;
@@ -322,7 +331,8 @@ impl SupplyRate {
     ///
     /// # Errors
     ///
-    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$, a non-finite `a` or `b`, or $b \le a$.
+    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$, a non-finite `a` or `b`, or
+    /// $b \le a$.
     pub fn conic_ab(n: usize, a: f64, b: f64) -> Result<Self, SupplyError> {
         let n = dimension(n)?;
         if !a.is_finite() {
@@ -357,7 +367,8 @@ impl SupplyRate {
     ///
     /// # Errors
     ///
-    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$, a non-finite `c`, or an `r` that is not finite and positive.
+    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$, a non-finite `c`, or an `r`
+    /// that is not finite and positive.
     pub fn conic_cr(n: usize, c: f64, r: f64) -> Result<Self, SupplyError> {
         let n = dimension(n)?;
         if !c.is_finite() {

@@ -26,7 +26,7 @@ fn st() -> TheoremSettings {
 proptest! {
     #![proptest_config(cfg(48))]
 
-    /// Theorem 1: every $\bar{\mathcal G}$ with $Q_i \prec 0$ and pseudo-commuting pairs satisfies the dissipation inequality of $(-\varepsilon_{\min}\mathbf 1, \varepsilon_{\min}\bar S, \hat\delta\mathbf 1)$ with $\tilde V = N\sum_i\bar\sigma_{y,i}^2V_i$ (exact checker), and $\nu_{\bar S} = 0$ when $n_u > n_y$.
+    /// Theorem 1: $Q_i \prec 0$ and pseudo-commutation ⇒ its $(Q, S, R)$ holds (exact checker).
     #[test]
     fn theorem1_conclusion_checks(seed in any::<u64>(), n in 1usize..=4, nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=5) {
         let inst = theorem1_instance(seed, n, nu, ny, k);
@@ -37,7 +37,7 @@ proptest! {
         if nu > ny { prop_assert_eq!(th.nu_s_bar, 0.0); }
     }
 
-    /// Lemma 1: $\bar{\mathcal G}_i$ satisfies the dissipation inequality of $(-\varepsilon_i\mathbf 1, \bar\sigma_{y,i}^2S_i, \delta_i\mathbf 1)$ with storage $\bar\sigma_{y,i}^2V_i$ (exact checker).
+    /// Lemma 1: $Q_i \prec 0$ and pseudo-commutation ⇒ $(\bar Q_i, \bar S_i, \bar R_i)$ holds.
     #[test]
     fn lemma1_conclusion_checks(seed in any::<u64>(), nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=6) {
         let inst = theorem1_instance(seed, 1, nu, ny, k);
@@ -47,7 +47,7 @@ proptest! {
         prop_assert!(rep.holds, "min relative eigenvalue {}", rep.min_relative);
     }
 
-    /// Theorem 2: with $Q_i \preceq 0$, common $S$ and pseudo-commuting pairs, $(-\varepsilon\mathbf 1, S, \delta\mathbf 1)$ holds with $\tilde V = \sum_iV_i$ (exact checker), and Lemmas 2 and 3 hold pointwise at every sample.
+    /// Theorem 2's $(-\varepsilon\mathbf 1, S, \delta\mathbf 1)$ holds; Lemmas 2, 3 hold pointwise.
     #[test]
     fn theorem2_conclusion_and_pointwise_lemmas(seed in any::<u64>(), n in 1usize..=4, nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=5) {
         let inst = theorem2_instance(seed, n, nu, ny, k, true, true);
@@ -316,7 +316,7 @@ fn nu_s_bar_readings_differ_only_for_wide_s_bar() {
 proptest! {
     #![proptest_config(cfg(64))]
 
-    /// Theorems 1 and 2 on the full ranges: each conclusion satisfies its dissipation inequality (exact checker).
+    /// Theorems 1 and 2 on the full ranges: each conclusion holds (exact checker).
     ///
     /// The full ranges of the brief (N 1..5, state sizes 1..6, n_u and n_y 1..4 both ways,
     /// horizons up to 8 intervals): expensive, so ignored in the default run; CI runs it in

@@ -25,7 +25,10 @@ pub enum CertifyError {
     #[error("KYP settings: {0}")]
     Kyp(#[source] KypError),
     /// A supply is to be found from a structure, but the subsystem has no system.
-    #[error("subsystems[{subsystem}].supply.structure needs the subsystem's \"system\" to find the supply")]
+    #[error(
+        "subsystems[{subsystem}].supply.structure needs the subsystem's \"system\" to find \
+         the supply"
+    )]
     NoSystemForStructure {
         /// The subsystem.
         subsystem: usize,
@@ -43,7 +46,12 @@ pub enum CertifyError {
     },
     /// The best index of the structure is provable only within $\eta$: no supply of this
     /// structure is certified.
-    #[error("subsystems[{subsystem}].supply: the '{structure}' index of this system is provable only within η = {eta:e} (its Popov function is singular at some frequency, e.g. a zero on the imaginary axis or a lossless mode), so no supply of this structure is certified; give the supply as {{\"Q\",\"S\",\"R\"}} instead")]
+    #[error(
+        "subsystems[{subsystem}].supply: the '{structure}' index of this system is provable \
+         only within η = {eta:e} (its Popov function is singular at some frequency, e.g. a \
+         zero on the imaginary axis or a lossless mode), so no supply of this structure is \
+         certified; give the supply as {{\"Q\",\"S\",\"R\"}} instead"
+    )]
     SupplyWithin {
         /// The subsystem.
         subsystem: usize,
@@ -63,7 +71,10 @@ pub enum CertifyError {
         reason: NoFiniteIndex,
     },
     /// The certified index does not make a valid supply of the structure.
-    #[error("subsystems[{subsystem}].supply: the certified index gives no valid supply of this structure ({source})")]
+    #[error(
+        "subsystems[{subsystem}].supply: the certified index gives no valid supply of this \
+         structure ({source})"
+    )]
     SupplyFromIndex {
         /// The subsystem.
         subsystem: usize,
@@ -78,7 +89,10 @@ pub enum CertifyError {
     #[error("--check needs a \"system\" for every subsystem")]
     CheckNeedsSystems,
     /// The exact check needs piecewise-constant schedules on one grid.
-    #[error("--check runs the exact checker, which needs every schedule sampled on \"times\" (piecewise constant)")]
+    #[error(
+        "--check runs the exact checker, which needs every schedule sampled on \"times\" \
+         (piecewise constant)"
+    )]
     CheckNeedsSampled,
     /// KYP verification of a subsystem failed.
     #[error("subsystems[{subsystem}]: {source}")]
@@ -91,7 +105,10 @@ pub enum CertifyError {
     },
     /// A subsystem is not certified dissipative with its supply, so the theorems' hypotheses
     /// (each $\mathcal G_i$ QSR-dissipative) fail.
-    #[error("subsystems[{subsystem}].system is not certified dissipative with its supply ({}): the theorems' hypotheses fail", .verdict.name())]
+    #[error(
+        "subsystems[{subsystem}].system is not certified dissipative with its supply ({}): \
+         the theorems' hypotheses fail", .verdict.name()
+    )]
     NotCertified {
         /// The subsystem.
         subsystem: usize,
@@ -111,7 +128,10 @@ pub enum CertifyError {
         source: CheckerError,
     },
     /// The exact check computed a non-finite value, so it proves nothing.
-    #[error("the exact check of {theorem} computed λ_min(J)/scale = {lambda_min} (not finite), so it proves nothing: the data's scale is beyond what double precision resolves")]
+    #[error(
+        "the exact check of {theorem} computed λ_min(J)/scale = {lambda_min} (not finite), so \
+         it proves nothing: the data's scale is beyond what double precision resolves"
+    )]
     NonFiniteCheck {
         /// Which conclusion.
         theorem: Theorem,

@@ -138,9 +138,8 @@ pub fn certify(design: &Design, settings: &CertifySettings) -> Result<CertifyRep
 /// let one = SampledSchedule::constant(vec![0.0, 1.0], DMatrix::identity(1, 1))?;
 /// let sub = DesignSubsystem::from_supply(SupplyRate::osp(1, 1.0)?, one.clone(), one);
 /// let mut steps = Vec::new();
-/// let report = certify_with_progress(&Design::new(vec![sub]), &CertifySettings::default(), &mut |p| {
-///     steps.push(p)
-/// })?;
+/// let design = Design::new(vec![sub]);
+/// let report = certify_with_progress(&design, &CertifySettings::default(), &mut |p| steps.push(p))?;
 /// assert_eq!(steps, [Progress::Theorems]);
 /// assert!(report.theorem1.applies);
 /// # Ok::<(), Box<dyn std::error::Error>>(())

@@ -28,53 +28,7 @@ const STRUCTURE_FIELDS: &[&str] = &["structure", "center"];
 /// `{"breaks": [t_0..t_K], "pieces": [[C_0, C_1, ...], ...]}` (piecewise polynomial in t − t_k).
 fn schedule(v: &Value, times: Option<&[f64]>, path: &str) -> Result<Schedule, CliError> {
     if let Some(obj) = v.as_object() {
-        only_fields(v, SCHEDULE_FIELDS, path)?;
-        let breaks = numbers(
-            field(v, "breaks", path)?,
-            &format!("{path}.breaks"),
-            MAX_INTERVALS + 1,
-            time,
-        )?;
-        let pieces_v = obj.get("pieces").and_then(|p| p.as_array()).ok_or_else(|| CliError::Input(format!("{path}.pieces must be an array (one list of coefficient matrices per interval)")))?;
-        if pieces_v.len() > MAX_INTERVALS {
-            return Err(CliError::Input(format!(
-                "{path}.pieces has {} intervals, more than the limit of {MAX_INTERVALS}",
-                pieces_v.len()
-            )));
-        }
-        let mut pieces = Vec::new();
-        for (k, p) in pieces_v.iter().enumerate() {
-            let cs = p.as_array().ok_or_else(|| {
-                CliError::Input(format!(
-                    "{path}.pieces[{k}] must be an array of coefficient matrices"
-                ))
-            })?;
-            if cs.len() > MAX_POLY_COEFFS {
-                return Err(CliError::Input(format!("{path}.pieces[{k}] has {} coefficients, more than the limit of {MAX_POLY_COEFFS} (degree {})", cs.len(), MAX_POLY_COEFFS - 1)));
-            }
-            pieces.push(
-                cs.iter()
-                    .enumerate()
-                    .map(|(j, c)| matrix(c, &format!("{path}.pieces[{k}][{j}]")))
-                    .collect::<Result<Vec<_>, _>>()?,
-            );
-        }
-        let flat: Vec<(String, &nalgebra::DMatrix<f64>)> = pieces
-            .iter()
-            .enumerate()
-            .flat_map(|(k, cs)| {
-                cs.iter()
-                    .enumerate()
-                    .map(move |(j, c)| (format!("{path}.pieces[{k}][{j}]"), c))
-            })
-            .collect();
-        same_square_shape(&flat)?;
-        if breaks.len() != pieces.len() + 1 {
-            return Err(CliError::Input(format!("{path}.pieces has {} intervals but {path}.breaks has {} (needs one more break than pieces)", pieces.len(), breaks.len())));
-        }
-        let ps = PolySchedule::new(breaks, pieces)
-            .map_err(|e| CliError::Input(format!("{path}: {e}")))?;
-        return Ok(Schedule::Polynomial(ps));
+        return poly_schedule(v, obj, path);
     }
     let arr = v.as_array().ok_or_else(|| CliError::Input(format!("{path} must be an array of K matrices (one per interval of times) or {{\"breaks\", \"pieces\"}}")))?;
     if arr.len() > MAX_INTERVALS {
@@ -107,6 +61,68 @@ fn schedule(v: &Value, times: Option<&[f64]>, path: &str) -> Result<Schedule, Cl
     let ss = SampledSchedule::new(times.to_vec(), mats)
         .map_err(|e| CliError::Input(format!("{path}: {e}")))?;
     Ok(Schedule::Sampled(ss))
+}
+
+/// `{"breaks": [t_0..t_K], "pieces": [[C_0, C_1, ...], ...]}`: a piecewise-polynomial schedule.
+fn poly_schedule(
+    v: &Value,
+    obj: &serde_json::Map<String, Value>,
+    path: &str,
+) -> Result<Schedule, CliError> {
+    only_fields(v, SCHEDULE_FIELDS, path)?;
+    let breaks = numbers(
+        field(v, "breaks", path)?,
+        &format!("{path}.breaks"),
+        MAX_INTERVALS + 1,
+        time,
+    )?;
+    let pieces_v = obj
+        .get("pieces")
+        .and_then(|p| p.as_array())
+        .ok_or_else(|| {
+            CliError::Input(format!(
+                "{path}.pieces must be an array (one list of coefficient matrices per interval)"
+            ))
+        })?;
+    if pieces_v.len() > MAX_INTERVALS {
+        return Err(CliError::Input(format!(
+            "{path}.pieces has {} intervals, more than the limit of {MAX_INTERVALS}",
+            pieces_v.len()
+        )));
+    }
+    let mut pieces = Vec::new();
+    for (k, p) in pieces_v.iter().enumerate() {
+        let cs = p.as_array().ok_or_else(|| {
+            CliError::Input(format!(
+                "{path}.pieces[{k}] must be an array of coefficient matrices"
+            ))
+        })?;
+        if cs.len() > MAX_POLY_COEFFS {
+            return Err(CliError::Input(format!("{path}.pieces[{k}] has {} coefficients, more than the limit of {MAX_POLY_COEFFS} (degree {})", cs.len(), MAX_POLY_COEFFS - 1)));
+        }
+        pieces.push(
+            cs.iter()
+                .enumerate()
+                .map(|(j, c)| matrix(c, &format!("{path}.pieces[{k}][{j}]")))
+                .collect::<Result<Vec<_>, _>>()?,
+        );
+    }
+    let flat: Vec<(String, &nalgebra::DMatrix<f64>)> = pieces
+        .iter()
+        .enumerate()
+        .flat_map(|(k, cs)| {
+            cs.iter()
+                .enumerate()
+                .map(move |(j, c)| (format!("{path}.pieces[{k}][{j}]"), c))
+        })
+        .collect();
+    same_square_shape(&flat)?;
+    if breaks.len() != pieces.len() + 1 {
+        return Err(CliError::Input(format!("{path}.pieces has {} intervals but {path}.breaks has {} (needs one more break than pieces)", pieces.len(), breaks.len())));
+    }
+    let ps =
+        PolySchedule::new(breaks, pieces).map_err(|e| CliError::Input(format!("{path}: {e}")))?;
+    Ok(Schedule::Polynomial(ps))
 }
 
 /// Refuse up front a `--check` the user would not wait for: the checker takes a symmetric

@@ -3,7 +3,8 @@
 //! **Statement.** $\sum_i\langle u_i, R_iu_i\rangle_T\le\langle u, Ru\rangle_T$ with
 //! $R = \delta\mathbf{1}$, $\delta = \delta_{\max}\bar\sigma_u - \delta_{\min}\bar\nu_u$
 //! (eq. `eqn:QSR_R`), $\delta_i = |\lambda_{\max}(R_i)|$, $\delta_{\max} = \max_{\mathcal{R}_{>0}}\delta_i$,
-//! $\delta_{\min} = \min_{\mathcal{R}_{<0}}\delta_i$, $\bar\sigma_u = \sup_t\sum_{\mathcal{R}_{>0}}\sigma_{u,i}^2$,
+//! $\delta_{\min} = \min_{\mathcal{R}_{<0}}\delta_i$, $\bar\sigma_u =
+//! \sup_t\sum_{\mathcal{R}_{>0}}\sigma_{u,i}^2$,
 //! $\bar\nu_u = \inf_t\sum_{\mathcal{R}_{<0}}\nu_{u,i}^2$, sets from eq. `eqn:R_sets`.
 //!
 //! **Proof outline, checked.** Rayleigh gives $\lambda_{\max}(R_i)\|\Phi_{u,i}u\|^2$. For
@@ -57,7 +58,8 @@ pub struct Lemma3 {
     pub r: DMatrix<f64>,
 }
 
-/// Lemma 3: $R = \delta\mathbf 1$ with $\delta = \delta_{\max}\bar\sigma_u - \delta_{\min}\bar\nu_u$.
+/// Lemma 3: $R = \delta\mathbf 1$ with $\delta = \delta_{\max}\bar\sigma_u -
+/// \delta_{\min}\bar\nu_u$.
 ///
 /// # Errors
 ///

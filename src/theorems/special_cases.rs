@@ -277,10 +277,9 @@ fn max(v: &[f64]) -> f64 {
 /// use qsr_sched::SupplyRate;
 ///
 /// let s = SampledSchedule::scalar(vec![0.0, 1.0], &[1.0], 1)?;
-/// let sub = |e| -> Result<_, Box<dyn std::error::Error>> {
-///     Ok(ScheduledSubsystem { supply: SupplyRate::osp(1, e)?, phi_u: s.clone().into(), phi_y: s.clone().into() })
-/// };
-/// let sc = special_cases(&[sub(1.0)?, sub(2.0)?], &TheoremSettings::default())?;
+/// let sub = |supply| ScheduledSubsystem { supply, phi_u: s.clone().into(), phi_y: s.clone().into() };
+/// let subs = [sub(SupplyRate::osp(1, 1.0)?), sub(SupplyRate::osp(1, 2.0)?)];
+/// let sc = special_cases(&subs, &TheoremSettings::default())?;
 /// assert_eq!(sc.kind, SpecialCaseKind::Osp { epsilons: vec![1.0, 2.0] });
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
