@@ -1,9 +1,11 @@
 //! QSR supply rates (paper: Definition `def:QSR-Dissipativity`) and truncated inner products.
 //!
 //! A causal system $\mathcal{G}: u \mapsto y$ with state $x$ is *QSR-dissipative* with
-//! $Q \in \mathbb{S}^{n_y}$, $S \in \mathbb{R}^{n_y\times n_u}$, $R \in \mathbb{S}^{n_u}$ if there is a
+//! $Q \in \mathbb{S}^{n_y}$, $S \in \mathbb{R}^{n_y\times n_u}$, $R \in \mathbb{S}^{n_u}$ if there
+//! is a
 //! storage $V \ge 0$ with
-//! $$\langle y, Qy\rangle_T + 2\langle y, Su\rangle_T + \langle u, Ru\rangle_T \ge V(x(T)) - V(x(0))
+//! $$\langle y, Qy\rangle_T + 2\langle y, Su\rangle_T + \langle u, Ru\rangle_T \ge V(x(T)) -
+//! V(x(0))
 //! \quad \forall u \in \mathcal{L}_{2e},\ T \ge 0,$$
 //! where $\langle u, y\rangle_T = \int_0^T u^\top y\,dt$ (Definition "Truncated Inner Product").
 //!
@@ -15,8 +17,13 @@
 //! Truncated inner products of sampled signals are computed exactly for the two interpolations
 //! of the samples a user can mean ([`Interpolation`]): piecewise constant (sample held on
 //! $[t_k, t_{k+1})$, integral $h_k\, a_k^\top b_k$) and piecewise linear (the trapezoid-like
-//! rule $\tfrac{h_k}{6}(2a_k^\top b_k + a_k^\top b_{k+1} + a_{k+1}^\top b_k + 2a_{k+1}^\top b_{k+1})$,
+//! rule $\tfrac{h_k}{6}(2a_k^\top b_k + a_k^\top b_{k+1} + a_{k+1}^\top b_k + 2a_{k+1}^\top
+//! b_{k+1})$,
 //! which is exact for the product of two linear functions).
+
+mod truncated;
+
+pub use truncated::truncated_inner_products;
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -60,11 +67,32 @@ pub enum SupplyError {
 }
 
 /// The triple $(Q, S, R)$ of a QSR supply rate $w(u, y) = y^\top Q y + 2 y^\top S u + u^\top R u$.
+///
+/// Deserialization goes through [`SupplyRate::new`], so a deserialized supply is as valid as a
+/// constructed one (a 1×2 `q` is refused with an error naming `Q`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "SupplyRateFields")]
 pub struct SupplyRate {
     q: DMatrix<f64>,
     s: DMatrix<f64>,
     r: DMatrix<f64>,
+}
+
+/// The serialized fields of a [`SupplyRate`], validated by [`SupplyRate::new`] on the way in.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SupplyRateFields {
+    q: DMatrix<f64>,
+    s: DMatrix<f64>,
+    r: DMatrix<f64>,
+}
+
+impl TryFrom<SupplyRateFields> for SupplyRate {
+    type Error = SupplyError;
+
+    fn try_from(f: SupplyRateFields) -> Result<Self, SupplyError> {
+        SupplyRate::new(f.q, f.s, f.r)
+    }
 }
 
 /// A special case of QSR-dissipativity listed in Definition `def:QSR-Dissipativity`, with its
@@ -160,8 +188,28 @@ fn dimension(n: usize) -> Result<usize, SupplyError> {
 }
 
 impl SupplyRate {
-    /// Build a supply rate from $Q$ ($n_y\times n_y$), $S$ ($n_y\times n_u$) and $R$ ($n_u\times n_u$),
+    /// Build a supply rate from $Q$ ($n_y\times n_y$), $S$ ($n_y\times n_u$) and $R$ ($n_u\times
+    /// n_u$),
     /// validating finiteness, shapes and the symmetry of $Q$ and $R$ (then symmetrized).
+    ///
+    /// # Errors
+    ///
+    /// [`SupplyError::NonFinite`] for a NaN or infinite entry, [`SupplyError::Shape`] naming
+    /// `Q`, `S` or `R` when the sizes do not fit ($S$ must be at least 1×1), and
+    /// [`SupplyError::NotSymmetric`] when $Q$ or $R$ is not symmetric within the tolerance.
+    ///
+    /// ```
+    /// use nalgebra::DMatrix;
+    /// use qsr_sched::SupplyRate;
+    ///
+    /// let m = |x: f64| DMatrix::from_element(1, 1, x);
+    /// let osp = SupplyRate::new(m(-1.0), m(0.5), m(0.0))?;
+    /// assert_eq!(osp, SupplyRate::osp(1, 1.0)?);
+    /// // A 1×2 Q for one output is refused, naming Q.
+    /// let bad = SupplyRate::new(DMatrix::zeros(1, 2), m(0.5), m(0.0));
+    /// assert!(bad.unwrap_err().to_string().starts_with("Q must be 1×1"));
+    /// # Ok::<(), qsr_sched::supply::SupplyError>(())
+    /// ```
     pub fn new(q: DMatrix<f64>, s: DMatrix<f64>, r: DMatrix<f64>) -> Result<Self, SupplyError> {
         check_finite("Q", &q)?;
         check_finite("S", &s)?;
@@ -200,6 +248,10 @@ impl SupplyRate {
     }
 
     /// Passive: $Q = 0$, $S = \tfrac12 I_n$, $R = 0$.
+    ///
+    /// # Errors
+    ///
+    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$.
     pub fn passive(n: usize) -> Result<Self, SupplyError> {
         let n = dimension(n)?;
         Self::new(
@@ -210,6 +262,11 @@ impl SupplyRate {
     }
 
     /// Input strictly passive: $Q = 0$, $S = \tfrac12 I$, $R = -\delta I$, $\delta > 0$.
+    ///
+    /// # Errors
+    ///
+    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$ or a `delta` that is not
+    /// finite and positive.
     pub fn isp(n: usize, delta: f64) -> Result<Self, SupplyError> {
         let n = dimension(n)?;
         let delta = positive("delta", delta)?;
@@ -221,6 +278,11 @@ impl SupplyRate {
     }
 
     /// Output strictly passive: $Q = -\varepsilon I$, $S = \tfrac12 I$, $R = 0$, $\varepsilon > 0$.
+    ///
+    /// # Errors
+    ///
+    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$ or an `epsilon` that is not
+    /// finite and positive.
     pub fn osp(n: usize, epsilon: f64) -> Result<Self, SupplyError> {
         let n = dimension(n)?;
         let epsilon = positive("epsilon", epsilon)?;
@@ -232,6 +294,11 @@ impl SupplyRate {
     }
 
     /// Very strictly passive: $Q = -\varepsilon I$, $S = \tfrac12 I$, $R = -\delta I$.
+    ///
+    /// # Errors
+    ///
+    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$ or an `epsilon` or `delta`
+    /// that is not finite and positive.
     pub fn vsp(n: usize, epsilon: f64, delta: f64) -> Result<Self, SupplyError> {
         let n = dimension(n)?;
         let epsilon = positive("epsilon", epsilon)?;
@@ -243,7 +310,13 @@ impl SupplyRate {
         )
     }
 
-    /// Finite $\mathcal{L}_2$ gain $\gamma$: $Q = -I_{n_y}$, $S = 0$, $R = \gamma^2 I_{n_u}$ (non-square allowed).
+    /// Finite $\mathcal{L}_2$ gain $\gamma$: $Q = -I_{n_y}$, $S = 0$, $R = \gamma^2 I_{n_u}$
+    /// (non-square allowed).
+    ///
+    /// # Errors
+    ///
+    /// [`SupplyError::Parameter`] (naming the parameter) for a zero dimension or a `gamma` that is
+    /// not finite and positive.
     pub fn l2_gain(n_u: usize, n_y: usize, gamma: f64) -> Result<Self, SupplyError> {
         let (nu, ny) = (dimension(n_u)?, dimension(n_y)?);
         let gamma = positive("gamma", gamma)?;
@@ -255,6 +328,11 @@ impl SupplyRate {
     }
 
     /// Conic with lower and upper bounds $a < b$: $Q = -I$, $S = \tfrac{a+b}{2} I$, $R = -ab\, I$.
+    ///
+    /// # Errors
+    ///
+    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$, a non-finite `a` or `b`, or
+    /// $b \le a$.
     pub fn conic_ab(n: usize, a: f64, b: f64) -> Result<Self, SupplyError> {
         let n = dimension(n)?;
         if !a.is_finite() {
@@ -286,6 +364,11 @@ impl SupplyRate {
     }
 
     /// Conic with centre $c$ and radius $r > 0$: $Q = -I$, $S = cI$, $R = (r^2 - c^2) I$.
+    ///
+    /// # Errors
+    ///
+    /// [`SupplyError::Parameter`] (naming the parameter) for $n = 0$, a non-finite `c`, or an `r`
+    /// that is not finite and positive.
     pub fn conic_cr(n: usize, c: f64, r: f64) -> Result<Self, SupplyError> {
         let n = dimension(n)?;
         if !c.is_finite() {
@@ -429,118 +512,5 @@ impl SupplyRate {
             }
         }
         out
-    }
-}
-
-fn check_samples(
-    name: &'static str,
-    samples: &[Vec<f64>],
-    len: usize,
-    dim: usize,
-) -> Result<(), SupplyError> {
-    if samples.len() != len {
-        return Err(SupplyError::Signal {
-            name,
-            reason: format!(
-                "has {} samples, expected one per time ({len})",
-                samples.len()
-            ),
-        });
-    }
-    for (k, s) in samples.iter().enumerate() {
-        if s.len() != dim {
-            return Err(SupplyError::Signal {
-                name,
-                reason: format!("sample {k} has length {}, expected {dim}", s.len()),
-            });
-        }
-        if !s.iter().all(|v| v.is_finite()) {
-            return Err(SupplyError::Signal {
-                name,
-                reason: format!("sample {k} is not finite"),
-            });
-        }
-    }
-    Ok(())
-}
-
-pub(crate) fn check_times(times: &[f64]) -> Result<(), SupplyError> {
-    if times.is_empty() {
-        return Err(SupplyError::Signal {
-            name: "times",
-            reason: "is empty".into(),
-        });
-    }
-    if !times.iter().all(|t| t.is_finite()) {
-        return Err(SupplyError::Signal {
-            name: "times",
-            reason: "has a non-finite entry".into(),
-        });
-    }
-    if times.windows(2).any(|w| w[1] <= w[0]) {
-        return Err(SupplyError::Signal {
-            name: "times",
-            reason: "must be strictly increasing".into(),
-        });
-    }
-    Ok(())
-}
-
-/// Cumulative truncated inner products $\langle a, M b\rangle_{t_k}$, $k = 0, \dots, K$, of two
-/// sampled signals with weight $M$ ($\dim a \times \dim b$), exactly for the given interpolation.
-///
-/// The value at $t_0$ is 0: the integral starts at the first sample time.
-pub fn truncated_inner_products(
-    times: &[f64],
-    a: &[Vec<f64>],
-    weight: &DMatrix<f64>,
-    b: &[Vec<f64>],
-    interpolation: Interpolation,
-) -> Result<Vec<f64>, SupplyError> {
-    check_times(times)?;
-    check_samples("a", a, times.len(), weight.nrows())?;
-    check_samples("b", b, times.len(), weight.ncols())?;
-    check_finite("weight", weight)?;
-    let av: Vec<DVector<f64>> = a.iter().map(|v| DVector::from_column_slice(v)).collect();
-    let mb: Vec<DVector<f64>> = b
-        .iter()
-        .map(|v| weight * DVector::from_column_slice(v))
-        .collect();
-    let mut out = Vec::with_capacity(times.len());
-    let mut acc = 0.0;
-    out.push(0.0);
-    for k in 0..times.len() - 1 {
-        let h = times[k + 1] - times[k];
-        acc += match interpolation {
-            Interpolation::PiecewiseConstant => h * av[k].dot(&mb[k]),
-            Interpolation::PiecewiseLinear => {
-                h / 6.0
-                    * (2.0 * av[k].dot(&mb[k])
-                        + av[k].dot(&mb[k + 1])
-                        + av[k + 1].dot(&mb[k])
-                        + 2.0 * av[k + 1].dot(&mb[k + 1]))
-            }
-        };
-        out.push(acc);
-    }
-    Ok(out)
-}
-
-impl SupplyRate {
-    /// Cumulative supply $\int_0^{t_k} w(u, y)\,dt$ at every sample time, exact for the
-    /// interpolation of the samples.
-    pub fn supply_integral(
-        &self,
-        times: &[f64],
-        u: &[Vec<f64>],
-        y: &[Vec<f64>],
-        interpolation: Interpolation,
-    ) -> Result<Vec<f64>, SupplyError> {
-        let yy = truncated_inner_products(times, y, &self.q, y, interpolation)?;
-        let yu = truncated_inner_products(times, y, &self.s, u, interpolation)?;
-        let uu = truncated_inner_products(times, u, &self.r, u, interpolation)?;
-        Ok((0..times.len())
-            .map(|k| yy[k] + 2.0 * yu[k] + uu[k])
-            .collect())
     }
 }

@@ -19,9 +19,10 @@
 //! it "by design"). Any upper bound on $\bar\sigma_{y,i},\bar\sigma_{u,i}$ and lower bound on
 //! $\bar\nu_{u,i}$ keeps every step valid.
 
+use super::hypothesis::failed;
 use super::{
-    dims, failed, hyp_pseudo_commute, hyp_q_negative_definite, scalar_supply, Hypothesis,
-    ScheduledSubsystem, TheoremError, TheoremSettings,
+    dims, hyp_pseudo_commute, hyp_q_negative_definite, scalar_supply, CheckedHypothesis,
+    Hypothesis, ScheduledSubsystem, TheoremError, TheoremSettings,
 };
 use crate::linalg::lambda_max;
 use crate::scheduling::{nu_bar, sigma_bar, Bound};
@@ -31,11 +32,11 @@ use crate::supply::SupplyRate;
 #[derive(Debug, Clone)]
 pub struct Lemma1 {
     /// Checked hypotheses.
-    pub hypotheses: Vec<Hypothesis>,
+    pub hypotheses: Vec<CheckedHypothesis>,
     /// All hypotheses hold.
     pub applies: bool,
-    /// Names of the failing hypotheses.
-    pub failed: Vec<String>,
+    /// The failing hypotheses, with their measured values.
+    pub failed: Vec<Hypothesis>,
     /// $(\bar Q_i, \bar S_i, \bar R_i)$ when `applies`.
     pub conclusion: Option<SupplyRate>,
     /// Storage $\bar\sigma_{y,i}^2 V_i$ as the weight $[\bar\sigma_{y,i}^2]$, when `applies`.
@@ -56,7 +57,25 @@ pub struct Lemma1 {
     pub delta: f64,
 }
 
-/// Lemma 1 for `sub` (its index `index` is only used in messages).
+/// Lemma 1 for `sub` (its index `index` is only used to name it in the hypotheses).
+///
+/// # Errors
+///
+/// [`TheoremError::Dimension`] when a supply or a
+/// schedule does not have the common $n_u$, $n_y$, and [`TheoremError::Schedule`] when a bound
+/// or the pseudo-commutation test cannot be computed. A hypothesis that fails is not an error:
+/// it is listed in `failed`.
+///
+/// ```
+/// use qsr_sched::generators::instances::theorem1_instance;
+/// use qsr_sched::theorems::{lemma1, TheoremSettings};
+///
+/// // Q_i ≺ 0 and schedules that pseudo-commute with S_i: the lemma applies.
+/// let inst = theorem1_instance(7, 1, 2, 2, 3);
+/// let l = lemma1(&inst.subs[0], 0, &TheoremSettings::default())?;
+/// assert!(l.applies && l.failed.is_empty() && l.epsilon > 0.0);
+/// # Ok::<(), qsr_sched::theorems::TheoremError>(())
+/// ```
 pub fn lemma1(
     sub: &ScheduledSubsystem,
     index: usize,
@@ -69,12 +88,13 @@ pub fn lemma1(
     let sigma_bar_y = sigma_bar(&sub.phi_y, &settings.bounds)?;
     let sigma_bar_u = sigma_bar(&sub.phi_u, &settings.bounds)?;
     let nu_bar_u = nu_bar(&sub.phi_u, &settings.bounds)?;
-    let hs = Hypothesis {
-        name: "output schedule not identically zero",
-        subsystem: Some(index),
+    let hs = CheckedHypothesis {
+        hypothesis: Hypothesis::OutputScheduleNonzero {
+            subsystem: index,
+            sigma_bar_y: sigma_bar_y.value,
+        },
         holds: sigma_bar_y.value > 0.0,
         exact: sigma_bar_y.exact,
-        detail: format!("σ̄_y = {:e}", sigma_bar_y.value),
     };
     let lr = lambda_max(r);
     let sy2 = sigma_bar_y.value.powi(2);
