@@ -212,3 +212,35 @@ fn unstable_systems_have_no_finite_isp_or_l2_index() {
     .unwrap();
     assert!(matches!(v, Verdict::Dissipative(_)), "ε = −1.5 < −1: {v:?}");
 }
+
+/// A non-dissipative system with no frequency witness beyond the SDP's size limit: 44 stable,
+/// passive first-order lags plus an unstable mode that is neither controllable nor observable
+/// ($G$ is passive, but $x^\top Px$ would have to decrease along $e^{t}$: no storage). The
+/// verdict is never `dissipative` and comes within seconds (no SDP of that size is started).
+#[test]
+fn a_hidden_unstable_mode_beyond_the_sdp_limit_is_not_certified_and_is_fast() {
+    let n = 45;
+    let settings = KypSettings::default();
+    assert!(n > settings.sdp_max_states);
+    let a = DMatrix::from_fn(n, n, |i, j| match (i == j, i) {
+        (true, 0) => 1.0,
+        (true, _) => -(i as f64),
+        _ => 0.0,
+    });
+    let b = DMatrix::from_fn(n, 1, |i, _| if i == 0 { 0.0 } else { 1.0 });
+    let c = DMatrix::from_fn(1, n, |_, j| if j == 0 { 0.0 } else { 1.0 });
+    let sys = StateSpace::new(a, b, c, dmatrix![1.0]).unwrap();
+    let passivity = SupplyRate::passive(1).unwrap();
+    let t0 = std::time::Instant::now();
+    let v = verify(&sys, &passivity, &settings).unwrap();
+    assert!(
+        !matches!(v, Verdict::Dissipative(_) | Verdict::DissipativeWithin(_)),
+        "{}",
+        v.name()
+    );
+    assert!(
+        t0.elapsed() < std::time::Duration::from_secs(30),
+        "{:?}",
+        t0.elapsed()
+    );
+}

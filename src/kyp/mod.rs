@@ -315,10 +315,13 @@ pub fn verify(
     if let Some(c) = attempt.certificate {
         return Ok(Verdict::Dissipative(c));
     }
-    // No exact certificate: look for a Farkas certificate of infeasibility.
+    // No exact certificate: look for a Farkas certificate of infeasibility (an SDP of the same
+    // size as the primal one, so under the same size limit).
     let (qh, sh, rh) = lmi::hats(sys, supply.q(), supply.s(), supply.r());
-    if let Some(w) = dual_witness(sys, &qh, &sh, &rh, settings)? {
-        return Ok(Verdict::NotDissipative(w));
+    if sys.n_x() <= settings.sdp_max_states {
+        if let Some(w) = dual_witness(sys, &qh, &sh, &rh, settings)? {
+            return Ok(Verdict::NotDissipative(w));
+        }
     }
     if let Some(c) = attempt.within {
         return Ok(Verdict::DissipativeWithin(c));

@@ -375,8 +375,10 @@ pub fn index(
                 reason,
             }))
         }
+        Err(e) if sys.n_x() > settings.sdp_max_states => return Err(e),
         Err(_) => {
-            // The pencil failed (a singular pencil, a LAPACK failure): grid bound and the SDP.
+            // The pencil failed (a singular pencil, a LAPACK failure): grid bound and the SDP
+            // (within the SDP's size limit; beyond it the pencil's error is the answer).
             let (freq, omega) = frequency_bound(sys, &f, settings.frequency_points)?;
             (freq, sdp_optimum(sys, kind, &f, freq, settings)?, omega)
         }
