@@ -470,3 +470,27 @@ fn certify_check_beyond_its_work_limit_is_refused_before_any_kyp_solve() {
         "the refusal came after the work"
     );
 }
+
+/// A user's 100-state model (lightly damped, ζ down to 1e-4) goes through `verify` within the
+/// time limit, and an L2 supply 5 % above its certified gain is proved (`dissipative`).
+#[test]
+fn a_hundred_state_model_is_verified_through_the_command_line() {
+    use qsr_sched::generators::{families, instances};
+    let mut rng = instances::rng(8100);
+    let sys = families::lightly_damped(&mut rng, 50, 1, 1, true);
+    let g = qsr_sched::kyp::hinf::hinf_norm(&sys).unwrap().upper;
+    let rows = |m: &DMatrix<f64>| -> Vec<Vec<f64>> {
+        (0..m.nrows())
+            .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+            .collect()
+    };
+    let gamma2 = (1.05 * g).powi(2);
+    let input = json!({
+        "system": {"A": rows(sys.a()), "B": rows(sys.b()), "C": rows(sys.c()), "D": rows(sys.d())},
+        "supply": {"Q": [[-1.0]], "S": [[0.0]], "R": [[gamma2]]}
+    });
+    let (code, out, err) = run_json(&["verify", "--json"], &input);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["verdict"], "dissipative", "{out}");
+}

@@ -15,10 +15,11 @@ pub const MAX_ENTRY: f64 = 1e100;
 /// largest polynomial degree and exponentials $e^{A h}$ stay finite.
 pub const MAX_TIME: f64 = 1e6;
 
-/// Largest state dimension $n_x$ (the KYP LMI has $O(n^2)$ variables; `verify` takes about
-/// 5 s at $n = 32$ and, measured on a dissipative 48-state system, 21 s and 150 MB at $n = 48$;
-/// `index` solves several such SDPs).
-pub const MAX_STATES: usize = 48;
+/// Largest state dimension $n_x$. The KYP decisions are $O(n^3)$ (Riccati storages, the exact
+/// frequency search); the SDP fallbacks run only up to [`crate::kyp::KypSettings::sdp_max_states`]
+/// (40) states. Measured on the lightly damped benchmark systems at $n = 200$ (shared 2-core
+/// machine): `verify` about 0.3 s, `index --kind l2` about 5 s.
+pub const MAX_STATES: usize = 200;
 
 /// Largest number of inputs or outputs of a system or supply.
 pub const MAX_IO: usize = 48;
