@@ -164,6 +164,84 @@ impl Expansion {
     }
 }
 
+/// A sum of products of floats accumulated term by term: exactly ([`Expansion`]) or with twice
+/// the working precision and a rigorous bound ([`Dot2`]).
+trait Accumulator: Default {
+    fn add(&mut self, b: f64);
+    fn add_product(&mut self, a: f64, b: f64);
+    fn add_triple(&mut self, a: f64, b: f64, c: f64);
+    /// A float near the sum and a bound on the distance to it; `(0, 0)` for an exact zero.
+    fn result(&self) -> (f64, f64);
+}
+
+impl Accumulator for Expansion {
+    fn add(&mut self, b: f64) {
+        Expansion::add(self, b)
+    }
+    fn add_product(&mut self, a: f64, b: f64) {
+        Expansion::add_product(self, a, b)
+    }
+    fn add_triple(&mut self, a: f64, b: f64, c: f64) {
+        Expansion::add_triple(self, a, b, c)
+    }
+    fn result(&self) -> (f64, f64) {
+        if self.is_zero() {
+            (0.0, 0.0)
+        } else {
+            self.rounded()
+        }
+    }
+}
+
+/// Ogita, Rump and Oishi's compensated dot product (`Dot2`, "Accurate sum and dot product",
+/// SIAM J. Sci. Comput. 26(6), 2005, Algorithm 5.3 and Proposition 5.5): for $K$ products
+/// without underflow, $|\mathrm{res} - x^	op y| \le u|x^	op y| + \gamma_K^2|x|^	op|y|$ —
+/// the cancellation in $PA + A^	op P$ costs $\gamma_K^2$ instead of $\gamma_K$. $O(1)$ per
+/// product and no allocation, so usable at any size (unlike [`Expansion`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct Dot2 {
+    p: f64,
+    s: f64,
+    abs_sum: f64,
+    terms: usize,
+}
+
+impl Accumulator for Dot2 {
+    fn add(&mut self, b: f64) {
+        self.add_product(b, 1.0);
+    }
+    fn add_product(&mut self, a: f64, b: f64) {
+        let (h, r) = two_prod(a, b);
+        let (p, q) = two_sum(self.p, h);
+        self.p = p;
+        self.s += q + r;
+        self.abs_sum += h.abs();
+        self.terms += 1;
+    }
+    fn add_triple(&mut self, a: f64, b: f64, c: f64) {
+        // ab = p + e exactly; (p + e)c as two exact products.
+        let (p, e) = two_prod(a, b);
+        self.add_product(p, c);
+        self.add_product(e, c);
+    }
+    fn result(&self) -> (f64, f64) {
+        if self.abs_sum == 0.0 {
+            // Every product is exactly zero (no underflow in the safe range).
+            return (0.0, 0.0);
+        }
+        let u = f64::EPSILON / 2.0;
+        let gamma = |k: f64| k * u / (1.0 - k * u);
+        let k = self.terms as f64;
+        let res = self.p + self.s;
+        // Σ|x_i y_i| ≤ fl(Σ|fl(x_i y_i)|)·(1 + γ_{K+1}) (the products' own rounding included).
+        let mass = self.abs_sum * (1.0 + gamma(k + 2.0));
+        // |x^T y| ≤ |res| + err, solved for err; the evaluation of the bound itself is covered
+        // by the factor 1 + 8u.
+        let err = (u * res.abs() + gamma(k).powi(2) * mass) / (1.0 - u);
+        (res, err * (1.0 + 8.0 * u) + f64::MIN_POSITIVE)
+    }
+}
+
 /// Largest state + input dimension for which the KYP matrix is evaluated exactly.
 pub(crate) const EXACT_KYP_MAX_DIM: usize = 40;
 
@@ -176,18 +254,47 @@ pub(crate) fn kyp_exact(
     supply: &crate::supply::SupplyRate,
     p: &DMatrix<f64>,
 ) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+    let (n, m, ny) = (sys.n_x(), sys.n_u(), sys.n_y());
+    if n + m > EXACT_KYP_MAX_DIM || ny > EXACT_KYP_MAX_DIM || !all_safe(sys, supply, p) {
+        return None;
+    }
+    Some(kyp_accumulated::<Expansion>(sys, supply, p))
+}
+
+/// The KYP matrix $M(P)$ by compensated dot products ([`Dot2`]), at any size: the nearest
+/// floats to the computed values and an entrywise rigorous bound on the distance to the exact
+/// $M(P)$ of the floats as given, about $u|M(P)|$ instead of $\gamma_K|P||A|$. `None` when
+/// the data are outside the safe range.
+pub(crate) fn kyp_compensated(
+    sys: &crate::lti::StateSpace,
+    supply: &crate::supply::SupplyRate,
+    p: &DMatrix<f64>,
+) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+    all_safe(sys, supply, p).then(|| kyp_accumulated::<Dot2>(sys, supply, p))
+}
+
+fn all_safe(
+    sys: &crate::lti::StateSpace,
+    supply: &crate::supply::SupplyRate,
+    p: &DMatrix<f64>,
+) -> bool {
+    let (a, b, c, d) = (sys.a(), sys.b(), sys.c(), sys.d());
+    let (q, s, r) = (supply.q(), supply.s(), supply.r());
+    [a, b, c, d, q, s, r, p].iter().all(|x| safe(x))
+}
+
+/// $M(P)$ entry by entry with the accumulator `Acc` (upper triangle, mirrored).
+fn kyp_accumulated<Acc: Accumulator>(
+    sys: &crate::lti::StateSpace,
+    supply: &crate::supply::SupplyRate,
+    p: &DMatrix<f64>,
+) -> (DMatrix<f64>, DMatrix<f64>) {
     let (a, b, c, d) = (sys.a(), sys.b(), sys.c(), sys.d());
     let (q, s, r) = (supply.q(), supply.s(), supply.r());
     let (n, m, ny) = (sys.n_x(), sys.n_u(), sys.n_y());
-    if n + m > EXACT_KYP_MAX_DIM
-        || ny > EXACT_KYP_MAX_DIM
-        || ![a, b, c, d, q, s, r, p].iter().all(|x| safe(x))
-    {
-        return None;
-    }
     let dim = n + m;
-    let entry = |i: usize, j: usize| -> Expansion {
-        let mut e = Expansion::default();
+    let entry = |i: usize, j: usize| -> Acc {
+        let mut e = Acc::default();
         match (i < n, j < n) {
             (true, true) => {
                 for k in 0..n {
@@ -231,15 +338,14 @@ pub(crate) fn kyp_exact(
     let mut error = DMatrix::zeros(dim, dim);
     for i in 0..dim {
         for j in i..dim {
-            let e = entry(i, j);
-            let (v, err) = if e.is_zero() { (0.0, 0.0) } else { e.rounded() };
+            let (v, err) = entry(i, j).result();
             value[(i, j)] = v;
             value[(j, i)] = v;
             error[(i, j)] = err;
             error[(j, i)] = err;
         }
     }
-    Some((value, error))
+    (value, error)
 }
 
 #[cfg(test)]
@@ -274,5 +380,72 @@ mod tests {
         let mut c2 = c.clone();
         c2[(0, 1)] = f64::from_bits(c2[(0, 1)].to_bits() + 1);
         assert_eq!(btcts_is_symmetric(&b, &c2, &s), Some(false));
+    }
+
+    /// The compensated evaluation's entrywise bound contains the exact $M(P)$: against the
+    /// error-free expansion, $|M_{\rm comp} - M_{\rm exact}| \le e_{\rm comp} + e_{\rm exact}$
+    /// on lightly damped systems whose Riccati storages make $PA + A^\top P$ cancel, and the
+    /// bound is at least 20 times below the a-priori bound of the plain evaluation (a factor of
+    /// the order of the number of terms).
+    #[test]
+    fn compensated_bound_contains_the_exact_matrix() {
+        let (mut tighter, mut evaluated) = (0, 0);
+        for seed in 0..12u64 {
+            let mut rng = crate::generators::instances::rng(900 + seed);
+            let sys = crate::generators::families::lightly_damped(&mut rng, 6, 2, 2, seed % 2 == 0);
+            let g = crate::kyp::hinf::hinf_norm(&sys).expect("stable").upper;
+            let supply = crate::supply::SupplyRate::l2_gain(2, 2, g * (1.0 + 1e-6)).expect("γ > 0");
+            let cands = crate::kyp::riccati::riccati_storages(&sys, &supply).expect("no error");
+            let Some(c) = cands.first() else { continue };
+            evaluated += 1;
+            let p = crate::linalg::symmetrize(&c.p);
+            let (ve, ee) = kyp_exact(&sys, &supply, &p).expect("small and safe");
+            let (vc, ec) = kyp_compensated(&sys, &supply, &p).expect("safe");
+            let plain = crate::kyp::proof::kyp_with_error(&sys, &supply, &p);
+            for i in 0..ve.nrows() {
+                for j in 0..ve.ncols() {
+                    let d = (vc[(i, j)] - ve[(i, j)]).abs();
+                    assert!(
+                        d <= ec[(i, j)] + ee[(i, j)],
+                        "seed {seed} ({i}, {j}): {d:e} > {:e}",
+                        ec[(i, j)]
+                    );
+                }
+            }
+            let (sum_c, sum_p) = (ec.sum(), plain.error_entries.sum());
+            assert!(
+                sum_c <= sum_p,
+                "seed {seed}: compensated {sum_c:e} vs plain {sum_p:e}"
+            );
+            // About u|M| + γ_K²|P||A| against γ_K|P||A|: a factor of order K (≈ 2n) at least.
+            if sum_c * 20.0 < sum_p {
+                tighter += 1;
+            }
+        }
+        assert!(
+            evaluated >= 6,
+            "only {evaluated} of 12 systems had a Riccati storage"
+        );
+        assert_eq!(
+            tighter, evaluated,
+            "the compensated bound is not K times tighter everywhere"
+        );
+    }
+
+    /// On a sum with heavy cancellation the compensated result is the exact one up to its
+    /// bound, where plain summation loses every digit.
+    #[test]
+    fn dot2_survives_cancellation() {
+        let mut d = Dot2::default();
+        let mut e = Expansion::default();
+        for (a, b) in [(1e16, 3.0), (1.0, 1.0), (-3e16, 1.0), (0.5, 1e-3)] {
+            Accumulator::add_product(&mut d, a, b);
+            Accumulator::add_product(&mut e, a, b);
+        }
+        let (vd, ed) = d.result();
+        let (ve, ee) = e.result();
+        assert!((vd - ve).abs() <= ed + ee, "{vd} vs {ve}");
+        assert!(ed < 1e-13, "{ed}");
+        assert_eq!(Dot2::default().result(), (0.0, 0.0));
     }
 }

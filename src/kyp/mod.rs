@@ -189,9 +189,7 @@ pub(crate) fn assess(sys: &StateSpace, supply: &SupplyRate, p: &DMatrix<f64>) ->
     // bound on the error of forming it.
     let lmi_upper_bound = match exact::kyp_exact(sys, supply, p) {
         Some((m, err)) => proof::lmi_upper_bound_exact(&m, &err),
-        None => {
-            proof::lambda_min_lower_bound_entrywise(&(-&eval.m), &eval.error_entries).map(|l| -l)
-        }
+        None => larger_system_bound(sys, supply, p, &eval),
     };
     let p_ok = p_lower_bound.is_some_and(|b| b > 0.0);
     let mut check = CertificateCheck {
@@ -219,6 +217,30 @@ pub(crate) fn assess(sys: &StateSpace, supply: &SupplyRate, p: &DMatrix<f64>) ->
     }
     check.accepted = check.acceptance == Acceptance::Exact;
     check
+}
+
+/// The proved bound on $\lambda_{\max}(M(P))$ beyond the exact evaluation's size: from the
+/// a-priori bound on forming $M(P)$ in floating point, and, when that does not prove
+/// $M(P) \preceq 0$, from the compensated evaluation ([`exact::kyp_compensated`], about
+/// $O(n^3)$ more work, whose error is about $u|M(P)|$ rather than $\gamma_K|P||A|$): the
+/// smaller of the two proved bounds.
+fn larger_system_bound(
+    sys: &StateSpace,
+    supply: &SupplyRate,
+    p: &DMatrix<f64>,
+    eval: &proof::KypEvaluation,
+) -> Option<f64> {
+    let plain =
+        proof::lambda_min_lower_bound_entrywise(&(-&eval.m), &eval.error_entries).map(|l| -l);
+    if plain.is_some_and(|b| b <= 0.0) {
+        return plain;
+    }
+    let compensated = exact::kyp_compensated(sys, supply, p)
+        .and_then(|(m, err)| proof::lmi_upper_bound_exact(&m, &err));
+    match (plain, compensated) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    }
 }
 
 /// The exact certificate of a storage `p` when the rigorous check proves it (`None` otherwise).
