@@ -134,3 +134,17 @@ pub const LYAPUNOV_RESIDUAL_MAX: f64 = 0.5;
 /// Size (times the dimension) that $\lambda_{\min}$ of the Lyapunov certificate $X$, scaled to a
 /// unit diagonal, must exceed for $X \succ 0$ to count as shown.
 pub const LYAPUNOV_PD_RTOL: f64 = 1e-12;
+
+// ---------------------------------------------------------------------------------------------
+// Gathered from the modules that used them as literals (issue 9): same values, now named.
+
+/// Two break points (or horizon ends) of schedules coincide when they differ by at most
+/// `BREAKPOINT_RTOL`$\cdot(1 + |t|)$: relative to the time, with an absolute floor of the same
+/// size near $t = 0$.
+pub const BREAKPOINT_RTOL: f64 = 1e-12;
+
+/// Relative inflation of the Gershgorin upper bound on $\sigma_{\max}(\Psi)$ before it may prune
+/// an exact eigenvalue computation in [`crate::scheduling::sigma_bar_psi`]: the bound, times
+/// $1 + $`GERSHGORIN_PRUNE_RTOL`, must not exceed the running maximum (covers its own rounding,
+/// so pruning never lowers the result).
+pub const GERSHGORIN_PRUNE_RTOL: f64 = 1e-10;

@@ -11,7 +11,8 @@
 
 use nalgebra::DMatrix;
 
-use super::bounds::{sampled_values, scan, BoundSettings, SvScratch};
+use super::bounds::BoundSettings;
+use super::grid::{sampled_values, scan, SvScratch};
 use super::schedule::Schedule;
 use super::ScheduleError;
 use crate::linalg::{norm2, singular_values, sv_bounds};
@@ -125,7 +126,7 @@ pub fn activity(
         }
         return Ok(out);
     }
-    scan(schedules, settings, |cell| {
+    scan(schedules, settings.cells_per_piece, |cell| {
         out.exact &= cell.exact;
         for (t, vals) in [(cell.a, &cell.at_a), (cell.b, &cell.at_b)] {
             let any_nonzero = vals.iter().any(|m| numerical_rank(m) > 0);

@@ -19,16 +19,17 @@
 //!
 //! **Sampled fast path.** For sampled schedules on one grid (the common case, and the one the
 //! benchmarks measure) every bound streams over the samples once, without allocating per
-//! sample: singular values come from [`singular_values_into`] (one-sided Jacobi into reused
+//! sample: singular values come from [`singular_values_into`](crate::linalg::singular_values_into) (one-sided Jacobi into reused
 //! buffers), and $\sigma_{\max}(\Psi)^2 = \lambda_{\max}(\sum_i\Phi_i\Phi_i^\top)$ is read off the
 //! $n\times n$ Gram matrix instead of an SVD of the $n\times nN$ block row.
 
 use nalgebra::DMatrix;
 
-use super::pseudo_commute::union_grid;
+use super::grid::{sampled_values, scan, SvScratch};
 use super::schedule::Schedule;
 use super::ScheduleError;
-use crate::linalg::{norm2, singular_values, singular_values_into, sv_bounds};
+use crate::linalg::{norm2, singular_values, sv_bounds};
+use crate::tolerance::GERSHGORIN_PRUNE_RTOL;
 
 /// A certified bound.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,171 +67,6 @@ impl Default for BoundSettings {
     }
 }
 
-/// One cell of a scan: the schedules at both ends (as limits from inside the cell) and
-/// derivative bounds on it.
-pub(crate) struct Cell {
-    pub a: f64,
-    pub b: f64,
-    pub at_a: Vec<DMatrix<f64>>,
-    pub at_b: Vec<DMatrix<f64>>,
-    pub lips: Vec<f64>,
-    /// Every schedule is constant on the cell.
-    pub exact: bool,
-}
-
-impl Cell {
-    fn half(&self) -> f64 {
-        0.5 * (self.b - self.a)
-    }
-}
-
-/// Visit the cells of schedules sharing one horizon.
-pub(crate) fn scan(
-    schedules: &[&Schedule],
-    settings: &BoundSettings,
-    mut visit: impl FnMut(&Cell) -> Result<(), ScheduleError>,
-) -> Result<(), ScheduleError> {
-    if schedules.is_empty() {
-        return Ok(());
-    }
-    if settings.cells_per_piece == 0 {
-        return Err(ScheduleError::Parameter {
-            name: "cells_per_piece",
-            reason: "must be ≥ 1".into(),
-        });
-    }
-    // Fast path: sampled schedules on one grid, streamed without allocating a grid.
-    if let Some(first) = sampled_common_grid(schedules) {
-        let k = first.len() - 1;
-        for idx in 0..k {
-            let vals: Vec<DMatrix<f64>> = schedules
-                .iter()
-                .map(|s| match s {
-                    Schedule::Sampled(x) => x.values()[idx].clone(),
-                    _ => unreachable!("checked by sampled_common_grid"),
-                })
-                .collect();
-            visit(&Cell {
-                a: first[idx],
-                b: first[idx + 1],
-                at_a: vals.clone(),
-                at_b: vals,
-                lips: vec![0.0; schedules.len()],
-                exact: true,
-            })?;
-        }
-        return Ok(());
-    }
-    let grid = union_grid(schedules)?;
-    for w in grid.windows(2) {
-        let constant = schedules.iter().all(|s| s.is_piecewise_constant());
-        let m = if constant {
-            1
-        } else {
-            settings.cells_per_piece
-        };
-        for c in 0..m {
-            let a = w[0] + (w[1] - w[0]) * c as f64 / m as f64;
-            let b = if c + 1 == m {
-                w[1]
-            } else {
-                w[0] + (w[1] - w[0]) * (c + 1) as f64 / m as f64
-            };
-            let mid = 0.5 * (a + b);
-            let at_a = schedules
-                .iter()
-                .map(|s| s.eval_in_cell(a, mid))
-                .collect::<Result<Vec<_>, _>>()?;
-            let at_b = schedules
-                .iter()
-                .map(|s| s.eval_in_cell(b, mid))
-                .collect::<Result<Vec<_>, _>>()?;
-            let lips: Vec<f64> = schedules.iter().map(|s| s.derivative_bound(a, b)).collect();
-            let exact = lips.iter().all(|&l| l == 0.0);
-            visit(&Cell {
-                a,
-                b,
-                at_a,
-                at_b,
-                lips,
-                exact,
-            })?;
-        }
-    }
-    Ok(())
-}
-
-fn sampled_common_grid<'a>(schedules: &[&'a Schedule]) -> Option<&'a [f64]> {
-    let mut grid: Option<&'a [f64]> = None;
-    for s in schedules {
-        match s {
-            Schedule::Sampled(x) => match grid {
-                None => grid = Some(x.times()),
-                Some(g) if g == x.times() => {}
-                Some(_) => return None,
-            },
-            _ => return None,
-        }
-    }
-    grid
-}
-
-/// The samples of sampled schedules on one grid (`None` otherwise).
-pub(crate) fn sampled_values<'a>(schedules: &[&'a Schedule]) -> Option<Vec<&'a [DMatrix<f64>]>> {
-    sampled_common_grid(schedules)?;
-    Some(
-        schedules
-            .iter()
-            .map(|s| match s {
-                Schedule::Sampled(x) => x.values(),
-                _ => unreachable!("checked by sampled_common_grid"),
-            })
-            .collect(),
-    )
-}
-
-/// Reused buffers for per-sample singular values.
-#[derive(Default)]
-pub(crate) struct SvScratch {
-    work: Vec<f64>,
-    pub out: Vec<f64>,
-}
-
-impl SvScratch {
-    /// Singular values of `m`, decreasing, in `self.out`.
-    pub fn svals(&mut self, m: &DMatrix<f64>) -> &[f64] {
-        singular_values_into(m, &mut self.work, &mut self.out);
-        &self.out
-    }
-    pub fn smax(&mut self, m: &DMatrix<f64>) -> f64 {
-        self.svals(m).first().copied().unwrap_or(0.0)
-    }
-    pub fn smin(&mut self, m: &DMatrix<f64>) -> f64 {
-        self.svals(m).last().copied().unwrap_or(0.0)
-    }
-    /// $\max_k\sigma_{\max}(\Phi_k)$; the exact SVD runs only where the cheap upper bound of
-    /// [`sv_bounds`] exceeds the running maximum (the result equals the unpruned maximum).
-    pub fn sup_smax(&mut self, ms: &[DMatrix<f64>]) -> f64 {
-        let mut best = 0.0_f64;
-        for m in ms {
-            if sv_bounds(m).1 > best {
-                best = best.max(self.smax(m));
-            }
-        }
-        best
-    }
-    /// $\min_k\sigma_{\min}(\Phi_k)$, pruned by the lower bound of [`sv_bounds`].
-    pub fn inf_smin(&mut self, ms: &[DMatrix<f64>]) -> f64 {
-        let mut best = f64::INFINITY;
-        for m in ms {
-            if sv_bounds(m).2 < best {
-                best = best.min(self.smin(m));
-            }
-        }
-        best
-    }
-}
-
 fn smin(m: &DMatrix<f64>) -> f64 {
     singular_values(m).last().copied().unwrap_or(0.0)
 }
@@ -265,7 +101,7 @@ pub fn nu_bar(schedule: &Schedule, settings: &BoundSettings) -> Result<Bound, Sc
         seen: f64::INFINITY,
         exact: true,
     };
-    scan(&[schedule], settings, |c| {
+    scan(&[schedule], settings.cells_per_piece, |c| {
         let lo = smin(&c.at_a[0]).min(smin(&c.at_b[0]));
         acc.seen = acc.seen.min(lo);
         acc.value = acc.value.min((lo - c.lips[0] * c.half()).max(0.0));
@@ -332,7 +168,7 @@ pub fn sigma_bar_psi(
                 let gersh = (0..n)
                     .map(|i| gram.row(i).iter().map(|v| v.abs()).sum::<f64>())
                     .fold(0.0, f64::max);
-                if gersh.sqrt() * (1.0 + 1e-10) <= best {
+                if gersh.sqrt() * (1.0 + GERSHGORIN_PRUNE_RTOL) <= best {
                     continue;
                 }
                 best = best.max(sc.smax(&gram).sqrt());
@@ -345,7 +181,7 @@ pub fn sigma_bar_psi(
         seen: 0.0,
         exact: true,
     };
-    scan(schedules, settings, |c| {
+    scan(schedules, settings.cells_per_piece, |c| {
         let hi = norm2(&hcat(&c.at_a)).max(norm2(&hcat(&c.at_b)));
         let l = c.lips.iter().map(|v| v * v).sum::<f64>().sqrt();
         acc.seen = acc.seen.max(hi);
@@ -379,7 +215,7 @@ pub fn sigma_bar_sum(
         seen: 0.0,
         exact: true,
     };
-    scan(schedules, settings, |c| {
+    scan(schedules, settings.cells_per_piece, |c| {
         let (mut seen_a, mut seen_b, mut cert) = (0.0, 0.0, 0.0);
         for i in 0..c.at_a.len() {
             let (sa, sb) = (norm2(&c.at_a[i]), norm2(&c.at_b[i]));
@@ -422,7 +258,7 @@ pub fn nu_bar_sum(
         seen: f64::INFINITY,
         exact: true,
     };
-    scan(schedules, settings, |c| {
+    scan(schedules, settings.cells_per_piece, |c| {
         let (mut seen_a, mut seen_b, mut cert) = (0.0, 0.0, 0.0);
         for i in 0..c.at_a.len() {
             let (na, nb) = (smin(&c.at_a[i]), smin(&c.at_b[i]));

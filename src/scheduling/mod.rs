@@ -6,10 +6,12 @@
 //! * [`construction`]: Lemma `lemma:AS_eq_SB` / eq. `eqn:scheduling_matrices_for_general_case`.
 //! * [`mod@activity`]: active / strongly active schedules and the sets $\mathcal{F}_j(t)$ (`eqn:Fj(t)`).
 //! * [`bounds`]: the suprema and infima of singular values the theorems use, certified.
+//! * `grid` (internal): the union of break points and the certified cell scan they share.
 
 pub mod activity;
 pub mod bounds;
 pub mod construction;
+mod grid;
 pub mod pseudo_commute;
 pub mod schedule;
 

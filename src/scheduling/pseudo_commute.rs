@@ -2,8 +2,8 @@
 
 use nalgebra::DMatrix;
 
-use super::bounds::SvScratch;
-use super::schedule::Schedule;
+use super::grid::{union_grid, SvScratch};
+use super::schedule::{SampledSchedule, Schedule};
 use super::{check_finite, ScheduleError};
 use crate::linalg::{norm2, smax_lower};
 use crate::tolerance::{scaled, PSEUDO_COMMUTE_RTOL};
@@ -145,49 +145,7 @@ pub fn schedules_pseudo_commute(
     };
     let exact = match (phi_u, phi_y) {
         (Schedule::Sampled(a), Schedule::Sampled(b)) if a.times() == b.times() => {
-            // Streamed: ‖S‖₂ once, residual per sample without allocation; the exact norms
-            // (for the tolerance) only where cheap lower bounds on ‖Φ‖₂ cannot already show
-            // that the pair holds and cannot be the worst one (the result equals the unpruned one).
-            let snorm = norm2(s);
-            let dim = s.nrows().max(s.ncols());
-            let mut sc = SvScratch::default();
-            let mut best: Option<(PseudoCommutation, f64, f64)> = None; // (pair, time, ratio)
-            let mut every = true;
-            for (k, (pu, py)) in a.values().iter().zip(b.values()).enumerate() {
-                let residual = residual_fro(pu, py, s);
-                let tol_lo = scaled(
-                    PSEUDO_COMMUTE_RTOL,
-                    (smax_lower(py) + smax_lower(pu)) * snorm,
-                    dim,
-                );
-                if let Some((_, _, w)) = best {
-                    if tol_lo > 0.0 && residual <= tol_lo && residual / tol_lo <= w {
-                        continue;
-                    }
-                }
-                let tolerance = scaled(
-                    PSEUDO_COMMUTE_RTOL,
-                    (sc.smax(py) + sc.smax(pu)) * snorm,
-                    dim,
-                );
-                let pc = PseudoCommutation {
-                    residual,
-                    tolerance,
-                    holds: residual <= tolerance,
-                };
-                every &= pc.holds;
-                let r = ratio_of(&pc);
-                if best.as_ref().map_or(true, |(_, _, w)| r > *w) {
-                    best = Some((pc, a.times()[k], r));
-                }
-            }
-            let (worst, worst_time, _) = best.expect("at least one interval");
-            return Ok(ScheduleCommutation {
-                worst,
-                worst_time,
-                exact: true,
-                holds: every,
-            });
+            return Ok(sampled_commute(a, b, s));
         }
         (Schedule::Polynomial(a), Schedule::Polynomial(b)) if a.breaks() == b.breaks() => {
             for (k, (pa, pb)) in a.pieces().iter().zip(b.pieces()).enumerate() {
@@ -235,20 +193,53 @@ pub fn schedules_pseudo_commute(
     })
 }
 
-/// Sorted union of the break points of schedules that share one horizon.
-pub(crate) fn union_grid(schedules: &[&Schedule]) -> Result<Vec<f64>, ScheduleError> {
-    let (t0, t1) = schedules[0].horizon();
-    let mut g: Vec<f64> = Vec::new();
-    for s in schedules {
-        let (a, b) = s.horizon();
-        if (a - t0).abs() > 1e-12 * (1.0 + t0.abs()) || (b - t1).abs() > 1e-12 * (1.0 + t1.abs()) {
-            return Err(ScheduleError::Incompatible {
-                reason: format!("horizons [{t0}, {t1}] and [{a}, {b}] differ"),
-            });
+/// Two sampled schedules on one grid: decided sample by sample, exactly.
+fn sampled_commute(
+    a: &SampledSchedule,
+    b: &SampledSchedule,
+    s: &DMatrix<f64>,
+) -> ScheduleCommutation {
+    // Streamed: ‖S‖₂ once, residual per sample without allocation; the exact norms
+    // (for the tolerance) only where cheap lower bounds on ‖Φ‖₂ cannot already show
+    // that the pair holds and cannot be the worst one (the result equals the unpruned one).
+    let snorm = norm2(s);
+    let dim = s.nrows().max(s.ncols());
+    let mut sc = SvScratch::default();
+    let mut best: Option<(PseudoCommutation, f64, f64)> = None; // (pair, time, ratio)
+    let mut every = true;
+    for (k, (pu, py)) in a.values().iter().zip(b.values()).enumerate() {
+        let residual = residual_fro(pu, py, s);
+        let tol_lo = scaled(
+            PSEUDO_COMMUTE_RTOL,
+            (smax_lower(py) + smax_lower(pu)) * snorm,
+            dim,
+        );
+        if let Some((_, _, w)) = best {
+            if tol_lo > 0.0 && residual <= tol_lo && residual / tol_lo <= w {
+                continue;
+            }
         }
-        g.extend(s.breakpoints());
+        let tolerance = scaled(
+            PSEUDO_COMMUTE_RTOL,
+            (sc.smax(py) + sc.smax(pu)) * snorm,
+            dim,
+        );
+        let pc = PseudoCommutation {
+            residual,
+            tolerance,
+            holds: residual <= tolerance,
+        };
+        every &= pc.holds;
+        let r = ratio_of(&pc);
+        if best.as_ref().map_or(true, |(_, _, w)| r > *w) {
+            best = Some((pc, a.times()[k], r));
+        }
     }
-    g.sort_by(f64::total_cmp);
-    g.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * (1.0 + b.abs()));
-    Ok(g)
+    let (worst, worst_time, _) = best.expect("at least one interval");
+    ScheduleCommutation {
+        worst,
+        worst_time,
+        exact: true,
+        holds: every,
+    }
 }
