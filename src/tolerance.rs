@@ -148,3 +148,8 @@ pub const BREAKPOINT_RTOL: f64 = 1e-12;
 /// $1 + $`GERSHGORIN_PRUNE_RTOL`, must not exceed the running maximum (covers its own rounding,
 /// so pruning never lowers the result).
 pub const GERSHGORIN_PRUNE_RTOL: f64 = 1e-10;
+
+/// Robot example: relative tolerance on the dissipation margin along a simulated run, which is
+/// divided by $\max_t\tilde V(t) + \max_t|W(t)|$ (quadrature of 1 ms piecewise-linear samples and
+/// the integrator's `rtol = 1e-5`).
+pub const ROBOT_DISSIPATION_RTOL: f64 = 1e-6;

@@ -13,6 +13,7 @@ use qsr_sched::robot::pipeline::{
     run, PipelineOptions, RobotReport, DISSIPATION_RTOL, PUBLISHED_TABLE_III,
 };
 use qsr_sched::robot::synthesis::{synthesize_all, QcBound, QC_BOUND};
+use qsr_sched::robot::Configuration;
 
 /// Agreement with Table III required for the rows the paper's method reproduces.
 const TABLE_III_RTOL: f64 = 0.05;
@@ -103,13 +104,13 @@ fn paper_qc_bound_is_enforced() {
 #[test]
 fn paper_variant_pseudo_commutes_and_published_code_does_not() {
     let r = &shared().report;
-    let paper = &r.pseudo_commutation_residual["matrix_paper"];
+    let paper = &r.pseudo_commutation_residual[&Configuration::MatrixPaper];
     assert!(paper.exact_holds && paper.grid_holds, "{paper:?}");
     assert!(
         paper.exact_max_residual <= EXACT_ZERO && paper.grid_max_residual <= EXACT_ZERO,
         "{paper:?}"
     );
-    let code = &r.pseudo_commutation_residual["matrix_published_code"];
+    let code = &r.pseudo_commutation_residual[&Configuration::MatrixPublishedCode];
     assert!(!code.exact_holds && !code.grid_holds, "{code:?}");
     assert!(code.exact_max_residual > 0.1, "{code:?}");
     for p in [paper, code] {
@@ -120,14 +121,14 @@ fn paper_variant_pseudo_commutes_and_published_code_does_not() {
         );
         assert!(p.max_difference_from_robot_schedules <= EXACT_ZERO, "{p:?}");
     }
-    assert!(r.pseudo_commutation_residual["scalar"].exact_holds);
+    assert!(r.pseudo_commutation_residual[&Configuration::Scalar].exact_holds);
 }
 
 #[test]
 fn theorem2_applies_for_scalar_and_paper_and_fails_on_pseudo_commutation_for_published_code() {
     let r = &shared().report;
-    for k in ["scalar", "matrix_paper"] {
-        let t = &r.theorem2[k];
+    for k in [Configuration::Scalar, Configuration::MatrixPaper] {
+        let t = &r.theorem2[&k];
         assert!(t.applies, "{k}: {:?}", t.failed);
         assert!(t.epsilon > 0.0 && t.epsilon_min > 0.0 && t.sigma_bar_psi > 0.0);
         assert_eq!(t.delta, 0.0, "R_c = 0 for every subcontroller gives δ = 0");
@@ -137,7 +138,7 @@ fn theorem2_applies_for_scalar_and_paper_and_fails_on_pseudo_commutation_for_pub
             .filter(|h| h.name.contains("pseudo-commute"))
             .all(|h| h.exact));
     }
-    let t = &r.theorem2["matrix_published_code"];
+    let t = &r.theorem2[&Configuration::MatrixPublishedCode];
     assert!(!t.applies);
     assert!(
         !t.failed.is_empty() && t.failed.iter().all(|f| f.contains("pseudo-commute")),
@@ -145,14 +146,18 @@ fn theorem2_applies_for_scalar_and_paper_and_fails_on_pseudo_commutation_for_pub
         t.failed
     );
     // ε = ε_min / σ̄_Ψ²: scalar σ̄_Ψ² ≤ sup (s1² + s2² + s3²) bound is certified from above.
-    let s = &r.theorem2["scalar"];
+    let s = &r.theorem2[&Configuration::Scalar];
     assert!((s.epsilon - s.epsilon_min / s.sigma_bar_psi.powi(2)).abs() <= 1e-15);
 }
 
 #[test]
 fn stability_matrix_is_negative_definite_for_the_certified_configurations() {
     let r = &shared().report;
-    for k in ["unscheduled", "scalar", "matrix_paper"] {
+    for k in [
+        Configuration::Unscheduled,
+        Configuration::Scalar,
+        Configuration::MatrixPaper,
+    ] {
         let st = r.stability.iter().find(|s| s.configuration == k).unwrap();
         assert!(st.certified && st.negative_definite, "{st:?}");
         assert_eq!(st.eigenvalues.len(), 5);
@@ -167,7 +172,7 @@ fn stability_matrix_is_negative_definite_for_the_certified_configurations() {
     let code = r
         .stability
         .iter()
-        .find(|s| s.configuration == "matrix_published_code")
+        .find(|s| s.configuration == Configuration::MatrixPublishedCode)
         .unwrap();
     assert!(!code.certified);
 }
@@ -180,13 +185,13 @@ fn rel(a: f64, b: f64) -> f64 {
 fn unscheduled_and_scalar_rms_within_five_percent_of_table_iii() {
     let r = &shared().report;
     for (k, i) in [
-        ("unscheduled", 0),
-        ("scalar", 1),
-        ("matrix_published_code", 2),
+        (Configuration::Unscheduled, 0),
+        (Configuration::Scalar, 1),
+        (Configuration::MatrixPublishedCode, 2),
     ] {
-        let row = r.rms[k]
+        let row = r.rms[&k]
             .row()
-            .unwrap_or_else(|| panic!("{k} diverged: {:?}", r.rms[k]))
+            .unwrap_or_else(|| panic!("{k} diverged: {:?}", r.rms[&k]))
             .to_array();
         for j in 0..4 {
             assert!(
@@ -199,7 +204,7 @@ fn unscheduled_and_scalar_rms_within_five_percent_of_table_iii() {
     }
     // The equations as printed (matrix_paper) do not give the published matrix row: e3 and ė3
     // are far off (this is why the facts file keeps both variants).
-    let paper = r.rms["matrix_paper"]
+    let paper = r.rms[&Configuration::MatrixPaper]
         .row()
         .expect("matrix_paper completes")
         .to_array();
@@ -209,9 +214,13 @@ fn unscheduled_and_scalar_rms_within_five_percent_of_table_iii() {
         "{paper:?}"
     );
     // Scheduling helps: every scheduled row beats the unscheduled one in e2.
-    let un = r.rms["unscheduled"].row().unwrap().e2;
-    for k in ["scalar", "matrix_paper", "matrix_published_code"] {
-        assert!(r.rms[k].row().unwrap().e2 < un);
+    let un = r.rms[&Configuration::Unscheduled].row().unwrap().e2;
+    for k in [
+        Configuration::Scalar,
+        Configuration::MatrixPaper,
+        Configuration::MatrixPublishedCode,
+    ] {
+        assert!(r.rms[&k].row().unwrap().e2 < un);
     }
     for row in &r.table_iii {
         let t = row.torque_integrals.expect("all runs complete");
@@ -222,8 +231,12 @@ fn unscheduled_and_scalar_rms_within_five_percent_of_table_iii() {
 #[test]
 fn dissipation_margins_hold_along_the_certified_runs() {
     let r = &shared().report;
-    for k in ["unscheduled", "scalar", "matrix_paper"] {
-        let m = &r.dissipation_margin[k];
+    for k in [
+        Configuration::Unscheduled,
+        Configuration::Scalar,
+        Configuration::MatrixPaper,
+    ] {
+        let m = &r.dissipation_margin[&k];
         assert!(m.certified, "{m:?}");
         let rel = m.relative_margin.expect("run completed");
         assert!(rel >= -DISSIPATION_RTOL, "{k}: {m:?}");
@@ -231,7 +244,7 @@ fn dissipation_margins_hold_along_the_certified_runs() {
         // Q_c ≺ 0 leaves real slack by the end of the run.
         assert!(m.final_relative_margin.unwrap() > 1e-3, "{k}: {m:?}");
     }
-    assert!(!r.dissipation_margin["matrix_published_code"].certified);
+    assert!(!r.dissipation_margin[&Configuration::MatrixPublishedCode].certified);
 }
 
 #[test]

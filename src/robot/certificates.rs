@@ -41,6 +41,8 @@
 use nalgebra::DMatrix;
 use serde::Serialize;
 
+use super::configuration::Configuration;
+pub use super::configuration::ScheduledConfiguration;
 use super::manipulator::{b_hat, ManipulatorParams};
 use super::schedules::{svd_u, svd_v, z_bar_from_signals, MatrixScheduleVariant};
 use super::synthesis::SynthesizedSubcontroller;
@@ -172,32 +174,6 @@ pub fn certify_subcontroller(
 
 // ---------------------------------------------------------------------------------------------
 // Scheduling matrices.
-
-/// A scheduled configuration of the three subcontrollers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ScheduledConfiguration {
-    /// $\Phi_{u,i} = s_iI_3$, $\Phi_{y,i} = s_iI_2$.
-    Scalar,
-    /// Matrix scheduling as printed ($\Phi_{u,i} = V\bar Z_iV^\top$).
-    MatrixPaper,
-    /// Matrix scheduling as the published code computed it ($\Phi_{u,i} = V^\top\bar Z_iV$).
-    MatrixPublishedCode,
-}
-
-impl ScheduledConfiguration {
-    /// All three.
-    pub const ALL: [Self; 3] = [Self::Scalar, Self::MatrixPaper, Self::MatrixPublishedCode];
-
-    /// JSON key.
-    pub fn key(self) -> &'static str {
-        match self {
-            Self::Scalar => "scalar",
-            Self::MatrixPaper => "matrix_paper",
-            Self::MatrixPublishedCode => "matrix_published_code",
-        }
-    }
-}
 
 /// $\Phi_{u,i}(t) = \sum_k s_k(t)\,$`u[k]`, $\Phi_{y,i}(t) = \sum_k s_k(t)\,$`y[k]` for one subcontroller.
 #[derive(Debug, Clone, PartialEq)]
@@ -470,8 +446,8 @@ pub struct HypothesisReport {
 /// Theorem 2 for one scheduled configuration.
 #[derive(Debug, Clone, Serialize)]
 pub struct Theorem2Report {
-    /// Configuration key.
-    pub configuration: String,
+    /// The configuration.
+    pub configuration: Configuration,
     /// All hypotheses hold.
     pub applies: bool,
     /// The failing hypotheses.
@@ -540,7 +516,7 @@ pub fn theorem2_report(
         .collect();
     let delta = t2.lemma3.delta;
     Ok(Theorem2Report {
-        configuration: config.key().to_string(),
+        configuration: config.into(),
         applies: t2.applies,
         failed: t2.failed.clone(),
         hypotheses,
@@ -558,8 +534,8 @@ pub fn theorem2_report(
 /// The closed-loop condition of `eqn:QSR_Stability_Theorem` with $\rho = 1$.
 #[derive(Debug, Clone, Serialize)]
 pub struct StabilityReport {
-    /// Configuration key.
-    pub configuration: String,
+    /// The configuration.
+    pub configuration: Configuration,
     /// $\rho$.
     pub rho: f64,
     /// Eigenvalues of the 5×5 matrix, increasing.
@@ -589,7 +565,7 @@ pub fn stability_matrix(
 
 /// Stability check of one controller triple.
 pub fn stability_report(
-    configuration: &str,
+    configuration: Configuration,
     controller: &SupplyRate,
     certified: bool,
 ) -> StabilityReport {
@@ -597,7 +573,7 @@ pub fn stability_report(
     let (mut eig, _) = sym_eig(&m);
     eig.sort_by(f64::total_cmp);
     StabilityReport {
-        configuration: configuration.to_string(),
+        configuration,
         rho: 1.0,
         negative_definite: lambda_max(&m) < 0.0,
         eigenvalues: eig,

@@ -12,6 +12,7 @@
 
 pub mod certificates;
 pub mod closed_loop;
+pub mod configuration;
 pub mod error;
 #[cfg(feature = "figures")]
 pub mod figures;
@@ -24,4 +25,5 @@ pub mod schedules;
 pub mod synthesis;
 pub mod trajectory;
 
+pub use configuration::{Configuration, PublishedRow, ScheduledConfiguration};
 pub use error::RobotError;
