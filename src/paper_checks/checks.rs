@@ -5,6 +5,13 @@ use proptest::strategy::{Strategy, ValueTree};
 use proptest::test_runner::{TestRng, TestRunner};
 use serde_json::{json, Value};
 
+use super::robot::{
+    robot_dissipation_margins, robot_linearization_points, robot_matrix_beats_scalar,
+    robot_published_code_not_certified, robot_stability, robot_subcontroller_certificates,
+    robot_synthesis_qc, robot_table_matrix_paper, robot_table_matrix_published_code,
+    robot_table_scalar, robot_table_unscheduled, robot_theorem2,
+};
+pub use super::robot::{robot_report, TABLE_III_RTOL};
 use super::{PaperChecksError, Status};
 use crate::checker::{check, monte_carlo, CheckerSettings, LtiSubsystem, ScheduledLti};
 use crate::generators::{self, instances};
@@ -80,245 +87,6 @@ pub const CHECKS: &[(&str, CheckFn)] = &[
     ("robot-linearization-points", robot_linearization_points),
 ];
 
-/// Relative agreement with Table III counted as a reproduction (the synthesis SDP has many
-/// solutions and the published numbers came from MOSEK's, so solver-level differences of a
-/// few percent are expected; see `robot::synthesis`).
-pub const TABLE_III_RTOL: f64 = 0.05;
-
-/// The robot pipeline, run once per process and shared by the robot checks.
-pub fn robot_report() -> Result<&'static Value, PaperChecksError> {
-    static REPORT: std::sync::OnceLock<Result<Value, String>> = std::sync::OnceLock::new();
-    REPORT
-        .get_or_init(|| {
-            let opts = crate::robot::pipeline::PipelineOptions::default();
-            crate::robot::pipeline::run(&opts)
-                .map_err(|e| e.to_string())
-                .and_then(|r| serde_json::to_value(&r).map_err(|e| e.to_string()))
-        })
-        .as_ref()
-        .map_err(|e| fail("robot pipeline", e))
-}
-
-fn robot_synthesis_qc(_: &Context) -> Result<Outcome, PaperChecksError> {
-    let r = robot_report()?;
-    let syn = r["synthesis"]
-        .as_array()
-        .ok_or_else(|| fail("robot-synthesis-qc", "no synthesis"))?;
-    let all = syn
-        .iter()
-        .all(|s| s["qc_negative_definite"] == true && s["status"] == "solved");
-    let eigs: Vec<String> = syn
-        .iter()
-        .map(|s| format!("{}", s["qc_eigenvalues"]))
-        .collect();
-    Ok(Outcome {
-        found: if all {
-            Status::Confirmed
-        } else {
-            Status::Refuted
-        },
-        summary: format!("Qc_i eigenvalues {}", eigs.join(", ")),
-        data: json!(syn
-            .iter()
-            .map(|s| s["qc_eigenvalues"].clone())
-            .collect::<Vec<_>>()),
-    })
-}
-
-fn robot_subcontroller_certificates(_: &Context) -> Result<Outcome, PaperChecksError> {
-    let r = robot_report()?;
-    let syn = r["synthesis"]
-        .as_array()
-        .ok_or_else(|| fail("robot-subcontroller-certificates", "no synthesis"))?;
-    // R = 0 and D = 0 make R̂ singular: PB = Ŝ must hold exactly, which the floats of a
-    // synthesized controller with three inputs cannot show; a proof within a rounding-level η
-    // (M(P) ⪯ ηI) is what floating point can give, and it is reported as such.
-    let proved = |v: &serde_json::Value| v == "dissipative" || v == "dissipative_within";
-    let eta_ok = |s: &serde_json::Value| {
-        s["certificate"]["synthesis_eta"]
-            .as_f64()
-            .is_some_and(|e| e <= crate::tolerance::ROBOT_SUBCONTROLLER_ETA)
-    };
-    let ok = syn.iter().all(|s| {
-        s["certificate"]["synthesis_p_accepted"] == true
-            && eta_ok(s)
-            && proved(&s["certificate"]["verify_verdict"])
-    });
-    Ok(Outcome {
-        found: if ok { Status::Confirmed } else { Status::Refuted },
-        summary: format!("synthesis P_i proved in floating point for (Qc_i, Sc, 0) within η = {} (η = 0: exact); kyp::verify from scratch: {}",
-            syn.iter().map(|s| format!("{:.1e}", s["certificate"]["synthesis_eta"].as_f64().unwrap_or(f64::NAN))).collect::<Vec<_>>().join(", "),
-            syn.iter().map(|s| s["certificate"]["verify_verdict"].as_str().unwrap_or("?").to_string()).collect::<Vec<_>>().join(", ")),
-        data: json!(syn.iter().map(|s| s["certificate"].clone()).collect::<Vec<_>>()),
-    })
-}
-
-fn robot_theorem2(_: &Context) -> Result<Outcome, PaperChecksError> {
-    let r = robot_report()?;
-    let t = &r["theorem2"];
-    let ok = ["scalar", "matrix_paper"].iter().all(|k| {
-        t[*k]["applies"] == true
-            && t[*k]["epsilon"].as_f64().unwrap_or(0.0) > 0.0
-            && t[*k]["delta"].as_f64() == Some(0.0)
-    });
-    Ok(Outcome {
-        found: if ok { Status::Confirmed } else { Status::Refuted },
-        summary: format!("Theorem 2 applies: scalar ε = {:.4e}, matrix (paper) ε = {:.4e}, δ = 0 (R = 0), S = Sc", t["scalar"]["epsilon"].as_f64().unwrap_or(f64::NAN), t["matrix_paper"]["epsilon"].as_f64().unwrap_or(f64::NAN)),
-        data: json!({"scalar": t["scalar"]["epsilon"], "matrix_paper": t["matrix_paper"]["epsilon"]}),
-    })
-}
-
-fn robot_published_code_not_certified(_: &Context) -> Result<Outcome, PaperChecksError> {
-    let r = robot_report()?;
-    let pc = &r["pseudo_commutation_residual"]["matrix_published_code"];
-    let t = &r["theorem2"]["matrix_published_code"];
-    let refuted = pc["exact_holds"] == false && t["applies"] == false;
-    Ok(Outcome {
-        found: if refuted { Status::Refuted } else { Status::Confirmed },
-        summary: format!("published code's Φ_u = VᵀZ̄V: pseudo-commutation residual {:.3} (exact, over all t), Theorem 2 fails: {}", pc["exact_max_residual"].as_f64().unwrap_or(f64::NAN), t["failed"]),
-        data: json!({"residual": pc["exact_max_residual"], "failed": t["failed"]}),
-    })
-}
-
-fn robot_stability(_: &Context) -> Result<Outcome, PaperChecksError> {
-    let r = robot_report()?;
-    let st = r["stability"]
-        .as_array()
-        .ok_or_else(|| fail("robot-stability", "no stability"))?;
-    let ok = st
-        .iter()
-        .filter(|s| s["certified"] == true)
-        .all(|s| s["negative_definite"] == true)
-        && st
-            .iter()
-            .any(|s| s["configuration"] == "matrix_paper" && s["certified"] == true);
-    Ok(Outcome {
-        found: if ok { Status::Confirmed } else { Status::Refuted },
-        summary: format!("ρ = 1: the stability matrix is diag(−D, −εI) ≺ 0 for every certified configuration ({})", st.iter().map(|s| format!("{}: λ_max = {:.3e}", s["configuration"].as_str().unwrap_or("?"), s["eigenvalues"].as_array().and_then(|e| e.iter().filter_map(|v| v.as_f64()).reduce(f64::max)).unwrap_or(f64::NAN))).collect::<Vec<_>>().join(", ")),
-        data: json!(st),
-    })
-}
-
-fn table_row(name: &str, published_key: &str) -> Result<Outcome, PaperChecksError> {
-    let r = robot_report()?;
-    let rec = &r["rms"][name];
-    let pubd = &r["published"][published_key];
-    if rec.get("e2").is_none() {
-        return Ok(Outcome {
-            found: Status::NotReproduced,
-            summary: format!("{name}: the simulation failed: {}", rec),
-            data: rec.clone(),
-        });
-    }
-    let mut worst: f64 = 0.0;
-    let mut parts = Vec::new();
-    for k in ["e2", "e3", "edot2", "edot3"] {
-        let (a, b) = (
-            rec[k].as_f64().unwrap_or(f64::NAN),
-            pubd[k].as_f64().unwrap_or(f64::NAN),
-        );
-        let rel = (a - b) / b;
-        worst = worst.max(rel.abs());
-        parts.push(format!("{k} {a:.4} vs {b:.4} ({:+.2}%)", 100.0 * rel));
-    }
-    Ok(Outcome {
-        found: if worst <= TABLE_III_RTOL {
-            Status::Reproduced
-        } else {
-            Status::NotReproduced
-        },
-        summary: format!(
-            "{name}: {} — worst {:.2}% (tolerance {:.0}%)",
-            parts.join(", "),
-            100.0 * worst,
-            100.0 * TABLE_III_RTOL
-        ),
-        data: json!({"recomputed": rec, "published": pubd, "worst_relative": worst}),
-    })
-}
-
-fn robot_table_unscheduled(_: &Context) -> Result<Outcome, PaperChecksError> {
-    table_row("unscheduled", "unscheduled")
-}
-fn robot_table_scalar(_: &Context) -> Result<Outcome, PaperChecksError> {
-    table_row("scalar", "scalar")
-}
-fn robot_table_matrix_paper(_: &Context) -> Result<Outcome, PaperChecksError> {
-    table_row("matrix_paper", "matrix")
-}
-fn robot_table_matrix_published_code(_: &Context) -> Result<Outcome, PaperChecksError> {
-    table_row("matrix_published_code", "matrix")
-}
-
-/// "The matrix GS controller realizes lower RMS angle error and RMS angle rate error" than the
-/// scalar one — for the schedules as printed (the certified ones).
-fn robot_matrix_beats_scalar(_: &Context) -> Result<Outcome, PaperChecksError> {
-    let r = robot_report()?;
-    let (m, s, pc) = (
-        &r["rms"]["matrix_paper"],
-        &r["rms"]["scalar"],
-        &r["rms"]["matrix_published_code"],
-    );
-    let keys = ["e2", "e3", "edot2", "edot3"];
-    let lower = |a: &Value| {
-        keys.iter()
-            .map(|k| a[*k].as_f64().unwrap_or(f64::NAN) < s[*k].as_f64().unwrap_or(f64::NAN))
-            .collect::<Vec<_>>()
-    };
-    let (lp, lc) = (lower(m), lower(pc));
-    Ok(Outcome {
-        found: if lp.iter().all(|b| *b) { Status::Confirmed } else { Status::Refuted },
-        summary: format!("printed (certified) matrix schedules lower than scalar in (e2, e3, ė2, ė3) = {lp:?}; published-code (not pseudo-commuting) schedules: {lc:?}"),
-        data: json!({"matrix_paper_lower": lp, "published_code_lower": lc}),
-    })
-}
-
-fn robot_dissipation_margins(_: &Context) -> Result<Outcome, PaperChecksError> {
-    let r = robot_report()?;
-    let dm = r["dissipation_margin"]
-        .as_object()
-        .ok_or_else(|| fail("robot-dissipation-margins", "no margins"))?;
-    let ok = dm
-        .values()
-        .filter(|m| m["certified"] == true)
-        .all(|m| m["holds"] == true);
-    Ok(Outcome {
-        found: if ok {
-            Status::Confirmed
-        } else {
-            Status::Refuted
-        },
-        summary: format!(
-            "min over the run of (∫ supply − ΔV)/scale: {}",
-            dm.iter()
-                .map(|(k, m)| format!(
-                    "{k} {:.1e}{}",
-                    m["relative_margin"].as_f64().unwrap_or(f64::NAN),
-                    if m["certified"] == true {
-                        ""
-                    } else {
-                        " (not certified)"
-                    }
-                ))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-        data: json!(dm),
-    })
-}
-
-/// "q̄_1 = θ_d(t_0), q̄_2 = θ_d(t_2), q̄_3 = θ_d(t_3)": with Table I, θ_d(t_3) = θ_d(t_2).
-fn robot_linearization_points(_: &Context) -> Result<Outcome, PaperChecksError> {
-    let tr = crate::robot::trajectory::Trajectory::paper();
-    let (a, b, c) = (tr.theta_d(3.0), tr.theta_d(7.0), tr.theta_d(9.0));
-    let same = (a - b).norm() < 1e-12;
-    Ok(Outcome {
-        found: if same { Status::Refuted } else { Status::Confirmed },
-        summary: format!("θ_d(t_2) = {:.1}°, θ_d(t_3) = {:.1}°: equal, so q̄_3 = θ_d(t_3) would repeat q̄_2; the published results use θ_d(t_4) = {:.1}°", a.map(f64::to_degrees).transpose(), b.map(f64::to_degrees).transpose(), c.map(f64::to_degrees).transpose()),
-        data: json!({"theta_d_t2_deg": a.iter().map(|v| v.to_degrees()).collect::<Vec<_>>(), "theta_d_t4_deg": c.iter().map(|v| v.to_degrees()).collect::<Vec<_>>()}),
-    })
-}
-
 pub fn exists(name: &str) -> bool {
     CHECKS.iter().any(|(n, _)| *n == name)
 }
@@ -335,7 +103,7 @@ pub fn run(name: &str, ctx: &Context) -> Result<Outcome, PaperChecksError> {
     f(ctx)
 }
 
-fn fail(check: &str, e: impl std::fmt::Display) -> PaperChecksError {
+pub(super) fn fail(check: &str, e: impl std::fmt::Display) -> PaperChecksError {
     PaperChecksError::Check {
         check: check.to_string(),
         reason: e.to_string(),

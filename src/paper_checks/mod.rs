@@ -11,6 +11,7 @@
 
 pub mod checks;
 pub mod report;
+pub mod robot;
 pub mod sections;
 
 use std::collections::HashSet;
