@@ -19,13 +19,13 @@
 //! Symmetric constraints are checked for symmetry term by term before compilation: an
 //! asymmetric $E$ would otherwise be silently replaced by its symmetric part.
 
+mod compile;
 mod expr;
 pub mod svec;
 
 use std::collections::HashMap;
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::SolverStatus;
 use nalgebra::DMatrix;
 use serde::Serialize;
 
@@ -493,136 +493,6 @@ impl Problem {
     /// Maximise the $1\times1$ expression `e`.
     pub fn maximize(&mut self, e: &AffExpr) -> Result<(), LmiError> {
         self.minimize(&e.scale(-1.0))
-    }
-
-    /// Compile to Clarabel's standard form $(q, A, b, \mathcal K)$.
-    #[allow(clippy::type_complexity)]
-    pub(crate) fn compile(&self) -> (Vec<f64>, CscMatrix<f64>, Vec<f64>, Vec<SupportedConeT<f64>>) {
-        let mut q = vec![0.0; self.n_vars];
-        for &(v, c) in &self.objective {
-            q[v] += c;
-        }
-        let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
-        let mut b = Vec::new();
-        let mut cones = Vec::new();
-        // Group by cone type: equalities, then nonnegativity, then each PSD block.
-        for c in &self.constraints {
-            if let Constraint::Eq { expr, .. } = c {
-                let (r, cc) = expr.shape();
-                let row0 = b.len();
-                // s = b - Ax = 0  <=>  A x = b with A = coefficients, b = -constant.
-                for j in 0..cc {
-                    for i in 0..r {
-                        b.push(-expr.constant[(i, j)]);
-                    }
-                }
-                for t in &expr.terms {
-                    ai.push(row0 + t.col * r + t.row);
-                    aj.push(t.var);
-                    av.push(t.coef);
-                }
-                cones.push(SupportedConeT::ZeroConeT(r * cc));
-            }
-        }
-        for c in &self.constraints {
-            if let Constraint::Ge { expr, bound, .. } = c {
-                let (r, cc) = expr.shape();
-                let row0 = b.len();
-                // s = E(x) - bound >= 0:  b = C - bound, A = -coefficients.
-                for j in 0..cc {
-                    for i in 0..r {
-                        b.push(expr.constant[(i, j)] - bound);
-                    }
-                }
-                for t in &expr.terms {
-                    ai.push(row0 + t.col * r + t.row);
-                    aj.push(t.var);
-                    av.push(-t.coef);
-                }
-                cones.push(SupportedConeT::NonnegativeConeT(r * cc));
-            }
-        }
-        for c in &self.constraints {
-            if let Constraint::Psd { expr, margin, .. } = c {
-                let n = expr.shape().0;
-                let row0 = b.len();
-                // s = svec(sym(E(x)) - mI):  b = svec(sym(C) - mI), A = -svec(sym(M_k)).
-                let mut c0 = crate::linalg::symmetrize(&expr.constant);
-                for i in 0..n {
-                    c0[(i, i)] -= margin;
-                }
-                b.extend(svec::svec(&c0));
-                for t in &expr.terms {
-                    let (i, j) = if t.row <= t.col {
-                        (t.row, t.col)
-                    } else {
-                        (t.col, t.row)
-                    };
-                    // The symmetric part gives half of an off-diagonal coefficient to (i, j).
-                    let w = if i == j { t.coef } else { 0.5 * t.coef };
-                    ai.push(row0 + svec::svec_index(i, j));
-                    aj.push(t.var);
-                    av.push(-svec::svec_factor(i, j) * w);
-                }
-                cones.push(SupportedConeT::PSDTriangleConeT(n));
-            }
-        }
-        let m = b.len();
-        let a = CscMatrix::new_from_triplets(m, self.n_vars, ai, aj, av);
-        (q, a, b, cones)
-    }
-
-    /// Solve with Clarabel. A status other than solved is returned as data, not as an error:
-    /// the caller decides what an infeasible or failed solve means.
-    pub fn solve(&self, settings: &LmiSettings) -> Result<LmiSolution, LmiError> {
-        settings.validate()?;
-        if self.n_vars == 0 {
-            return Err(LmiError::Dimension {
-                op: "solve (no variables)",
-                left: (0, 0),
-                right: (0, 0),
-            });
-        }
-        let (q, a, b, cones) = self.compile();
-        let p = CscMatrix::zeros((self.n_vars, self.n_vars));
-        let s = DefaultSettings::<f64> {
-            verbose: settings.verbose,
-            tol_gap_abs: settings.tol_gap_abs,
-            tol_gap_rel: settings.tol_gap_rel,
-            tol_feas: settings.tol_feas,
-            max_iter: settings.max_iter,
-            direct_solve_method: settings.direct_solve_method.to_string(),
-            ..DefaultSettings::<f64>::default()
-        };
-        // Clarabel can panic on a numerical failure inside LAPACK (e.g. "Eigval error"); that is
-        // a solver failure, reported as an error, not a crash of the caller. (The library
-        // installs no panic hook: a binary may keep such caught panics off stderr, see
-        // `cli::quiet_caught_panics`.)
-        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(
-            || -> Result<LmiSolution, LmiError> {
-                let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, s)
-                    .map_err(|e| LmiError::Solver(format!("{e:?}")))?;
-                solver.solve();
-                let sol = &solver.solution;
-                Ok(LmiSolution {
-                    status: SolveStatus::from_clarabel(sol.status),
-                    x: sol.x.clone(),
-                    objective: sol.obj_val + self.objective_constant,
-                    iterations: sol.iterations,
-                })
-            },
-        ));
-        match outcome {
-            Ok(r) => r,
-            Err(payload) => {
-                let msg = payload
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| payload.downcast_ref::<String>().cloned())
-                    .unwrap_or_else(|| "unknown panic".into());
-                Err(LmiError::Solver(format!("Clarabel failed: {msg}")))
-            }
-        }
     }
 }
 
