@@ -231,6 +231,10 @@ fn rms_norm(x: impl Iterator<Item = f64>, n: usize) -> f64 {
 ///
 /// `f(t, y, dydt)` writes the derivative into `dydt`; an `Err` it returns aborts the
 /// integration and is passed through.
+///
+/// # Errors
+/// An invalid time grid or option, a non-finite initial state or derivative, a step size that
+/// collapses, the step budget exhausted, or the error of `f`.
 pub fn solve_ivp_rk45<F>(
     mut f: F,
     t_span: (f64, f64),
@@ -241,8 +245,91 @@ pub fn solve_ivp_rk45<F>(
 where
     F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), RobotError>,
 {
-    use tableau::{A, B, C, E, N_STAGES, P};
+    validate(t_span, y0, t_eval, options)?;
+    let (t0, t_bound) = t_span;
+    let rtol = options.rtol.max(RTOL_FLOOR);
+    let atol = options.atol;
+    let n = y0.len();
+    let mut stats = IntegrationStats::default();
 
+    let mut t = t0;
+    let mut y = y0.to_vec();
+    let mut fy = vec![0.0; n];
+    f(t, &y, &mut fy)?;
+    stats.nfev += 1;
+    if fy.iter().any(|v| !v.is_finite()) {
+        return Err(RobotError::NonFiniteDerivative { t });
+    }
+
+    let mut out_y: Vec<Vec<f64>> = Vec::with_capacity(t_eval.len());
+    let mut step_times = vec![t0];
+    let mut eval_i = 0usize;
+
+    // Degenerate interval or empty state: every output is y0.
+    if n == 0 || t_bound == t0 {
+        out_y.extend(t_eval.iter().map(|_| y.clone()));
+        return Ok(OdeSolution {
+            t: t_eval.to_vec(),
+            y: out_y,
+            step_times,
+            stats,
+        });
+    }
+
+    let tol = (rtol, atol);
+    let mut h_abs = match options.first_step {
+        Some(h) => h,
+        None => initial_step(&mut f, t, &y, &fy, tol, t_bound - t0, options, &mut stats)?,
+    };
+    let mut st = Stages::new(n);
+    while t < t_bound {
+        if stats.n_accepted >= options.max_steps {
+            return Err(RobotError::TooManySteps {
+                t,
+                max_steps: options.max_steps,
+            });
+        }
+        let (h, t_new) = st.step(
+            &mut f,
+            (t, t_bound),
+            &y,
+            &fy,
+            &mut h_abs,
+            tol,
+            options,
+            &mut stats,
+        )?;
+        let t_old = t;
+        t = t_new;
+        stats.n_accepted += 1;
+        step_times.push(t);
+
+        // Outputs in (t_old, t] (and t0 itself on the first step): dense output on this step.
+        let eval_end = eval_i + t_eval[eval_i..].partition_point(|&te| te <= t);
+        if eval_end > eval_i {
+            st.dense_output(&y, t_old, h, &t_eval[eval_i..eval_end], &mut out_y);
+            eval_i = eval_end;
+        }
+
+        y.copy_from_slice(&st.y_new);
+        fy.copy_from_slice(&st.k[6]);
+    }
+
+    Ok(OdeSolution {
+        t: t_eval.to_vec(),
+        y: out_y,
+        step_times,
+        stats,
+    })
+}
+
+/// The checks of [`solve_ivp_rk45`]'s arguments.
+fn validate(
+    t_span: (f64, f64),
+    y0: &[f64],
+    t_eval: &[f64],
+    options: &Rk45Options,
+) -> Result<(), RobotError> {
     let (t0, t_bound) = t_span;
     if !(t0.is_finite() && t_bound.is_finite()) {
         return Err(RobotError::InvalidTimeGrid {
@@ -302,135 +389,108 @@ where
             what: "initial state y0",
         });
     }
-    let rtol = options.rtol.max(RTOL_FLOOR);
-    let atol = options.atol;
-    let n = y0.len();
-    let mut stats = IntegrationStats::default();
+    Ok(())
+}
 
-    let mut t = t0;
-    let mut y = y0.to_vec();
-    let mut fy = vec![0.0; n];
-    f(t, &y, &mut fy)?;
+/// The Hairer–Nørsett–Wanner initial step (scipy's `select_initial_step`).
+#[allow(clippy::too_many_arguments)]
+fn initial_step<F>(
+    f: &mut F,
+    t: f64,
+    y: &[f64],
+    fy: &[f64],
+    (rtol, atol): (f64, f64),
+    interval: f64,
+    options: &Rk45Options,
+    stats: &mut IntegrationStats,
+) -> Result<f64, RobotError>
+where
+    F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), RobotError>,
+{
+    let n = y.len();
+    let scale: Vec<f64> = y.iter().map(|v| atol + v.abs() * rtol).collect();
+    let d0 = rms_norm(y.iter().zip(&scale).map(|(v, s)| v / s), n);
+    let d1 = rms_norm(fy.iter().zip(&scale).map(|(v, s)| v / s), n);
+    let h0 = if d0 < INITIAL_STEP_TINY_NORM || d1 < INITIAL_STEP_TINY_NORM {
+        INITIAL_STEP_FALLBACK
+    } else {
+        INITIAL_STEP_FRACTION * d0 / d1
+    }
+    .min(interval);
+    let y1: Vec<f64> = y.iter().zip(fy).map(|(v, d)| v + h0 * d).collect();
+    let mut f1 = vec![0.0; n];
+    f(t + h0, &y1, &mut f1)?;
     stats.nfev += 1;
-    if fy.iter().any(|v| !v.is_finite()) {
-        return Err(RobotError::NonFiniteDerivative { t });
-    }
-
-    let mut out_y: Vec<Vec<f64>> = Vec::with_capacity(t_eval.len());
-    let mut step_times = vec![t0];
-    let mut eval_i = 0usize;
-
-    // Degenerate interval or empty state: every output is y0.
-    if n == 0 || t_bound == t0 {
-        out_y.extend(t_eval.iter().map(|_| y.clone()));
-        return Ok(OdeSolution {
-            t: t_eval.to_vec(),
-            y: out_y,
-            step_times,
-            stats,
-        });
-    }
-
-    let interval = t_bound - t0;
-    let mut h_abs = match options.first_step {
-        Some(h) => h,
-        None => {
-            // Hairer–Nørsett–Wanner initial step.
-            let scale: Vec<f64> = y.iter().map(|v| atol + v.abs() * rtol).collect();
-            let d0 = rms_norm(y.iter().zip(&scale).map(|(v, s)| v / s), n);
-            let d1 = rms_norm(fy.iter().zip(&scale).map(|(v, s)| v / s), n);
-            let h0 = if d0 < INITIAL_STEP_TINY_NORM || d1 < INITIAL_STEP_TINY_NORM {
-                INITIAL_STEP_FALLBACK
-            } else {
-                INITIAL_STEP_FRACTION * d0 / d1
-            }
-            .min(interval);
-            let y1: Vec<f64> = y.iter().zip(&fy).map(|(v, d)| v + h0 * d).collect();
-            let mut f1 = vec![0.0; n];
-            f(t + h0, &y1, &mut f1)?;
-            stats.nfev += 1;
-            let d2 = rms_norm(
-                f1.iter()
-                    .zip(&fy)
-                    .zip(&scale)
-                    .map(|((a, b), s)| (a - b) / s),
-                n,
-            ) / h0;
-            let h1 = if d1 <= INITIAL_STEP_ZERO_NORM && d2 <= INITIAL_STEP_ZERO_NORM {
-                INITIAL_STEP_FALLBACK.max(h0 * INITIAL_STEP_ZERO_FACTOR)
-            } else {
-                (INITIAL_STEP_FRACTION / d1.max(d2)).powf(1.0 / (ERROR_ESTIMATOR_ORDER + 1.0))
-            };
-            (INITIAL_STEP_GROWTH_CAP * h0)
-                .min(h1)
-                .min(interval)
-                .min(options.max_step)
-        }
+    let d2 = rms_norm(
+        f1.iter().zip(fy).zip(&scale).map(|((a, b), s)| (a - b) / s),
+        n,
+    ) / h0;
+    let h1 = if d1 <= INITIAL_STEP_ZERO_NORM && d2 <= INITIAL_STEP_ZERO_NORM {
+        INITIAL_STEP_FALLBACK.max(h0 * INITIAL_STEP_ZERO_FACTOR)
+    } else {
+        (INITIAL_STEP_FRACTION / d1.max(d2)).powf(1.0 / (ERROR_ESTIMATOR_ORDER + 1.0))
     };
+    Ok((INITIAL_STEP_GROWTH_CAP * h0)
+        .min(h1)
+        .min(interval)
+        .min(options.max_step))
+}
 
-    let mut k: Vec<Vec<f64>> = vec![vec![0.0; n]; N_STAGES];
-    let mut y_stage = vec![0.0; n];
-    let mut y_new = vec![0.0; n];
-    let mut q_dense = vec![[0.0f64; 4]; n];
+/// The stage derivatives $K_s$ of the current step and the work buffers, reused over steps.
+struct Stages {
+    k: Vec<Vec<f64>>,
+    y_stage: Vec<f64>,
+    y_new: Vec<f64>,
+    q_dense: Vec<[f64; 4]>,
+}
 
-    while t < t_bound {
-        if stats.n_accepted >= options.max_steps {
-            return Err(RobotError::TooManySteps {
-                t,
-                max_steps: options.max_steps,
-            });
+impl Stages {
+    fn new(n: usize) -> Self {
+        Self {
+            k: vec![vec![0.0; n]; tableau::N_STAGES],
+            y_stage: vec![0.0; n],
+            y_new: vec![0.0; n],
+            q_dense: vec![[0.0f64; 4]; n],
         }
+    }
+
+    /// One accepted step from $(t, y)$: trial steps with scipy's step-size control until the
+    /// error norm is below 1. Returns $(h, t + h)$ with `y_new` and `k` of the accepted step,
+    /// and leaves the proposed next step in `h_abs`.
+    #[allow(clippy::too_many_arguments)]
+    fn step<F>(
+        &mut self,
+        f: &mut F,
+        (t, t_bound): (f64, f64),
+        y: &[f64],
+        fy: &[f64],
+        h_abs: &mut f64,
+        tol: (f64, f64),
+        options: &Rk45Options,
+        stats: &mut IntegrationStats,
+    ) -> Result<(f64, f64), RobotError>
+    where
+        F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), RobotError>,
+    {
         let min_step = MIN_STEP_SPACINGS * spacing_up(t);
-        if h_abs > options.max_step {
-            h_abs = options.max_step;
-        } else if h_abs < min_step {
-            h_abs = min_step;
+        if *h_abs > options.max_step {
+            *h_abs = options.max_step;
+        } else if *h_abs < min_step {
+            *h_abs = min_step;
         }
         let mut step_rejected = false;
-        let (h, t_new) = loop {
-            if h_abs < min_step {
-                return Err(RobotError::StepSizeTooSmall { t, h: h_abs });
+        loop {
+            if *h_abs < min_step {
+                return Err(RobotError::StepSizeTooSmall { t, h: *h_abs });
             }
-            let mut t_new = t + h_abs;
+            let mut t_new = t + *h_abs;
             if t_new > t_bound {
                 t_new = t_bound;
             }
             let h = t_new - t;
-            h_abs = h.abs();
-
-            // Stages; K[0] is the FSAL derivative at (t, y).
-            k[0].copy_from_slice(&fy);
-            for s in 1..6 {
-                for j in 0..n {
-                    let mut acc = 0.0;
-                    for (r, a) in A[s].iter().take(s).enumerate() {
-                        acc += k[r][j] * a;
-                    }
-                    y_stage[j] = y[j] + acc * h;
-                }
-                let (_, rest) = k.split_at_mut(s);
-                f(t + C[s] * h, &y_stage, &mut rest[0])?;
-            }
-            for j in 0..n {
-                let mut acc = 0.0;
-                for (r, b) in B.iter().enumerate() {
-                    acc += k[r][j] * b;
-                }
-                y_new[j] = y[j] + h * acc;
-            }
-            {
-                let (_, rest) = k.split_at_mut(6);
-                f(t + h, &y_new, &mut rest[0])?;
-            }
+            *h_abs = h.abs();
+            let error_norm = self.attempt(f, t, h, y, fy, tol)?;
             stats.nfev += 6;
-
-            let error_norm = rms_norm(
-                (0..n).map(|j| {
-                    let err: f64 = (0..N_STAGES).map(|s| k[s][j] * E[s]).sum::<f64>() * h;
-                    err / (atol + y[j].abs().max(y_new[j].abs()) * rtol)
-                }),
-                n,
-            );
             if error_norm < 1.0 {
                 let mut factor = if error_norm == 0.0 {
                     MAX_FACTOR
@@ -440,48 +500,91 @@ where
                 if step_rejected {
                     factor = factor.min(1.0);
                 }
-                h_abs *= factor;
-                break (h, t_new);
+                *h_abs *= factor;
+                return Ok((h, t_new));
             }
             // Rejected (also when error_norm is NaN: f64::max returns MIN_FACTOR, as in scipy).
-            h_abs *= MIN_FACTOR.max(SAFETY * error_norm.powf(ERROR_EXPONENT));
+            *h_abs *= MIN_FACTOR.max(SAFETY * error_norm.powf(ERROR_EXPONENT));
             step_rejected = true;
             stats.n_rejected += 1;
-        };
-
-        let t_old = t;
-        t = t_new;
-        stats.n_accepted += 1;
-        step_times.push(t);
-
-        // Outputs in (t_old, t] (and t0 itself on the first step): dense output on this step.
-        let eval_end = eval_i + t_eval[eval_i..].partition_point(|&te| te <= t);
-        if eval_end > eval_i {
-            for (j, qj) in q_dense.iter_mut().enumerate() {
-                for (p, qjp) in qj.iter_mut().enumerate() {
-                    *qjp = (0..N_STAGES).map(|s| k[s][j] * P[s][p]).sum();
-                }
-            }
-            for &te in &t_eval[eval_i..eval_end] {
-                let x = (te - t_old) / h;
-                let powers = [x, x * x, x * x * x, x * x * x * x];
-                out_y.push(
-                    (0..n)
-                        .map(|j| y[j] + h * (0..4).map(|p| q_dense[j][p] * powers[p]).sum::<f64>())
-                        .collect(),
-                );
-            }
-            eval_i = eval_end;
         }
-
-        y.copy_from_slice(&y_new);
-        fy.copy_from_slice(&k[6]);
     }
 
-    Ok(OdeSolution {
-        t: t_eval.to_vec(),
-        y: out_y,
-        step_times,
-        stats,
-    })
+    /// A trial step of size `h`: the stages, `y_new`, and the RMS norm of the scaled error
+    /// estimate.
+    fn attempt<F>(
+        &mut self,
+        f: &mut F,
+        t: f64,
+        h: f64,
+        y: &[f64],
+        fy: &[f64],
+        (rtol, atol): (f64, f64),
+    ) -> Result<f64, RobotError>
+    where
+        F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), RobotError>,
+    {
+        use tableau::{A, B, C, E, N_STAGES};
+        let n = y.len();
+        let (k, y_stage, y_new) = (&mut self.k, &mut self.y_stage, &mut self.y_new);
+        // Stages; K[0] is the FSAL derivative at (t, y).
+        k[0].copy_from_slice(fy);
+        for s in 1..6 {
+            for j in 0..n {
+                let mut acc = 0.0;
+                for (r, a) in A[s].iter().take(s).enumerate() {
+                    acc += k[r][j] * a;
+                }
+                y_stage[j] = y[j] + acc * h;
+            }
+            let (_, rest) = k.split_at_mut(s);
+            f(t + C[s] * h, y_stage, &mut rest[0])?;
+        }
+        for j in 0..n {
+            let mut acc = 0.0;
+            for (r, b) in B.iter().enumerate() {
+                acc += k[r][j] * b;
+            }
+            y_new[j] = y[j] + h * acc;
+        }
+        {
+            let (_, rest) = k.split_at_mut(6);
+            f(t + h, y_new, &mut rest[0])?;
+        }
+        Ok(rms_norm(
+            (0..n).map(|j| {
+                let err: f64 = (0..N_STAGES).map(|s| k[s][j] * E[s]).sum::<f64>() * h;
+                err / (atol + y[j].abs().max(y_new[j].abs()) * rtol)
+            }),
+            n,
+        ))
+    }
+
+    /// The dense output of the accepted step $[t_{\rm old}, t_{\rm old} + h]$ from `y` at the
+    /// times `t_eval`, appended to `out_y`.
+    fn dense_output(
+        &mut self,
+        y: &[f64],
+        t_old: f64,
+        h: f64,
+        t_eval: &[f64],
+        out_y: &mut Vec<Vec<f64>>,
+    ) {
+        use tableau::{N_STAGES, P};
+        let n = y.len();
+        for (j, qj) in self.q_dense.iter_mut().enumerate() {
+            for (p, qjp) in qj.iter_mut().enumerate() {
+                *qjp = (0..N_STAGES).map(|s| self.k[s][j] * P[s][p]).sum();
+            }
+        }
+        for &te in t_eval {
+            let x = (te - t_old) / h;
+            let powers = [x, x * x, x * x * x, x * x * x * x];
+            out_y.push(
+                (0..n)
+                    .map(|j| y[j] + h * (0..4).map(|p| self.q_dense[j][p] * powers[p]).sum::<f64>())
+                    .collect(),
+            );
+        }
+    }
 }
