@@ -314,6 +314,27 @@ pub fn solve_care_with_tolerance(
             reason: "must be finite and positive",
         });
     }
+    let (q, g) = care_inputs(a, b, q, r)?;
+    let (x, sign_iterations) = sign_solution(a, &g, &q)?;
+    let (x, residual, newton_iterations) = newton_kleinman(a, &g, &q, x);
+    let (x, k, closed_loop_max_real_part) = accept(a, b, r, x, residual, residual_tol)?;
+    Ok(CareSolution {
+        x,
+        k,
+        relative_residual: residual,
+        closed_loop_max_real_part,
+        sign_iterations,
+        newton_iterations,
+    })
+}
+
+/// The checks of the CARE data; the symmetrized $Q$ and $G = BR^{-1}B^\top$.
+fn care_inputs(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<(DMatrix<f64>, DMatrix<f64>), RobotError> {
     let (n, m) = check_care_shapes(a, b, q, r)?;
     if n == 0 || m == 0 {
         return Err(RobotError::DimensionMismatch {
@@ -342,11 +363,21 @@ pub fn solve_care_with_tolerance(
     }
     let g = gain_weight(b, r)?;
 
+    Ok((q, g))
+}
+
+/// Steps 1–2: the stabilizing solution from the matrix sign of the Hamiltonian.
+fn sign_solution(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+) -> Result<(DMatrix<f64>, usize), RobotError> {
+    let n = a.nrows();
     // Step 1-2: Hamiltonian and its sign.
     let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
     h.view_mut((0, 0), (n, n)).copy_from(a);
-    h.view_mut((0, n), (n, n)).copy_from(&(-&g));
-    h.view_mut((n, 0), (n, n)).copy_from(&(-&q));
+    h.view_mut((0, n), (n, n)).copy_from(&(-g));
+    h.view_mut((n, 0), (n, n)).copy_from(&(-q));
     h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
     let (w, sign_iterations) = matrix_sign(&h)?;
     let eye = DMatrix::<f64>::identity(n, n);
@@ -371,14 +402,22 @@ pub fn solve_care_with_tolerance(
     let x0 = svd.solve(&rhs, 0.0).map_err(|_| RobotError::Singular {
         what: "stable-subspace system of the Hamiltonian sign",
     })?;
-    let mut x = (&x0 + x0.transpose()) * 0.5;
+    Ok(((&x0 + x0.transpose()) * 0.5, sign_iterations))
+}
 
-    // Step 3: Newton–Kleinman defect correction.
-    let mut residual = relative_residual_with_g(a, &g, &q, &x);
+/// Step 3: Newton–Kleinman defect correction while it lowers the relative residual; the
+/// solution, its residual and the iterations.
+fn newton_kleinman(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    mut x: DMatrix<f64>,
+) -> (DMatrix<f64>, f64, usize) {
+    let mut residual = relative_residual_with_g(a, g, q, &x);
     let mut newton_iterations = 0;
     while newton_iterations < NEWTON_MAX_ITER && residual > NEWTON_STOP_RESIDUAL {
-        let ak = a - &g * &x;
-        let res = care_residual_matrix(a, &g, &q, &x);
+        let ak = a - g * &x;
+        let res = care_residual_matrix(a, g, q, &x);
         let delta = match solve_lyapunov(&ak, &res) {
             Ok(d) => d,
             // A singular correction step means X is far from stabilizing; keep the best so far
@@ -389,7 +428,7 @@ pub fn solve_care_with_tolerance(
             let c = &x + &delta;
             (&c + c.transpose()) * 0.5
         };
-        let cand_residual = relative_residual_with_g(a, &g, &q, &candidate);
+        let cand_residual = relative_residual_with_g(a, g, q, &candidate);
         newton_iterations += 1;
         if !(cand_residual < residual) {
             break; // roundoff floor reached
@@ -398,6 +437,19 @@ pub fn solve_care_with_tolerance(
         residual = cand_residual;
     }
 
+    (x, residual, newton_iterations)
+}
+
+/// Step 5: acceptance of $X$ (residual, symmetry, $X \succeq 0$) and the gain
+/// $K = R^{-1}B^\top X$, which must stabilize.
+fn accept(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    x: DMatrix<f64>,
+    residual: f64,
+    residual_tol: f64,
+) -> Result<(DMatrix<f64>, DMatrix<f64>, f64), RobotError> {
     // Step 5: acceptance.
     if !(residual <= residual_tol) {
         return Err(RobotError::RiccatiNotConverged {
@@ -436,12 +488,5 @@ pub fn solve_care_with_tolerance(
             max_real_part: closed_loop_max_real_part,
         });
     }
-    Ok(CareSolution {
-        x,
-        k,
-        relative_residual: residual,
-        closed_loop_max_real_part,
-        sign_iterations,
-        newton_iterations,
-    })
+    Ok((x, k, closed_loop_max_real_part))
 }
