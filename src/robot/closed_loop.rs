@@ -16,7 +16,7 @@
 
 use nalgebra::{DMatrix, Matrix2x6, Matrix3, Matrix6, Matrix6x3, Vector2, Vector3, Vector6};
 
-use super::integrator::{solve_ivp_rk45, IntegrationStats, Rk45Options};
+use super::integrator::{solve_ivp_rk45, IntegrationStats, OdeSolution, Rk45Options};
 use super::linearization::LqrDesign;
 use super::manipulator::{ManipulatorParams, PrewrappedPlant};
 use super::trajectory::{SchedulingSignal, Trajectory};
@@ -269,26 +269,7 @@ pub fn simulate(
     config: &SimulationConfig,
     controllers: &[ScheduledSubcontroller<'_>],
 ) -> Result<ClosedLoopResult, RobotError> {
-    if !(config.t_final.is_finite() && config.t_final > 0.0) {
-        return Err(RobotError::InvalidParameter {
-            name: "t_final",
-            value: config.t_final,
-            reason: "must be finite and positive",
-        });
-    }
-    if !(config.sample_period.is_finite() && config.sample_period > 0.0) {
-        return Err(RobotError::InvalidParameter {
-            name: "sample_period",
-            value: config.sample_period,
-            reason: "must be finite and positive",
-        });
-    }
-    let t_eval = config.sample_times();
-    if t_eval.last().is_some_and(|&t| t > config.t_final) {
-        return Err(RobotError::InvalidTimeGrid {
-            reason: "(n_samples - 1) * sample_period exceeds t_final",
-        });
-    }
+    let t_eval = output_times(config)?;
     let n_states = 6 + 6 * controllers.len();
     let mut y0 = vec![0.0; n_states];
     let theta0 = config.trajectory.theta_d(0.0);
@@ -337,6 +318,42 @@ pub fn simulate(
     };
     let sol = solve_ivp_rk45(rhs, (0.0, config.t_final), &y0, &t_eval, &config.options)?;
 
+    record(config, controllers, t_eval, sol)
+}
+
+/// The output times of `config`, after checking its horizon and sample period.
+fn output_times(config: &SimulationConfig) -> Result<Vec<f64>, RobotError> {
+    if !(config.t_final.is_finite() && config.t_final > 0.0) {
+        return Err(RobotError::InvalidParameter {
+            name: "t_final",
+            value: config.t_final,
+            reason: "must be finite and positive",
+        });
+    }
+    if !(config.sample_period.is_finite() && config.sample_period > 0.0) {
+        return Err(RobotError::InvalidParameter {
+            name: "sample_period",
+            value: config.sample_period,
+            reason: "must be finite and positive",
+        });
+    }
+    let t_eval = config.sample_times();
+    if t_eval.last().is_some_and(|&t| t > config.t_final) {
+        return Err(RobotError::InvalidTimeGrid {
+            reason: "(n_samples - 1) * sample_period exceeds t_final",
+        });
+    }
+    Ok(t_eval)
+}
+
+/// The loop's signals recomputed at the output times of the solution, and the RMS errors.
+fn record(
+    config: &SimulationConfig,
+    controllers: &[ScheduledSubcontroller<'_>],
+    t_eval: Vec<f64>,
+    sol: OdeSolution,
+) -> Result<ClosedLoopResult, RobotError> {
+    let plant = config.plant;
     let n = t_eval.len();
     let nc = controllers.len();
     let mut result = ClosedLoopResult {
