@@ -143,7 +143,39 @@ pub fn write_all(
     let t_max = config.t_final;
     let mut out: Vec<(&str, String)> = Vec::new();
 
-    // fig:signals
+    out.push(("signals.svg", signals_figure(t_max)?));
+    out.push((
+        "trajectory_comparison.svg",
+        draw(
+            "trajectory_comparison",
+            t_max,
+            &trajectory_panels(runs),
+            (2, 2),
+        )?,
+    ));
+    out.push((
+        "error_comparison.svg",
+        draw("error_comparison", t_max, &error_panels(runs), (2, 2))?,
+    ));
+    // fig:torques_comparison
+    let panels: Vec<Panel> = [1usize, 2]
+        .iter()
+        .map(|&j| Panel {
+            title: format!("Joint torque τ_{}", j + 1),
+            y_label: "N·m".into(),
+            series: series(runs, |r, k| r.tau[k][j]),
+        })
+        .collect();
+    out.push((
+        "torques_comparison.svg",
+        draw("torques_comparison", t_max, &panels, (2, 1))?,
+    ));
+    let files: Vec<(&str, &[u8])> = out.iter().map(|(n, svg)| (*n, svg.as_bytes())).collect();
+    crate::atomic::write_set_atomic(dir, &files).map_err(|e| fig_err(&dir.display().to_string(), e))
+}
+
+/// fig:signals: the scheduling signals on a 10 ms grid.
+fn signals_figure(t_max: f64) -> Result<String, RobotError> {
     let n = (t_max / 0.01).round() as usize;
     let sig: Vec<(String, RGBColor, Vec<(f64, f64)>)> = (0..3)
         .map(|i| {
@@ -154,20 +186,20 @@ pub fn write_all(
             (format!("s_{}", i + 1), COLORS[i], pts.collect())
         })
         .collect();
-    out.push((
-        "signals.svg",
-        draw(
-            "signals",
-            t_max,
-            &[Panel {
-                title: "Scheduling signals (fig:signals)".into(),
-                y_label: "s_i(t)".into(),
-                series: sig,
-            }],
-            (1, 1),
-        )?,
-    ));
+    draw(
+        "signals",
+        t_max,
+        &[Panel {
+            title: "Scheduling signals (fig:signals)".into(),
+            y_label: "s_i(t)".into(),
+            series: sig,
+        }],
+        (1, 1),
+    )
+}
 
+/// fig:trajectory_comparison: joint angles and rates of every run beside the reference.
+fn trajectory_panels(runs: &[(&str, &ClosedLoopResult)]) -> Vec<Panel> {
     let reference = |f: &dyn Fn(&ClosedLoopResult, usize) -> f64| -> Option<(String, RGBColor, Vec<(f64, f64)>)> {
         runs.first().map(|(_, r)| ("reference".to_string(), BLACK, (0..r.t.len()).step_by(FIGURE_STRIDE).map(|k| (r.t[k], f(r, k))).collect()))
     };
@@ -179,7 +211,6 @@ pub fn write_all(
         s
     };
 
-    // fig:trajectory_comparison
     let mut panels = Vec::new();
     for j in [1usize, 2] {
         panels.push(Panel {
@@ -201,12 +232,11 @@ pub fn write_all(
             ),
         });
     }
-    out.push((
-        "trajectory_comparison.svg",
-        draw("trajectory_comparison", t_max, &panels, (2, 2))?,
-    ));
+    panels
+}
 
-    // fig:error_comparison
+/// fig:error_comparison: angle and rate errors of every run.
+fn error_panels(runs: &[(&str, &ClosedLoopResult)]) -> Vec<Panel> {
     let mut panels = Vec::new();
     for j in [1usize, 2] {
         panels.push(Panel {
@@ -224,24 +254,5 @@ pub fn write_all(
             }),
         });
     }
-    out.push((
-        "error_comparison.svg",
-        draw("error_comparison", t_max, &panels, (2, 2))?,
-    ));
-
-    // fig:torques_comparison
-    let panels: Vec<Panel> = [1usize, 2]
-        .iter()
-        .map(|&j| Panel {
-            title: format!("Joint torque τ_{}", j + 1),
-            y_label: "N·m".into(),
-            series: series(runs, |r, k| r.tau[k][j]),
-        })
-        .collect();
-    out.push((
-        "torques_comparison.svg",
-        draw("torques_comparison", t_max, &panels, (2, 1))?,
-    ));
-    let files: Vec<(&str, &[u8])> = out.iter().map(|(n, svg)| (*n, svg.as_bytes())).collect();
-    crate::atomic::write_set_atomic(dir, &files).map_err(|e| fig_err(&dir.display().to_string(), e))
+    panels
 }
