@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use super::CliError;
-use crate::robot::pipeline::{self, PipelineOptions, RmsEntry};
+use crate::robot::pipeline::{self, PipelineOptions, RmsEntry, RobotReport};
 use crate::robot::RobotError;
 
 fn robot_error(e: RobotError) -> CliError {
@@ -35,6 +35,18 @@ pub(crate) fn run(out: Option<PathBuf>, as_json: bool) -> Result<String, CliErro
             .map_err(|e| CliError::Internal(format!("JSON: {e}")));
     }
     let mut s = String::new();
+    synthesis_and_theorem2(&mut s, &options, &report);
+    stability(&mut s, &report);
+    table_and_margins(&mut s, &report);
+    for f in &report.figures {
+        let _ = writeln!(s, "figure: {f}");
+    }
+    let _ = writeln!(s, "wall time: {:.3} s", report.seconds);
+    Ok(s)
+}
+
+/// The synthesis results and Theorem 2 per configuration.
+fn synthesis_and_theorem2(s: &mut String, options: &PipelineOptions, report: &RobotReport) {
     let _ = writeln!(
         s,
         "Synthesis (eqn:SDP_with_R_eq_0, Q_c bound {:?}):",
@@ -73,6 +85,10 @@ pub(crate) fn run(out: Option<PathBuf>, as_json: bool) -> Result<String, CliErro
             }
         );
     }
+}
+
+/// The stability condition per configuration.
+fn stability(s: &mut String, report: &RobotReport) {
     let _ = writeln!(s, "Stability (ρ = 1):");
     for st in &report.stability {
         let _ = writeln!(
@@ -92,6 +108,10 @@ pub(crate) fn run(out: Option<PathBuf>, as_json: bool) -> Result<String, CliErro
             }
         );
     }
+}
+
+/// Table III beside the published values, and the dissipation margins along the runs.
+fn table_and_margins(s: &mut String, report: &RobotReport) {
     let _ = writeln!(
         s,
         "Table III (deg, deg/s): e2 e3 edot2 edot3 | published | relative difference"
@@ -133,9 +153,4 @@ pub(crate) fn run(out: Option<PathBuf>, as_json: bool) -> Result<String, CliErro
             }
         }
     }
-    for f in &report.figures {
-        let _ = writeln!(s, "figure: {f}");
-    }
-    let _ = writeln!(s, "wall time: {:.3} s", report.seconds);
-    Ok(s)
 }
