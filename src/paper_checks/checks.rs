@@ -20,6 +20,7 @@ use crate::scheduling::{
     construct, nu_bar_sum, pseudo_commutes, svd_factors, BoundSettings, FreeBlocks,
     SampledSchedule, Schedule,
 };
+use crate::supply::SupplyRate;
 use crate::theorems::literature::{
     forbes_damaren_gamma, isp_delta_base_case, l2_gamma_base_case, l2_theorem1_r_base_case,
     ryan_isp_delta,
@@ -203,65 +204,9 @@ fn exact_random(name: &str, ctx: &Context, which: u8) -> Result<Outcome, PaperCh
             .wrapping_mul(6364136223846793005)
             .wrapping_add(k as u64 * 1442695040888963407 + which as u64);
         let (n, nu, ny, kk) = (1 + k % 3, 1 + k % 3, 1 + (k / 3) % 3, 1 + k % 4);
-        let (inst, concl, w) = match which {
-            0 => {
-                let inst = instances::theorem1_instance(seed, 1, nu, ny, kk);
-                let l = lemma1(&inst.subs[0], 0, &st).map_err(|e| fail(name, e))?;
-                if !l.applies {
-                    return Ok(Outcome {
-                        found: Status::Refuted,
-                        summary: format!(
-                            "case {k}: hypotheses failed on a valid instance: {:?}",
-                            l.failed
-                        ),
-                        data: json!({}),
-                    });
-                }
-                (
-                    inst,
-                    l.conclusion.expect("applies"),
-                    l.storage_weights.expect("applies"),
-                )
-            }
-            1 => {
-                let inst = instances::theorem1_instance(seed, n, nu, ny, kk);
-                let t = theorem1(&inst.subs, NuReading::InducedLowerBound, &st)
-                    .map_err(|e| fail(name, e))?;
-                if !t.applies {
-                    return Ok(Outcome {
-                        found: Status::Refuted,
-                        summary: format!(
-                            "case {k}: hypotheses failed on a valid instance: {:?}",
-                            t.failed
-                        ),
-                        data: json!({}),
-                    });
-                }
-                (
-                    inst,
-                    t.conclusion.expect("applies"),
-                    t.storage_weights.expect("applies"),
-                )
-            }
-            _ => {
-                let inst = instances::theorem2_instance(seed, n, nu, ny, kk, true, true);
-                let t = theorem2(&inst.subs, &st).map_err(|e| fail(name, e))?;
-                if !t.applies {
-                    return Ok(Outcome {
-                        found: Status::Refuted,
-                        summary: format!(
-                            "case {k}: hypotheses failed on a valid instance: {:?}",
-                            t.failed
-                        ),
-                        data: json!({}),
-                    });
-                }
-                (
-                    inst,
-                    t.conclusion.expect("applies"),
-                    t.storage_weights.expect("applies"),
-                )
-            }
+        let (inst, concl, w) = match exact_claim(name, which, k, seed, (n, nu, ny, kk), &st)? {
+            Ok(claim) => claim,
+            Err(refuted) => return Ok(refuted),
         };
         let rep = check(&inst.plant, &concl, &w, &CheckerSettings::default())
             .map_err(|e| fail(name, e))?;
@@ -293,6 +238,79 @@ fn exact_random(name: &str, ctx: &Context, which: u8) -> Result<Outcome, PaperCh
         summary: format!("{n_cases} random instances: conclusion holds by the exact checker (smallest λ_min(J_k)/scale = {worst:.2e}); Monte Carlo (8 trials each) smallest J/scale = {worst_mc:.2e}"),
         data: json!({"cases": n_cases, "worst_exact": worst, "worst_monte_carlo": worst_mc}),
     })
+}
+
+/// The instance of case `k` (dimensions `(n, nu, ny, kk)`) with the conclusion and storage
+/// weights of Lemma 1 (`which = 0`), Theorem 1 (1) or Theorem 2 (2); `Err` carries the
+/// refutation when the hypotheses fail on an instance valid by construction.
+fn exact_claim(
+    name: &str,
+    which: u8,
+    k: usize,
+    seed: u64,
+    (n, nu, ny, kk): (usize, usize, usize, usize),
+    st: &TheoremSettings,
+) -> Result<Result<(instances::Instance, SupplyRate, Vec<f64>), Outcome>, PaperChecksError> {
+    Ok(Ok(match which {
+        0 => {
+            let inst = instances::theorem1_instance(seed, 1, nu, ny, kk);
+            let l = lemma1(&inst.subs[0], 0, st).map_err(|e| fail(name, e))?;
+            if !l.applies {
+                return Ok(Err(Outcome {
+                    found: Status::Refuted,
+                    summary: format!(
+                        "case {k}: hypotheses failed on a valid instance: {:?}",
+                        l.failed
+                    ),
+                    data: json!({}),
+                }));
+            }
+            (
+                inst,
+                l.conclusion.expect("applies"),
+                l.storage_weights.expect("applies"),
+            )
+        }
+        1 => {
+            let inst = instances::theorem1_instance(seed, n, nu, ny, kk);
+            let t = theorem1(&inst.subs, NuReading::InducedLowerBound, st)
+                .map_err(|e| fail(name, e))?;
+            if !t.applies {
+                return Ok(Err(Outcome {
+                    found: Status::Refuted,
+                    summary: format!(
+                        "case {k}: hypotheses failed on a valid instance: {:?}",
+                        t.failed
+                    ),
+                    data: json!({}),
+                }));
+            }
+            (
+                inst,
+                t.conclusion.expect("applies"),
+                t.storage_weights.expect("applies"),
+            )
+        }
+        _ => {
+            let inst = instances::theorem2_instance(seed, n, nu, ny, kk, true, true);
+            let t = theorem2(&inst.subs, st).map_err(|e| fail(name, e))?;
+            if !t.applies {
+                return Ok(Err(Outcome {
+                    found: Status::Refuted,
+                    summary: format!(
+                        "case {k}: hypotheses failed on a valid instance: {:?}",
+                        t.failed
+                    ),
+                    data: json!({}),
+                }));
+            }
+            (
+                inst,
+                t.conclusion.expect("applies"),
+                t.storage_weights.expect("applies"),
+            )
+        }
+    }))
 }
 
 fn lemma1_exact_random(ctx: &Context) -> Result<Outcome, PaperChecksError> {
