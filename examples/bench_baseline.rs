@@ -50,14 +50,7 @@ fn main() {
     // both theorems once, then exit; compare peak RSS (`/usr/bin/time -v`) of `run` vs `build`
     // to see what the computation adds on top of its input.
     if let Some(i) = args.iter().position(|a| a == "--mem") {
-        let k: usize = args[i + 1].parse().expect("--mem K");
-        let subs = instances::theorem_data(3, 3, k, 1).into_subsystems();
-        if args.get(i + 2).map(String::as_str) == Some("run") {
-            let ts = TheoremSettings::default();
-            std::hint::black_box(theorem1(&subs, NuReading::InducedLowerBound, &ts).unwrap());
-            std::hint::black_box(theorem2(&subs, &ts).unwrap());
-        }
-        return;
+        return memory_run(&args, i);
     }
     let export = args
         .iter()
@@ -83,22 +76,7 @@ fn main() {
     let (n_sub, n, k) = (3usize, 3usize, 100_000usize);
     let data = instances::theorem_data(n_sub, n, k, 1);
     if let Some(dir) = &export {
-        std::fs::create_dir_all(dir).expect("create export dir");
-        let mut bin = std::io::BufWriter::new(
-            std::fs::File::create(dir.join("samples.f64")).expect("samples.f64"),
-        );
-        for i in 0..n_sub {
-            for set in [&data.phi_u[i], &data.phi_y[i]] {
-                for m in set.iter() {
-                    for r in 0..n {
-                        for c in 0..n {
-                            bin.write_all(&m[(r, c)].to_le_bytes()).expect("write");
-                        }
-                    }
-                }
-            }
-        }
-        bin.flush().expect("flush");
+        write_samples(dir, &data, n_sub, n);
     }
     let subs = data.into_subsystems();
     let ts = TheoremSettings::default();
@@ -147,4 +125,36 @@ fn main() {
         "{}",
         serde_json::json!({ "repeats": repeats, "kyp_verify_ms": kyp_ms, "theorems_1_2_ms": bounds_ms })
     );
+}
+
+/// `--mem K run|build`: build the Theorem 1/2 input for K samples and (with `run`) compute
+/// both theorems once.
+fn memory_run(args: &[String], i: usize) {
+    let k: usize = args[i + 1].parse().expect("--mem K");
+    let subs = instances::theorem_data(3, 3, k, 1).into_subsystems();
+    if args.get(i + 2).map(String::as_str) == Some("run") {
+        let ts = TheoremSettings::default();
+        std::hint::black_box(theorem1(&subs, NuReading::InducedLowerBound, &ts).unwrap());
+        std::hint::black_box(theorem2(&subs, &ts).unwrap());
+    }
+}
+
+/// The raw samples of the theorem benchmark, for the reference implementation.
+fn write_samples(dir: &std::path::Path, data: &instances::TheoremData, n_sub: usize, n: usize) {
+    std::fs::create_dir_all(dir).expect("create export dir");
+    let mut bin = std::io::BufWriter::new(
+        std::fs::File::create(dir.join("samples.f64")).expect("samples.f64"),
+    );
+    for i in 0..n_sub {
+        for set in [&data.phi_u[i], &data.phi_y[i]] {
+            for m in set.iter() {
+                for r in 0..n {
+                    for c in 0..n {
+                        bin.write_all(&m[(r, c)].to_le_bytes()).expect("write");
+                    }
+                }
+            }
+        }
+    }
+    bin.flush().expect("flush");
 }
