@@ -153,3 +153,79 @@ pub const GERSHGORIN_PRUNE_RTOL: f64 = 1e-10;
 /// divided by $\max_t\tilde V(t) + \max_t|W(t)|$ (quadrature of 1 ms piecewise-linear samples and
 /// the integrator's `rtol = 1e-5`).
 pub const ROBOT_DISSIPATION_RTOL: f64 = 1e-6;
+
+/// Campaign: relative slack past the *uncertified* side of a bracket before a certified value
+/// counts as a finding (relative to the bracket end; the frequency-domain side is a valid bound
+/// in exact arithmetic, evaluated to rounding, and the level-set side to its relative width of
+/// $10^{-10}$).
+pub const CAMPAIGN_VIOLATION_RTOL: f64 = 1e-6;
+
+/// Campaign: absolute companion of [`CAMPAIGN_VIOLATION_RTOL`] for values near zero.
+pub const CAMPAIGN_VIOLATION_ATOL: f64 = 1e-9;
+
+/// Campaign: a best value below this magnitude makes a ratio meaningless (counted as
+/// degenerate); absolute, the campaign's instances are of unit scale by construction.
+pub const CAMPAIGN_DEGENERATE_ATOL: f64 = 1e-9;
+
+/// Campaign: two head-to-head values within this distance, relative to the larger magnitude,
+/// are a tie.
+pub const CAMPAIGN_TIE_RTOL: f64 = 1e-9;
+
+/// Campaign: slack on a ratio's side of 1 (the ratio is already relative) accepted as the
+/// index's own back-off (its certified side is backed off by at most 1e-3 relative,
+/// [`crate::kyp::indices`]).
+pub const CAMPAIGN_BACKOFF_RTOL: f64 = 1e-3;
+
+/// Robot example: relative defect $\|\Phi_y^\top S - S\Phi_u\|_F / (\|S\|_F(\|\Phi_y\|_F +
+/// \|\Phi_u\|_F))$ below which a pair of `robot::schedules` counts as pseudo-commuting (the
+/// exact constructions give rounding-level zero).
+pub const ROBOT_PSEUDO_COMMUTATION_RTOL: f64 = 1e-12;
+
+/// Robot LQR: required relative CARE residual (`robot::lqr::care_relative_residual`, already
+/// relative to the data) for success.
+pub const LQR_CARE_RESIDUAL_RTOL: f64 = 1e-10;
+
+/// Robot LQR: relative asymmetry $\|M - M^\top\|_F/\|M\|_F$ tolerated in the inputs $Q$, $R$
+/// and in the solution.
+pub const LQR_SYMMETRY_RTOL: f64 = 1e-10;
+
+/// Robot LQR: negative-eigenvalue tolerance for positive semidefiniteness,
+/// $\lambda_{\min} \ge -$`LQR_PSD_RTOL`$\cdot\|X\|_2$.
+pub const LQR_PSD_RTOL: f64 = 1e-10;
+
+/// Robot LQR: a pivot ratio $\sigma_{\min}/\sigma_{\max}$ below this marks a linear system
+/// singular to working precision.
+pub const LQR_SINGULAR_PIVOT_RATIO: f64 = 1e3 * f64::EPSILON;
+
+/// Checker: default relative agreement between the simulated replay of a witness and its
+/// exact value, relative to $\max(\mathrm{scale}(J_k), |\lambda_{\min}|)$.
+pub const CHECKER_REPLAY_RTOL: f64 = 1e-5;
+
+/// Paper checks: smallest accepted Popov eigenvalue, relative to the supply's scale, on the
+/// random dissipative instances (`kyp-certificates-random`).
+pub const PAPER_CHECK_POPOV_RTOL: f64 = 1e-9;
+
+/// Paper checks: smallest accepted Monte Carlo $J/\mathrm{scale}$ (already relative) of a
+/// theorem's conclusion (`*-exact-random`); simulation error sets the size.
+pub const PAPER_CHECK_MONTE_CARLO_RTOL: f64 = 1e-7;
+
+/// Paper checks: $R$ of the OSP Theorem 1 route counts as zero below this (absolute; the data of
+/// `osp-theorem1-r-zero-iff` are of unit scale).
+pub const PAPER_CHECK_OSP_R_ATOL: f64 = 1e-9;
+
+/// Paper checks: smallest accepted relative value (already divided by its scale) of a quantity
+/// that is non-negative in exact arithmetic (`osp-theorem1-r-nonnegative`).
+pub const PAPER_CHECK_NONNEGATIVE_RTOL: f64 = 1e-14;
+
+/// Paper checks: the certified $\bar\nu_u$ on $[0, T]$ counts as having reached 0 below this
+/// (absolute; its true value $e^{-2T}$ is far below it for the largest $T$ used).
+pub const PAPER_CHECK_VANISHING_ATOL: f64 = 1e-30;
+
+/// Paper checks: two closed-form bounds within this distance, relative to the larger, are a
+/// tie (`isp-ryan-vs-base-case`, `l2-gamma-vs-forbes-damaren`); also the relative gap accepted
+/// in `l2-forbes-damaren-vs-theorem1` and the distance at which two linearization points
+/// (angles in rad, of unit scale) coincide.
+pub const PAPER_CHECK_TIE_RTOL: f64 = 1e-12;
+
+/// Paper checks: floor of a denominator, so that a relative gap of two zeros is 0, not NaN.
+pub const PAPER_CHECK_DENOMINATOR_FLOOR: f64 = 1e-300;

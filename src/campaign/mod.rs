@@ -100,23 +100,11 @@ pub const MAX_CASES: usize = 100_000;
 /// of them, 200 cases cost 5.3 s of CPU on the shared machine against 2.8 s with 4).
 pub const CHECKER_EVERY: usize = 4;
 
-/// Relative slack past the *uncertified* side of a bracket before a certified value counts as
-/// a finding: the frequency-domain side is a valid bound in exact arithmetic, evaluated to
-/// rounding, and the level-set side to its relative width of $10^{-10}$.
-pub const VIOLATION_RTOL: f64 = 1e-6;
-
-/// Absolute companion of [`VIOLATION_RTOL`] for values near zero.
-pub const VIOLATION_ATOL: f64 = 1e-9;
-
-/// A best value below this magnitude makes a ratio meaningless: counted as degenerate.
-pub const DEGENERATE_ATOL: f64 = 1e-9;
-
-/// Two head-to-head values within this relative distance are a tie.
-pub const TIE_RTOL: f64 = 1e-9;
-
-/// Relative slack on a ratio's side of 1 accepted as the index's own back-off (its certified
-/// side is backed off by at most 1e-3 relative, [`crate::kyp::indices`]).
-pub const BACKOFF_RTOL: f64 = 1e-3;
+pub use crate::tolerance::{
+    CAMPAIGN_BACKOFF_RTOL as BACKOFF_RTOL, CAMPAIGN_DEGENERATE_ATOL as DEGENERATE_ATOL,
+    CAMPAIGN_TIE_RTOL as TIE_RTOL, CAMPAIGN_VIOLATION_ATOL as VIOLATION_ATOL,
+    CAMPAIGN_VIOLATION_RTOL as VIOLATION_RTOL,
+};
 
 /// Halvings of the checker bisection (relative resolution $2^{-30}$ of the bracket).
 pub const BISECTION_STEPS: usize = 30;

@@ -37,7 +37,7 @@ use crate::linalg::{block_diag, norm2, sym_eig, symmetrize};
 use crate::lti::{LtiError, StateSpace};
 use crate::scheduling::SampledSchedule;
 use crate::supply::{SupplyError, SupplyRate};
-use crate::tolerance::{scaled, CHECKER_RTOL};
+use crate::tolerance::{scaled, CHECKER_REPLAY_RTOL, CHECKER_RTOL};
 
 /// Errors of the checker.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -96,6 +96,10 @@ pub struct ScheduledLti {
 
 impl ScheduledLti {
     /// Validate: equal $n_u$, $n_y$; schedules of the right sizes on one grid; $P_i$ symmetric.
+    ///
+    /// # Errors
+    /// [`CheckerError`] for no subsystems, subsystems of mismatched sizes, storages that are not
+    /// symmetric, or schedules on different grids or of the wrong shape.
     pub fn new(
         subsystems: Vec<LtiSubsystem>,
         phi_u: Vec<SampledSchedule>,
@@ -330,12 +334,16 @@ impl Default for CheckerSettings {
     fn default() -> Self {
         Self {
             replay_substeps: 16,
-            replay_rtol: 1e-5,
+            replay_rtol: CHECKER_REPLAY_RTOL,
         }
     }
 }
 
 /// Exact check of the claim $(Q, S, R)$ with storage $\sum_iw_iV_i$.
+///
+/// # Errors
+/// [`CheckerError`] when the claim does not match the plant (shapes, weights) or the witness replay
+/// fails.
 pub fn check(
     plant: &ScheduledLti,
     supply: &SupplyRate,

@@ -54,6 +54,9 @@ fn report(vals: impl Iterator<Item = (f64, f64, usize)>) -> PointwiseReport {
 }
 
 /// Lemma 2 at every sample.
+///
+/// # Errors
+/// [`CheckerError`] for schedules or supplies of incompatible shapes.
 pub fn lemma2_pointwise(
     qs: &[DMatrix<f64>],
     phi_y: &[&SampledSchedule],
@@ -86,6 +89,9 @@ pub fn lemma2_pointwise(
 }
 
 /// Lemma 3 at every sample.
+///
+/// # Errors
+/// [`CheckerError`] for schedules or supplies of incompatible shapes.
 pub fn lemma3_pointwise(
     rs: &[DMatrix<f64>],
     phi_u: &[&SampledSchedule],
@@ -113,6 +119,9 @@ pub fn lemma3_pointwise(
 }
 
 /// Pseudo-commutation of every pair at every sample: the worst residual over its tolerance.
+///
+/// # Errors
+/// [`CheckerError`] for schedules or $S$ of incompatible shapes.
 pub fn pseudo_commute_pointwise(
     s: &[DMatrix<f64>],
     phi_u: &[&SampledSchedule],

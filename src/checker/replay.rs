@@ -35,6 +35,9 @@ pub(super) fn split_z(
 
 /// $J_k(x_0, u)$ for $k = 1..$`inputs.len()` along one trajectory, from the exact per-interval
 /// Van Loan forms (the exact value that [`replay`] approximates by simulation).
+///
+/// # Errors
+/// [`CheckerError`] when the claim, $x_0$ or the inputs do not match the plant.
 pub fn exact_values(
     plant: &ScheduledLti,
     supply: &SupplyRate,
@@ -110,11 +113,15 @@ fn stack_x0(
 }
 
 /// $J_k$ for $k = 1..$`inputs.len()` by plain simulation: each subsystem through
-/// [`StateSpace::simulate_piecewise_constant`] on a refined grid (`substeps` per interval, plus a
+/// [`StateSpace::simulate_piecewise_constant`](crate::lti::StateSpace::simulate_piecewise_constant) on a refined grid (`substeps` per interval, plus a
 /// sub-step of relative length $10^{-9}$ before every grid time so that the linear
 /// interpolation of [`SupplyRate::supply_integral`] does not smear the input's jumps), the
 /// supply by [`SupplyRate::supply_integral`] (trapezoid-exact for linear pieces), and
 /// Richardson extrapolation between `substeps` and `2·substeps`.
+///
+/// # Errors
+/// [`CheckerError`] when the claim, $x_0$ or the inputs do not match the plant, or a simulation or
+/// supply integral fails.
 pub fn replay(
     plant: &ScheduledLti,
     supply: &SupplyRate,
@@ -204,6 +211,9 @@ pub struct MonteCarloReport {
 
 /// Random Gaussian $(x_0, u)$ trials, simulated by [`replay`] and compared with
 /// [`exact_values`].
+///
+/// # Errors
+/// As [`replay`] and [`exact_values`].
 pub fn monte_carlo(
     plant: &ScheduledLti,
     supply: &SupplyRate,

@@ -88,6 +88,10 @@ impl Problem {
 
     /// Solve with Clarabel. A status other than solved is returned as data, not as an error:
     /// the caller decides what an infeasible or failed solve means.
+    ///
+    /// # Errors
+    /// [`LmiError`] for invalid settings, a problem without variables, or a solver that fails to
+    /// start or panics; an unsolved status is data, not an error.
     pub fn solve(&self, settings: &LmiSettings) -> Result<LmiSolution, LmiError> {
         settings.validate()?;
         if self.n_vars == 0 {

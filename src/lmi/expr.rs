@@ -56,6 +56,9 @@ impl AffExpr {
     }
 
     /// $E + F$.
+    ///
+    /// # Errors
+    /// [`LmiError::Dimension`] for expressions of different shapes.
     pub fn add(&self, other: &AffExpr) -> Result<AffExpr, LmiError> {
         dims_match("add", self.shape(), other.shape())?;
         let mut terms = self.terms.clone();
@@ -67,11 +70,17 @@ impl AffExpr {
     }
 
     /// $E - F$.
+    ///
+    /// # Errors
+    /// [`LmiError::Dimension`] for expressions of different shapes.
     pub fn sub(&self, other: &AffExpr) -> Result<AffExpr, LmiError> {
         self.add(&other.scale(-1.0))
     }
 
     /// $E + C$ for a constant matrix $C$.
+    ///
+    /// # Errors
+    /// [`LmiError::Dimension`] for a constant of another shape.
     pub fn add_constant(&self, c: &DMatrix<f64>) -> Result<AffExpr, LmiError> {
         dims_match("add_constant", self.shape(), c.shape())?;
         Ok(Self {
@@ -112,6 +121,9 @@ impl AffExpr {
     }
 
     /// $L E$ for a constant $L$.
+    ///
+    /// # Errors
+    /// [`LmiError::Dimension`] when the column count of `l` is not the row count of the expression.
     pub fn lmul(&self, l: &DMatrix<f64>) -> Result<AffExpr, LmiError> {
         if l.ncols() != self.shape().0 {
             return Err(LmiError::Dimension {
@@ -141,6 +153,9 @@ impl AffExpr {
     }
 
     /// $E R$ for a constant $R$.
+    ///
+    /// # Errors
+    /// [`LmiError::Dimension`] when the row count of `r` is not the column count of the expression.
     pub fn rmul(&self, r: &DMatrix<f64>) -> Result<AffExpr, LmiError> {
         if self.shape().1 != r.nrows() {
             return Err(LmiError::Dimension {
@@ -170,12 +185,19 @@ impl AffExpr {
     }
 
     /// $E + E^\top$ (the "He" operator of LMI texts).
+    ///
+    /// # Errors
+    /// [`LmiError::Dimension`] for a non-square expression.
     pub fn he(&self) -> Result<AffExpr, LmiError> {
         self.add(&self.transpose())
     }
 
     /// Block matrix of expressions, given by rows of blocks. Every block of a block-row must
     /// have the same number of rows, every block-column the same number of columns.
+    ///
+    /// # Errors
+    /// [`LmiError::Dimension`] for blocks whose heights in a block row or widths in a block column
+    /// differ, or no blocks.
     pub fn block(rows: &[Vec<AffExpr>]) -> Result<AffExpr, LmiError> {
         if rows.is_empty() || rows[0].is_empty() {
             return Err(LmiError::Dimension {
@@ -233,6 +255,9 @@ impl AffExpr {
     }
 
     /// $\operatorname{tr} E$ as a $1\times1$ expression (square $E$).
+    ///
+    /// # Errors
+    /// [`LmiError::Dimension`] for a non-square expression.
     pub fn trace(&self) -> Result<AffExpr, LmiError> {
         let (r, c) = self.shape();
         if r != c {
@@ -259,6 +284,9 @@ impl AffExpr {
     }
 
     /// $\langle C, E\rangle = \sum_{ij} C_{ij}E_{ij}$ as a $1\times1$ expression.
+    ///
+    /// # Errors
+    /// [`LmiError::Dimension`] for a constant of another shape.
     pub fn inner(&self, c: &DMatrix<f64>) -> Result<AffExpr, LmiError> {
         dims_match("inner", self.shape(), c.shape())?;
         let terms = self
@@ -279,6 +307,9 @@ impl AffExpr {
     }
 
     /// The sub-block of `rows`×`cols` starting at `(r0, c0)`.
+    ///
+    /// # Errors
+    /// [`LmiError::Dimension`] for a block outside the expression.
     pub fn sub_block(
         &self,
         r0: usize,

@@ -215,6 +215,9 @@ impl Default for LmiSettings {
 
 impl LmiSettings {
     /// Check that every tolerance is finite and positive and the iteration limit is non-zero.
+    ///
+    /// # Errors
+    /// [`LmiError::Settings`] naming the first setting out of range.
     pub fn validate(&self) -> Result<(), LmiError> {
         for (field, v) in [
             ("tol_gap_abs", self.tol_gap_abs),
@@ -419,6 +422,10 @@ impl Problem {
     }
 
     /// $E \succeq m I$ with an explicit margin $m \ge 0$.
+    ///
+    /// # Errors
+    /// [`LmiError`] for an expression that is not square, not symmetric, of another problem, or a
+    /// negative or non-finite margin.
     pub fn psd(&mut self, name: &str, expr: AffExpr, margin: f64) -> Result<(), LmiError> {
         self.check_expr(name, &expr)?;
         if !(margin.is_finite() && margin >= 0.0) {
@@ -445,11 +452,17 @@ impl Problem {
     }
 
     /// $E \preceq -m I$ with an explicit margin $m \ge 0$.
+    ///
+    /// # Errors
+    /// As [`Problem::psd`].
     pub fn nsd(&mut self, name: &str, expr: AffExpr, margin: f64) -> Result<(), LmiError> {
         self.psd(name, expr.scale(-1.0), margin)
     }
 
     /// $E = 0$ entrywise.
+    ///
+    /// # Errors
+    /// [`LmiError`] for an expression of another problem or with non-finite entries.
     pub fn equal(&mut self, name: &str, expr: AffExpr) -> Result<(), LmiError> {
         self.check_expr(name, &expr)?;
         self.constraints.push(Constraint::Eq {
@@ -460,6 +473,10 @@ impl Problem {
     }
 
     /// $E_{ij} \ge$ `bound` entrywise.
+    ///
+    /// # Errors
+    /// [`LmiError`] for an expression that is not $1\times1$, of another problem, or a non-finite
+    /// bound.
     pub fn scalar_ge(&mut self, name: &str, expr: AffExpr, bound: f64) -> Result<(), LmiError> {
         self.check_expr(name, &expr)?;
         if !bound.is_finite() {
@@ -476,6 +493,9 @@ impl Problem {
     }
 
     /// Minimise the $1\times1$ expression `e`.
+    ///
+    /// # Errors
+    /// [`LmiError`] for an expression that is not $1\times1$ or of another problem.
     pub fn minimize(&mut self, e: &AffExpr) -> Result<(), LmiError> {
         self.check_expr("objective", e)?;
         if e.shape() != (1, 1) {
@@ -491,6 +511,9 @@ impl Problem {
     }
 
     /// Maximise the $1\times1$ expression `e`.
+    ///
+    /// # Errors
+    /// As [`Problem::minimize`].
     pub fn maximize(&mut self, e: &AffExpr) -> Result<(), LmiError> {
         self.minimize(&e.scale(-1.0))
     }

@@ -27,6 +27,11 @@ use crate::theorems::literature::{
 };
 use crate::theorems::special_cases::osp_theorem1_r;
 use crate::theorems::{lemma1, theorem1, theorem2, NuReading, TheoremSettings};
+use crate::tolerance::{
+    PAPER_CHECK_DENOMINATOR_FLOOR, PAPER_CHECK_MONTE_CARLO_RTOL, PAPER_CHECK_NONNEGATIVE_RTOL,
+    PAPER_CHECK_OSP_R_ATOL, PAPER_CHECK_POPOV_RTOL, PAPER_CHECK_TIE_RTOL,
+    PAPER_CHECK_VANISHING_ATOL,
+};
 
 /// What a runner check found.
 #[derive(Debug, Clone)]
@@ -92,6 +97,8 @@ pub fn exists(name: &str) -> bool {
     CHECKS.iter().any(|(n, _)| *n == name)
 }
 
+/// # Errors
+/// [`PaperChecksError::Check`] for an unknown check or a check that fails to run.
 pub fn run(name: &str, ctx: &Context) -> Result<Outcome, PaperChecksError> {
     let f = CHECKS
         .iter()
@@ -143,7 +150,7 @@ fn kyp_certificates_random(ctx: &Context) -> Result<Outcome, PaperChecksError> {
                 worst_popov.min(popov::hermitian_min_eigenvalue(&pi) / inst.supply.scale());
         }
     }
-    let ok = all && worst_popov >= -1e-9;
+    let ok = all && worst_popov >= -PAPER_CHECK_POPOV_RTOL;
     Ok(Outcome {
         found: if ok { Status::Confirmed } else { Status::Refuted },
         summary: format!("{} random certified instances: every P passed the solver-free check (worst λ_max(M)/scale = {worst_lmi:.2e}); smallest Popov eigenvalue/scale on a 40-point grid = {worst_popov:.2e}", ctx.cases),
@@ -232,7 +239,7 @@ fn exact_random(name: &str, ctx: &Context, which: u8) -> Result<Outcome, PaperCh
         .map_err(|e| fail(name, e))?;
         worst_mc = worst_mc.min(mc.min_relative);
     }
-    let ok = worst_mc >= -1e-7;
+    let ok = worst_mc >= -PAPER_CHECK_MONTE_CARLO_RTOL;
     Ok(Outcome {
         found: if ok { Status::Confirmed } else { Status::Refuted },
         summary: format!("{n_cases} random instances: conclusion holds by the exact checker (smallest λ_min(J_k)/scale = {worst:.2e}); Monte Carlo (8 trials each) smallest J/scale = {worst_mc:.2e}"),
@@ -400,7 +407,7 @@ fn theorem2_hypotheses_matter(ctx: &Context) -> Result<Outcome, PaperChecksError
 /// Section V (OSP, Theorem 1 route): "R = 0 iff σ̄²_y,i/√ε_i = k for all i".
 fn osp_theorem1_r_zero_iff(_: &Context) -> Result<Outcome, PaperChecksError> {
     let r = osp_theorem1_r(&[1.0, 4.0], &[1.0, 2.0]);
-    let found = if r > 1e-9 {
+    let found = if r > PAPER_CHECK_OSP_R_ATOL {
         Status::Refuted
     } else {
         Status::Confirmed
@@ -425,7 +432,7 @@ fn osp_theorem1_r_nonnegative(ctx: &Context) -> Result<Outcome, PaperChecksError
         worst = worst.min(r / scale);
     }
     Ok(Outcome {
-        found: if worst >= -1e-14 {
+        found: if worst >= -PAPER_CHECK_NONNEGATIVE_RTOL {
             Status::Confirmed
         } else {
             Status::Refuted
@@ -472,7 +479,7 @@ fn corollary1_case_2_1(_: &Context) -> Result<Outcome, PaperChecksError> {
         ));
     }
     let decreasing = vals.windows(2).all(|w| w[1].1 <= w[0].1)
-        && vals.last().map(|v| v.1).unwrap_or(1.0) < 1e-30;
+        && vals.last().map(|v| v.1).unwrap_or(1.0) < PAPER_CHECK_VANISHING_ATOL;
     Ok(Outcome {
         found: if decreasing { Status::Refuted } else { Status::Confirmed },
         summary: format!("Φ_u(t) = e^(−t)·I is strongly active at every t, but the certified lower bounds of ν̄_u on [0, T] are {} (the true value is e^(−2T)): inf over t ≥ 0 is 0, so δ = 0, not δ < 0. The case holds on a compact horizon or on samples", vals.iter().map(|(t, v)| format!("{v:.2e} (T = {t})")).collect::<Vec<_>>().join(", ")),
@@ -506,7 +513,9 @@ fn isp_ryan_vs_base_case(ctx: &Context) -> Result<Outcome, PaperChecksError> {
             isp_delta_base_case(&d, &s).map_err(|e| fail("isp", e))?,
             ryan_isp_delta(&d, &s).map_err(|e| fail("isp", e))?,
         );
-        if (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1e-300) {
+        if (a - b).abs()
+            <= PAPER_CHECK_TIE_RTOL * a.abs().max(b.abs()).max(PAPER_CHECK_DENOMINATOR_FLOOR)
+        {
             ties += 1;
         } else if a > b {
             base_wins += 1;
@@ -538,7 +547,7 @@ fn l2_gamma_vs_forbes_damaren(ctx: &Context) -> Result<Outcome, PaperChecksError
             l2_gamma_base_case(&g, &s).map_err(|e| fail("l2", e))?,
             forbes_damaren_gamma(&g, &s).map_err(|e| fail("l2", e))?,
         );
-        if (a - b).abs() <= 1e-12 * a.max(b) {
+        if (a - b).abs() <= PAPER_CHECK_TIE_RTOL * a.max(b) {
             ties += 1;
         } else if a < b {
             ours += 1;
@@ -567,10 +576,10 @@ fn l2_forbes_damaren_vs_theorem1(ctx: &Context) -> Result<Outcome, PaperChecksEr
             .collect();
         let fdg = forbes_damaren_gamma(&g, &s).map_err(|e| fail("l2", e))?;
         let r1 = l2_theorem1_r_base_case(&g, &s).map_err(|e| fail("l2", e))?;
-        worst = worst.min((r1 - fdg * fdg) / r1.max(1e-300));
+        worst = worst.min((r1 - fdg * fdg) / r1.max(PAPER_CHECK_DENOMINATOR_FLOOR));
     }
     Ok(Outcome {
-        found: if worst >= -1e-12 { Status::Confirmed } else { Status::Refuted },
+        found: if worst >= -PAPER_CHECK_TIE_RTOL { Status::Confirmed } else { Status::Refuted },
         summary: format!("{total} random instances: Theorem 1's R = NΣγ_i²‖s_i‖⁴ ≥ (Σγ_i‖s_i‖²)² = γ_FD² always (smallest relative gap {worst:.2e})"),
         data: json!({"worst_relative_gap": worst}),
     })

@@ -82,6 +82,9 @@ pub enum CheckRef {
 }
 
 impl Claim {
+    /// # Errors
+    /// [`PaperChecksError::Entry`] for a check reference that is neither `test:FILE::NAME` nor
+    /// `runner:NAME`.
     pub fn check_ref(&self) -> Result<CheckRef, PaperChecksError> {
         let bad = |r: &str| PaperChecksError::Entry {
             id: self.id.clone(),
@@ -134,6 +137,9 @@ pub struct Registry {
 impl Registry {
     /// Read and validate `claims.toml`: unique ids, non-empty fields, well-formed checks,
     /// runner checks that exist, and evidence for every status that needs it.
+    ///
+    /// # Errors
+    /// [`PaperChecksError::Io`] when the file cannot be read, and as [`Registry::parse`].
     pub fn load(path: &Path) -> Result<Self, PaperChecksError> {
         let io = |reason: String| PaperChecksError::Io {
             path: path.display().to_string(),
@@ -156,6 +162,9 @@ impl Registry {
         Self::parse(&text, &path.display().to_string())
     }
 
+    /// # Errors
+    /// [`PaperChecksError::Parse`] for invalid TOML, [`PaperChecksError::Entry`] for an invalid
+    /// entry (duplicate id, missing field, unknown runner check).
     pub fn parse(text: &str, origin: &str) -> Result<Self, PaperChecksError> {
         let file: RegistryFile = toml::from_str(text).map_err(|e| PaperChecksError::Parse {
             path: origin.to_string(),

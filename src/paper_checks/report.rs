@@ -41,6 +41,9 @@ pub struct RunReport {
 }
 
 /// Run every runner check of the registry; `tick` is called after each claim.
+///
+/// # Errors
+/// [`PaperChecksError::Check`] when a runner check fails to run.
 pub fn run(
     registry: &Registry,
     ctx: &Context,
@@ -162,6 +165,9 @@ pub fn markdown(r: &RunReport) -> String {
 }
 
 /// Write `REPORT.md` and `report.json` into `dir` atomically.
+///
+/// # Errors
+/// [`PaperChecksError::Output`] when the report cannot be written.
 pub fn write(r: &RunReport, dir: &Path) -> Result<(), PaperChecksError> {
     let out_err = |p: &Path, e: std::io::Error| PaperChecksError::Output {
         path: p.display().to_string(),

@@ -265,7 +265,7 @@ pub(super) fn robot_dissipation_margins(_: &Context) -> Result<Outcome, PaperChe
 pub(super) fn robot_linearization_points(_: &Context) -> Result<Outcome, PaperChecksError> {
     let tr = crate::robot::trajectory::Trajectory::paper();
     let (a, b, c) = (tr.theta_d(3.0), tr.theta_d(7.0), tr.theta_d(9.0));
-    let same = (a - b).norm() < 1e-12;
+    let same = (a - b).norm() < crate::tolerance::PAPER_CHECK_TIE_RTOL;
     Ok(Outcome {
         found: if same { Status::Refuted } else { Status::Confirmed },
         summary: format!("θ_d(t_2) = {:.1}°, θ_d(t_3) = {:.1}°: equal, so q̄_3 = θ_d(t_3) would repeat q̄_2; the published results use θ_d(t_4) = {:.1}°", a.map(f64::to_degrees).transpose(), b.map(f64::to_degrees).transpose(), c.map(f64::to_degrees).transpose()),

@@ -7,6 +7,9 @@ use super::PaperChecksError;
 
 /// Add the sections whose inputs exist, and the robot's Table III with its figures (written to
 /// `DIR/figures/`).
+///
+/// # Errors
+/// [`PaperChecksError`] when a section's computation or its figure fails.
 pub fn add(rep: &mut RunReport, dir: &Path) -> Result<(), PaperChecksError> {
     let figures = dir.join("figures");
     let opts = crate::robot::pipeline::PipelineOptions {

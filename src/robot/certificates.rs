@@ -64,6 +64,9 @@ pub const SCHEDULE_BREAKS: [f64; 6] = [0.0, 1.0, 4.0, 7.0, 9.0, SCHEDULE_HORIZON
 pub const COMMUTATION_GRID_POINTS: usize = 1_501;
 
 /// Serialize a matrix as an array of rows.
+///
+/// # Errors
+/// The serializer's error.
 pub fn ser_rows<S: serde::Serializer>(m: &DMatrix<f64>, ser: S) -> Result<S::Ok, S::Error> {
     use serde::ser::SerializeSeq;
     let mut seq = ser.serialize_seq(Some(m.nrows()))?;
@@ -112,6 +115,9 @@ pub struct SubcontrollerCertificate {
 }
 
 /// The subcontroller as an LTI system and its supply $(Q_{c,i}, S_c, 0)$.
+///
+/// # Errors
+/// [`RobotError`] when the subcontroller's matrices do not form a state-space system.
 pub fn subcontroller_system(
     s: &SynthesizedSubcontroller,
 ) -> Result<(StateSpace, SupplyRate), RobotError> {
@@ -133,6 +139,10 @@ pub fn subcontroller_system(
 }
 
 /// Check subcontroller `s` with its synthesis $P_i$ and by [`kyp::verify`].
+///
+/// # Errors
+/// [`RobotError`] when the subcontroller system or its supply cannot be built, or the KYP check or
+/// `kyp::verify` fails to run.
 pub fn certify_subcontroller(
     s: &SynthesizedSubcontroller,
     settings: &KypSettings,
@@ -219,6 +229,9 @@ fn to2(m: &DMatrix<f64>) -> nalgebra::Matrix2<f64> {
 
 /// The unit-signal matrices of each subcontroller for a configuration, built by
 /// [`scheduling::construct`] (matrix variants) or directly (scalar).
+///
+/// # Errors
+/// [`RobotError`] when the general construction rejects the blocks of $\bar Z_i$ at a unit signal.
 pub fn linear_schedules(config: ScheduledConfiguration) -> Result<Vec<LinearSchedule>, RobotError> {
     let step = "scheduling matrices (scheduling::construct)";
     let s = s_c_dyn();
@@ -274,6 +287,9 @@ pub fn linear_schedules(config: ScheduledConfiguration) -> Result<Vec<LinearSche
 
 /// The schedules of the paper's simulation (`robot::schedules`) vs. the construction:
 /// largest entrywise difference over the fine grid.
+///
+/// # Errors
+/// [`RobotError`] when the unit-signal matrices or `robot::schedules` cannot be evaluated.
 pub fn compare_with_robot_schedules(
     config: ScheduledConfiguration,
     lin: &[LinearSchedule],
@@ -320,6 +336,9 @@ pub struct CommutationReport {
 }
 
 /// Residuals of a configuration's schedules.
+///
+/// # Errors
+/// [`RobotError`] when a pseudo-commutation test cannot be evaluated (shapes, schedules).
 pub fn commutation_report(
     config: ScheduledConfiguration,
     lin: &[LinearSchedule],
@@ -401,6 +420,9 @@ fn signal_coefficients(signal: SchedulingSignal, t_start: f64, t_end: f64) -> [f
 }
 
 /// $\Phi_{u,i}$ and $\Phi_{y,i}$ as exact piecewise-quartic [`PolySchedule`]s on [`SCHEDULE_BREAKS`].
+///
+/// # Errors
+/// [`RobotError`] when the polynomial schedules cannot be built on the break points.
 pub fn polynomial_schedules(l: &LinearSchedule) -> Result<(Schedule, Schedule), RobotError> {
     let step = "polynomial schedules";
     let mut pu = Vec::new();
@@ -477,6 +499,10 @@ pub struct Theorem2Report {
 
 impl Theorem2Report {
     /// The supply $(Q, S, R)$ of the formula.
+    ///
+    /// # Errors
+    /// [`RobotError::Pipeline`] when $(Q, S, R)$ is not a valid supply (shapes, symmetry,
+    /// finiteness).
     pub fn supply(&self) -> Result<SupplyRate, RobotError> {
         SupplyRate::new(self.q.clone(), self.s.clone(), self.r.clone())
             .map_err(|e| err("Theorem 2 supply", e))
@@ -484,6 +510,9 @@ impl Theorem2Report {
 }
 
 /// Theorem 2 for subcontrollers `synth` scheduled by `lin`.
+///
+/// # Errors
+/// [`RobotError`] when the schedules or supplies cannot be built or Theorem 2 fails to evaluate.
 pub fn theorem2_report(
     config: ScheduledConfiguration,
     synth: &[SynthesizedSubcontroller],

@@ -61,6 +61,10 @@ fn fixed<const R: usize, const C: usize>(
 impl Subcontroller {
     /// From its matrices: `a_c` $= \hat A_i - B_{c,i}C_i$ (6×6), `b_c` $= B_{c,i}$ (6×3),
     /// `k` $= K_i$ (2×6).
+    ///
+    /// # Errors
+    /// [`RobotError::DimensionMismatch`] or [`RobotError::NonFinite`] for matrices of the wrong
+    /// shape or with non-finite entries.
     pub fn new(
         a_c: &DMatrix<f64>,
         b_c: &DMatrix<f64>,
@@ -74,6 +78,9 @@ impl Subcontroller {
     }
 
     /// From an LQR design and a synthesized $B_{c,i}$ (6×3): $A_c = \hat A_i - B_{c,i}C_i$.
+    ///
+    /// # Errors
+    /// As [`Subcontroller::new`].
     pub fn from_design(design: &LqrDesign, b_c: &DMatrix<f64>) -> Result<Self, RobotError> {
         let b_c = fixed::<6, 3>(b_c, "subcontroller Bc")?;
         Ok(Self {
@@ -265,6 +272,10 @@ fn loop_signals(
 }
 
 /// Simulates the closed loop from $q(0) = \theta_d(0)$, $\dot q(0) = 0$, $x_i(0) = 0$.
+///
+/// # Errors
+/// [`RobotError`] for an invalid horizon or sample period, schedules of the wrong shape, or a run
+/// that fails (with its time).
 pub fn simulate(
     config: &SimulationConfig,
     controllers: &[ScheduledSubcontroller<'_>],

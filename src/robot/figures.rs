@@ -134,6 +134,10 @@ fn series(
 /// All four are rendered in memory first, then written as one set through
 /// [`crate::atomic::write_set_atomic`] (unique temporary names, fsync, rename): a failure or a kill
 /// never leaves a truncated figure, and a failed run replaces none of them.
+///
+/// # Errors
+/// [`RobotError`] when the directory cannot be created, a figure cannot be drawn, or the set cannot
+/// be written.
 pub fn write_all(
     dir: &Path,
     runs: &[(&str, &ClosedLoopResult)],

@@ -66,6 +66,10 @@ pub struct LinearizedModel {
 }
 
 /// Linearizes the prewrapped plant (use the measured parameters for design) about `q_bar` (rad).
+///
+/// # Errors
+/// [`RobotError`] when the mass matrix at the operating point is not invertible or the data are not
+/// finite.
 pub fn linearize(
     plant: &PrewrappedPlant,
     q_bar: &Vector3<f64>,
@@ -136,6 +140,10 @@ impl LqrDesign {
 }
 
 /// LQR gain of `model` for weights `q` (6×6, symmetric PSD) and `r` (2×2, SPD).
+///
+/// # Errors
+/// [`RobotError`] when the Riccati equation has no stabilizing solution (see
+/// [`crate::robot::lqr::solve_care`]).
 pub fn design_lqr(
     model: &LinearizedModel,
     q: &Matrix6<f64>,
@@ -164,6 +172,9 @@ pub fn design_lqr(
 
 /// The paper's three designs: measured parameters, $K_p$ of Table II, points
 /// [`LINEARIZATION_POINTS_DEG`], Bryson weights.
+///
+/// # Errors
+/// [`RobotError`] when a linearization or an LQR design fails.
 pub fn paper_designs() -> Result<[LqrDesign; 3], RobotError> {
     let plant = PrewrappedPlant::paper(ManipulatorParams::measured_params());
     let (q, r) = bryson_weights();

@@ -30,8 +30,10 @@ use nalgebra::{DMatrix, Schur};
 
 use super::RobotError;
 
-/// Required relative CARE residual (see [`care_relative_residual`]) for success.
-pub const CARE_RESIDUAL_TOL: f64 = 1e-10;
+pub use crate::tolerance::{
+    LQR_CARE_RESIDUAL_RTOL as CARE_RESIDUAL_TOL, LQR_PSD_RTOL as PSD_TOL,
+    LQR_SINGULAR_PIVOT_RATIO as SINGULAR_PIVOT_RATIO, LQR_SYMMETRY_RTOL as SYMMETRY_TOL,
+};
 /// Newton refinement stops once the relative residual is at roundoff level.
 pub const NEWTON_STOP_RESIDUAL: f64 = 1e-15;
 /// Maximum Newton–Kleinman refinement steps (quadratic convergence needs only a few).
@@ -46,12 +48,6 @@ pub const SIGN_STAGNATION_LEVEL: f64 = 1e-8;
 pub const SIGN_SCALING_OFF: f64 = 1e-2;
 /// Maximum sign-function iterations.
 pub const SIGN_MAX_ITER: usize = 100;
-/// Relative asymmetry `‖M − Mᵀ‖_F/‖M‖_F` tolerated in inputs `Q`, `R` and in the solution.
-pub const SYMMETRY_TOL: f64 = 1e-10;
-/// Relative negative-eigenvalue tolerance for positive semidefiniteness, `λ_min ≥ −tol·‖X‖₂`.
-pub const PSD_TOL: f64 = 1e-10;
-/// A pivot ratio below this marks a linear system singular to working precision.
-pub const SINGULAR_PIVOT_RATIO: f64 = 1e3 * f64::EPSILON;
 /// Largest Lyapunov size solved in Kronecker form (an `n²×n²` dense solve).
 pub const MAX_KRONECKER_DIM: usize = 32;
 /// Iteration budget of the real Schur decomposition used for eigenvalues.
@@ -128,6 +124,10 @@ fn min_symmetric_eigenvalue(m: &DMatrix<f64>) -> f64 {
 }
 
 /// Largest real part of the eigenvalues of a square matrix.
+///
+/// # Errors
+/// [`RobotError`] when the eigenvalues cannot be computed (non-square or non-finite input, no
+/// convergence).
 pub fn spectral_abscissa(m: &DMatrix<f64>) -> Result<f64, RobotError> {
     check_finite(m, "matrix for eigenvalues")?;
     let schur = Schur::try_new(m.clone(), f64::EPSILON, SCHUR_MAX_ITER)
@@ -142,6 +142,10 @@ pub fn spectral_abscissa(m: &DMatrix<f64>) -> Result<f64, RobotError> {
 /// Solves $\mathcal A^\top X + X\mathcal A + C = 0$ (Kronecker form, `n ≤ MAX_KRONECKER_DIM`).
 ///
 /// Errors if the operator is singular, i.e. $\mathcal A$ has eigenvalues $\lambda_i + \lambda_j = 0$.
+///
+/// # Errors
+/// [`RobotError`] for shapes that do not match, a system too large for the Kronecker form, or a
+/// singular Lyapunov operator.
 pub fn solve_lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Result<DMatrix<f64>, RobotError> {
     let n = a.nrows();
     check_shape(a, "Lyapunov A", n, n)?;
@@ -205,6 +209,9 @@ fn check_care_shapes(
 
 /// Relative residual $\|\mathcal R(X)\|_F / (\|Q\|_F + 2\|A^\top X\|_F + \|XGX\|_F)$ with
 /// $G = BR^{-1}B^\top$: the residual measured against the size of the terms that cancel.
+///
+/// # Errors
+/// [`RobotError::DimensionMismatch`] for matrices of incompatible shapes.
 pub fn care_relative_residual(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
@@ -290,6 +297,9 @@ fn matrix_sign(h: &DMatrix<f64>) -> Result<(DMatrix<f64>, usize), RobotError> {
 }
 
 /// Stabilizing solution of the CARE and the LQR gain, with [`CARE_RESIDUAL_TOL`].
+///
+/// # Errors
+/// As [`solve_care_with_tolerance`].
 pub fn solve_care(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
@@ -300,6 +310,11 @@ pub fn solve_care(
 }
 
 /// As [`solve_care`] with a caller-chosen relative residual tolerance (must be finite, > 0).
+///
+/// # Errors
+/// [`RobotError`] for invalid data (shapes, finiteness, symmetry, $Q \succeq 0$, $R \succ 0$), a
+/// sign iteration or stable-subspace solve that fails, a residual above `residual_tol`, or a
+/// solution that does not stabilize.
 pub fn solve_care_with_tolerance(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,

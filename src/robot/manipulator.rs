@@ -81,6 +81,10 @@ struct MassCoefficients {
 
 impl ManipulatorParams {
     /// Validated constructor: every mass, length and damping coefficient must be finite and > 0.
+    ///
+    /// # Errors
+    /// [`RobotError::InvalidParameter`] for a mass, length or damping that is not finite and
+    /// positive.
     pub fn new(masses: [f64; 3], lengths: [f64; 3], damping: [f64; 3]) -> Result<Self, RobotError> {
         const NAMES: [[&str; 3]; 3] = [["m1", "m2", "m3"], ["L1", "L2", "L3"], ["d1", "d2", "d3"]];
         for (group, names) in [masses, lengths, damping].iter().zip(NAMES.iter()) {
@@ -226,6 +230,9 @@ impl ManipulatorParams {
     ///
     /// Solved by Cholesky; fails only if $M(q)$ is not positive definite (impossible for
     /// validated parameters and finite `q`) or the inputs are not finite.
+    ///
+    /// # Errors
+    /// [`RobotError`] when the mass matrix is not positive definite or the result is not finite.
     pub fn acceleration(
         &self,
         q: &Vector3<f64>,
@@ -263,6 +270,9 @@ pub struct PrewrappedPlant {
 
 impl PrewrappedPlant {
     /// Plant with the given link parameters and diagonal prewrap gains (finite, > 0).
+    ///
+    /// # Errors
+    /// [`RobotError::InvalidParameter`] for a non-finite or non-positive gain.
     pub fn new(params: ManipulatorParams, kp_diag: [f64; 3]) -> Result<Self, RobotError> {
         for (&value, name) in kp_diag.iter().zip(["kp1", "kp2", "kp3"]) {
             if !(value.is_finite() && value > 0.0) {
@@ -308,6 +318,9 @@ impl PrewrappedPlant {
     }
 
     /// $\ddot q$ of the prewrapped loop, eq. `eq:robot_dynamics_prewrap`.
+    ///
+    /// # Errors
+    /// As [`ManipulatorParams::acceleration`].
     pub fn acceleration(
         &self,
         q: &Vector3<f64>,

@@ -26,9 +26,8 @@ use super::manipulator::b_hat;
 use super::trajectory::scheduling_signals;
 use super::RobotError;
 
-/// Relative defect $\|\Phi_y^\top S - S\Phi_u\|_F / (\|S\|_F(\|\Phi_y\|_F + \|\Phi_u\|_F))$ below
-/// which a pair counts as pseudo-commuting (the exact constructions give rounding-level zero).
-pub const PSEUDO_COMMUTATION_TOL: f64 = 1e-12;
+/// See [`crate::tolerance::ROBOT_PSEUDO_COMMUTATION_RTOL`].
+pub use crate::tolerance::ROBOT_PSEUDO_COMMUTATION_RTOL as PSEUDO_COMMUTATION_TOL;
 
 /// Which formula builds $\Phi_{u,i}$ from $\bar Z_i$.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -67,6 +66,9 @@ fn check_index(i: usize) -> Result<(), RobotError> {
 }
 
 /// $\bar Z_i$ as a function of the signal values $s = (s_1, s_2, s_3)$; `i` is 0-based.
+///
+/// # Errors
+/// [`RobotError::InvalidParameter`] for a subcontroller index other than 0, 1, 2.
 pub fn z_bar_from_signals(i: usize, s: [f64; 3]) -> Result<Matrix3<f64>, RobotError> {
     check_index(i)?;
     let [s1, s2, s3] = s;
@@ -78,6 +80,9 @@ pub fn z_bar_from_signals(i: usize, s: [f64; 3]) -> Result<Matrix3<f64>, RobotEr
 }
 
 /// $\bar Z_i(t)$.
+///
+/// # Errors
+/// As [`z_bar_from_signals`].
 pub fn z_bar(i: usize, t: f64) -> Result<Matrix3<f64>, RobotError> {
     z_bar_from_signals(i, scheduling_signals(t))
 }
@@ -96,6 +101,9 @@ fn phi_y_from_z(z: &Matrix3<f64>) -> Matrix2<f64> {
 }
 
 /// Matrix-scheduling input matrix $\Phi_{u,i}(t)$ (3×3).
+///
+/// # Errors
+/// As [`z_bar_from_signals`].
 pub fn matrix_phi_u(
     i: usize,
     t: f64,
@@ -105,6 +113,9 @@ pub fn matrix_phi_u(
 }
 
 /// Matrix-scheduling output matrix $\Phi_{y,i}(t) = \bar Z_{11,i}^\top(t)$ (2×2).
+///
+/// # Errors
+/// As [`z_bar_from_signals`].
 pub fn matrix_phi_y(i: usize, t: f64) -> Result<Matrix2<f64>, RobotError> {
     Ok(phi_y_from_z(&z_bar(i, t)?))
 }
@@ -127,6 +138,9 @@ pub fn pseudo_commutation_defect(
 
 /// Whether subcontroller `i`'s matrix schedules pseudo-commute with $S_c$ for all $t$
 /// (exact decision through the unit signal vectors, see the module documentation).
+///
+/// # Errors
+/// As [`z_bar_from_signals`].
 pub fn pseudo_commutes(i: usize, variant: MatrixScheduleVariant) -> Result<bool, RobotError> {
     let s = s_c();
     for k in 0..3 {
@@ -143,6 +157,9 @@ pub fn pseudo_commutes(i: usize, variant: MatrixScheduleVariant) -> Result<bool,
 }
 
 /// Subcontroller `i` (0-based) with the matrix schedules of eq. `eqn:matrix_scheduling_signals`.
+///
+/// # Errors
+/// As [`z_bar_from_signals`].
 pub fn matrix_scheduled(
     controller: Subcontroller,
     i: usize,

@@ -110,6 +110,9 @@ pub struct SynthesizedSubcontroller {
 
 impl SynthesizedSubcontroller {
     /// The simulation's view of it.
+    ///
+    /// # Errors
+    /// As [`crate::robot::closed_loop::Subcontroller::new`].
     pub fn subcontroller(&self) -> Result<Subcontroller, RobotError> {
         Subcontroller::new(&self.a_c, &self.b_c, &self.k)
     }
@@ -137,6 +140,9 @@ pub fn synthesis_lmi(design: &LqrDesign, p: &DMatrix<f64>, qc: &DMatrix<f64>) ->
 }
 
 /// Solve the SDP of `eqn:SDP_with_R_eq_0` for design `design` (subcontroller `index`, 0-based).
+///
+/// # Errors
+/// [`RobotError::Synthesis`] when the SDP cannot be built or solved.
 pub fn synthesize(
     design: &LqrDesign,
     index: usize,
@@ -231,6 +237,9 @@ pub fn synthesize(
 }
 
 /// The three subcontrollers of the paper, in order.
+///
+/// # Errors
+/// As [`synthesize`], for the first subcontroller that fails.
 pub fn synthesize_all(
     designs: &[LqrDesign],
     bound: QcBound,

@@ -56,6 +56,10 @@ pub struct Trajectory {
 impl Trajectory {
     /// Trajectory through `points_deg` (degrees) at strictly increasing, finite `times`.
     /// At least one waypoint is required (one waypoint gives a constant reference).
+    ///
+    /// # Errors
+    /// [`RobotError`] for no waypoint, times and waypoints of different lengths, non-finite data,
+    /// or times that are not strictly increasing.
     pub fn new(times: &[f64], points_deg: &[[f64; 3]]) -> Result<Self, RobotError> {
         if times.is_empty() {
             return Err(RobotError::InvalidTimeGrid {

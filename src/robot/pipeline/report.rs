@@ -160,7 +160,7 @@ pub struct RunStats {
     pub seconds: f64,
 }
 
-/// Everything [`run`] computed.
+/// Everything [`run`](super::run) computed.
 #[derive(Debug, Clone, Serialize)]
 pub struct RobotReport {
     /// Per-configuration RMS (deg, deg/s) or the error.

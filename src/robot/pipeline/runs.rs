@@ -73,6 +73,10 @@ pub(super) fn trapezoid_abs(t: &[f64], f: impl Fn(usize) -> f64) -> f64 {
 /// The dissipation margin of a run for the supply `supply` and storages `p` (one per
 /// subcontroller state in the run).
 /// Returns (worst margin, its time, scale, final margin).
+///
+/// # Errors
+/// [`RobotError::Pipeline`] when the supply integral cannot be computed or the number of storages
+/// does not match the subcontrollers.
 pub fn dissipation_margin(
     result: &ClosedLoopResult,
     supply: &SupplyRate,
@@ -167,8 +171,6 @@ pub(super) fn final_point_abscissa(
         .map(|e| e.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max))
         .unwrap_or(f64::NAN)
 }
-
-/// Run the pipeline.
 
 /// Run every configuration's simulation, on one thread each when `parallel`; a panicking
 /// thread is reported as that configuration's error.
