@@ -3,7 +3,7 @@
 use nalgebra::DMatrix;
 use proptest::strategy::{Strategy, ValueTree};
 use proptest::test_runner::{TestRng, TestRunner};
-use serde_json::{json, Value};
+use serde_json::json;
 
 use super::robot::{
     robot_dissipation_margins, robot_linearization_points, robot_matrix_beats_scalar,
@@ -33,21 +33,8 @@ use crate::tolerance::{
     PAPER_CHECK_VANISHING_ATOL,
 };
 
-/// What a runner check found.
-#[derive(Debug, Clone)]
-pub struct Outcome {
-    pub found: Status,
-    pub summary: String,
-    pub data: Value,
-}
-
-/// Options of a run.
-#[derive(Debug, Clone, Copy)]
-pub struct Context {
-    pub seed: u64,
-    /// Random instances per randomized check.
-    pub cases: usize,
-}
+use super::outcome::fail;
+pub use super::outcome::{Context, Outcome};
 
 type CheckFn = fn(&Context) -> Result<Outcome, PaperChecksError>;
 
@@ -109,13 +96,6 @@ pub fn run(name: &str, ctx: &Context) -> Result<Outcome, PaperChecksError> {
             reason: "unknown check".into(),
         })?;
     f(ctx)
-}
-
-pub(super) fn fail(check: &str, e: impl std::fmt::Display) -> PaperChecksError {
-    PaperChecksError::Check {
-        check: check.to_string(),
-        reason: e.to_string(),
-    }
 }
 
 fn seeded_runner(seed: u64) -> TestRunner {

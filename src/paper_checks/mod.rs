@@ -10,6 +10,7 @@
 //! recorded as confirmed or reproduced does not come out that way.
 
 pub mod checks;
+mod outcome;
 pub mod report;
 pub mod robot;
 pub mod sections;

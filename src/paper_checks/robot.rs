@@ -3,7 +3,7 @@
 
 use serde_json::json;
 
-use super::checks::{fail, Context, Outcome};
+use super::outcome::{fail, Context, Outcome};
 use super::{PaperChecksError, Status};
 use crate::lmi::SolveStatus;
 use crate::robot::pipeline::{RmsEntry, RmsRow, RobotReport};

@@ -43,13 +43,13 @@ use serde::Serialize;
 
 use super::configuration::Configuration;
 pub use super::configuration::ScheduledConfiguration;
-use super::manipulator::{b_hat, ManipulatorParams};
+use super::manipulator::b_hat;
 use super::schedules::{svd_u, svd_v, z_bar_from_signals, MatrixScheduleVariant};
+pub use super::stability::{stability_matrix, stability_report, StabilityReport};
 use super::synthesis::SynthesizedSubcontroller;
 use super::trajectory::SchedulingSignal;
 use super::RobotError;
 use crate::kyp::{self, KypSettings, Verdict};
-use crate::linalg::{lambda_max, sym_eig, symmetrize};
 use crate::lti::StateSpace;
 use crate::scheduling::{self, FreeBlocks, PolySchedule, Schedule, SvdFactors};
 use crate::supply::SupplyRate;
@@ -558,54 +558,4 @@ pub fn theorem2_report(
         s: t2.s.clone(),
         r: DMatrix::identity(3, 3) * delta,
     })
-}
-
-/// The closed-loop condition of `eqn:QSR_Stability_Theorem` with $\rho = 1$.
-#[derive(Debug, Clone, Serialize)]
-pub struct StabilityReport {
-    /// The configuration.
-    pub configuration: Configuration,
-    /// $\rho$.
-    pub rho: f64,
-    /// Eigenvalues of the 5×5 matrix, increasing.
-    pub eigenvalues: Vec<f64>,
-    /// Largest eigenvalue < 0.
-    pub negative_definite: bool,
-    /// The controller triple was certified by Theorem 2 (else the matrix uses the formula only).
-    pub certified: bool,
-}
-
-/// The stability matrix for the plant $(-D, \tfrac12\hat B, 0)$ and controller `controller`.
-pub fn stability_matrix(
-    plant: &ManipulatorParams,
-    controller: &SupplyRate,
-    rho: f64,
-) -> DMatrix<f64> {
-    let d = super::linearization::to_dmatrix(&plant.damping_matrix());
-    let q1 = -d;
-    let s1 = super::linearization::to_dmatrix(&b_hat()) * 0.5;
-    let r1 = DMatrix::<f64>::zeros(2, 2);
-    let (q2, s2, r2) = (controller.q(), controller.s(), controller.r());
-    let m11 = &q1 * rho + r2;
-    let m12 = &s1 * -rho + s2.transpose();
-    let m22 = &r1 * rho + q2;
-    symmetrize(&crate::linalg::block2(&m11, &m12, &m12.transpose(), &m22))
-}
-
-/// Stability check of one controller triple.
-pub fn stability_report(
-    configuration: Configuration,
-    controller: &SupplyRate,
-    certified: bool,
-) -> StabilityReport {
-    let m = stability_matrix(&ManipulatorParams::measured_params(), controller, 1.0);
-    let (mut eig, _) = sym_eig(&m);
-    eig.sort_by(f64::total_cmp);
-    StabilityReport {
-        configuration,
-        rho: 1.0,
-        negative_definite: lambda_max(&m) < 0.0,
-        eigenvalues: eig,
-        certified,
-    }
 }

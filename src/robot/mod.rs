@@ -22,6 +22,7 @@ pub mod lqr;
 pub mod manipulator;
 pub mod pipeline;
 pub mod schedules;
+pub mod stability;
 pub mod synthesis;
 pub mod trajectory;
 
