@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use super::CliError;
 use crate::atomic::OutputSet;
-use crate::robot::pipeline::{self, PipelineOptions, RmsEntry};
+use crate::robot::pipeline::{self, PipelineOptions, RmsEntry, RobotReport};
 use crate::robot::RobotError;
 
 fn robot_error(e: RobotError) -> CliError {
@@ -38,8 +38,18 @@ pub(crate) fn run(out: Option<PathBuf>, as_json: bool) -> Result<String, CliErro
         figures_dir: set.as_ref().map(|s| s.path().to_path_buf()),
         ..PipelineOptions::default()
     };
-    let report = pipeline::run(&options).map_err(robot_error)?;
+    let mut report = pipeline::run(&options).map_err(robot_error)?;
     if let (Some(set), Some(dir)) = (set, &out) {
+        // The figures were written into the staging directory: report where they are now.
+        let stage = set.path().to_path_buf();
+        report.figures = report
+            .figures
+            .iter()
+            .map(|f| match std::path::Path::new(f).strip_prefix(&stage) {
+                Ok(rel) => dir.join(rel).display().to_string(),
+                Err(_) => f.clone(),
+            })
+            .collect();
         set.commit().map_err(|source| CliError::Io {
             what: format!("--out {}", dir.display()),
             source,
@@ -50,6 +60,18 @@ pub(crate) fn run(out: Option<PathBuf>, as_json: bool) -> Result<String, CliErro
             .map_err(|e| CliError::Internal(format!("JSON: {e}")));
     }
     let mut s = String::new();
+    synthesis_and_theorem2(&mut s, &options, &report);
+    stability(&mut s, &report);
+    table_and_margins(&mut s, &report);
+    for f in &report.figures {
+        let _ = writeln!(s, "figure: {f}");
+    }
+    let _ = writeln!(s, "wall time: {:.3} s", report.seconds);
+    Ok(s)
+}
+
+/// The synthesis results and Theorem 2 per configuration.
+fn synthesis_and_theorem2(s: &mut String, options: &PipelineOptions, report: &RobotReport) {
     let _ = writeln!(
         s,
         "Synthesis (eqn:SDP_with_R_eq_0, Q_c bound {:?}):",
@@ -88,6 +110,10 @@ pub(crate) fn run(out: Option<PathBuf>, as_json: bool) -> Result<String, CliErro
             }
         );
     }
+}
+
+/// The stability condition per configuration.
+fn stability(s: &mut String, report: &RobotReport) {
     let _ = writeln!(s, "Stability (ρ = 1):");
     for st in &report.stability {
         let _ = writeln!(
@@ -107,6 +133,10 @@ pub(crate) fn run(out: Option<PathBuf>, as_json: bool) -> Result<String, CliErro
             }
         );
     }
+}
+
+/// Table III beside the published values, and the dissipation margins along the runs.
+fn table_and_margins(s: &mut String, report: &RobotReport) {
     let _ = writeln!(
         s,
         "Table III (deg, deg/s): e2 e3 edot2 edot3 | published | relative difference"
@@ -148,9 +178,4 @@ pub(crate) fn run(out: Option<PathBuf>, as_json: bool) -> Result<String, CliErro
             }
         }
     }
-    for f in &report.figures {
-        let _ = writeln!(s, "figure: {f}");
-    }
-    let _ = writeln!(s, "wall time: {:.3} s", report.seconds);
-    Ok(s)
 }

@@ -3,8 +3,15 @@
 use nalgebra::DMatrix;
 use proptest::strategy::{Strategy, ValueTree};
 use proptest::test_runner::{TestRng, TestRunner};
-use serde_json::{json, Value};
+use serde_json::json;
 
+use super::robot::{
+    robot_dissipation_margins, robot_linearization_points, robot_matrix_beats_scalar,
+    robot_published_code_not_certified, robot_stability, robot_subcontroller_certificates,
+    robot_synthesis_qc, robot_table_matrix_paper, robot_table_matrix_published_code,
+    robot_table_scalar, robot_table_unscheduled, robot_theorem2,
+};
+pub use super::robot::{robot_report, TABLE_III_RTOL};
 use super::{PaperChecksError, Status};
 use crate::checker::{check, monte_carlo, CheckerSettings, LtiSubsystem, ScheduledLti};
 use crate::generators::{self, instances};
@@ -13,28 +20,21 @@ use crate::scheduling::{
     construct, nu_bar_sum, pseudo_commutes, svd_factors, BoundSettings, FreeBlocks,
     SampledSchedule, Schedule,
 };
+use crate::supply::SupplyRate;
 use crate::theorems::literature::{
     forbes_damaren_gamma, isp_delta_base_case, l2_gamma_base_case, l2_theorem1_r_base_case,
     ryan_isp_delta,
 };
 use crate::theorems::special_cases::osp_theorem1_r;
 use crate::theorems::{lemma1, theorem1, theorem2, NuReading, TheoremSettings};
+use crate::tolerance::{
+    PAPER_CHECK_DENOMINATOR_FLOOR, PAPER_CHECK_MONTE_CARLO_RTOL, PAPER_CHECK_NONNEGATIVE_RTOL,
+    PAPER_CHECK_OSP_R_ATOL, PAPER_CHECK_POPOV_RTOL, PAPER_CHECK_TIE_RTOL,
+    PAPER_CHECK_VANISHING_ATOL,
+};
 
-/// What a runner check found.
-#[derive(Debug, Clone)]
-pub struct Outcome {
-    pub found: Status,
-    pub summary: String,
-    pub data: Value,
-}
-
-/// Options of a run.
-#[derive(Debug, Clone, Copy)]
-pub struct Context {
-    pub seed: u64,
-    /// Random instances per randomized check.
-    pub cases: usize,
-}
+use super::outcome::fail;
+pub use super::outcome::{Context, Outcome};
 
 type CheckFn = fn(&Context) -> Result<Outcome, PaperChecksError>;
 
@@ -80,249 +80,12 @@ pub const CHECKS: &[(&str, CheckFn)] = &[
     ("robot-linearization-points", robot_linearization_points),
 ];
 
-/// Relative agreement with Table III counted as a reproduction (the synthesis SDP has many
-/// solutions and the published numbers came from MOSEK's, so solver-level differences of a
-/// few percent are expected; see `robot::synthesis`).
-pub const TABLE_III_RTOL: f64 = 0.05;
-
-/// The robot pipeline, run once per process and shared by the robot checks.
-pub fn robot_report() -> Result<&'static Value, PaperChecksError> {
-    static REPORT: std::sync::OnceLock<Result<Value, String>> = std::sync::OnceLock::new();
-    REPORT
-        .get_or_init(|| {
-            let opts = crate::robot::pipeline::PipelineOptions::default();
-            crate::robot::pipeline::run(&opts)
-                .map_err(|e| e.to_string())
-                .and_then(|r| serde_json::to_value(&r).map_err(|e| e.to_string()))
-        })
-        .as_ref()
-        .map_err(|e| fail("robot pipeline", e))
-}
-
-fn robot_synthesis_qc(_: &Context) -> Result<Outcome, PaperChecksError> {
-    let r = robot_report()?;
-    let syn = r["synthesis"]
-        .as_array()
-        .ok_or_else(|| fail("robot-synthesis-qc", "no synthesis"))?;
-    let all = syn
-        .iter()
-        .all(|s| s["qc_negative_definite"] == true && s["status"] == "solved");
-    let eigs: Vec<String> = syn
-        .iter()
-        .map(|s| format!("{}", s["qc_eigenvalues"]))
-        .collect();
-    Ok(Outcome {
-        found: if all {
-            Status::Confirmed
-        } else {
-            Status::Refuted
-        },
-        summary: format!("Qc_i eigenvalues {}", eigs.join(", ")),
-        data: json!(syn
-            .iter()
-            .map(|s| s["qc_eigenvalues"].clone())
-            .collect::<Vec<_>>()),
-    })
-}
-
-fn robot_subcontroller_certificates(_: &Context) -> Result<Outcome, PaperChecksError> {
-    let r = robot_report()?;
-    let syn = r["synthesis"]
-        .as_array()
-        .ok_or_else(|| fail("robot-subcontroller-certificates", "no synthesis"))?;
-    // R = 0 and D = 0 make R̂ singular: PB = Ŝ must hold exactly, which the floats of a
-    // synthesized controller with three inputs cannot show; a proof within a rounding-level η
-    // (M(P) ⪯ ηI) is what floating point can give, and it is reported as such.
-    let proved = |v: &serde_json::Value| v == "dissipative" || v == "dissipative_within";
-    let eta_ok = |s: &serde_json::Value| {
-        s["certificate"]["synthesis_eta"]
-            .as_f64()
-            .is_some_and(|e| e <= crate::tolerance::ROBOT_SUBCONTROLLER_ETA)
-    };
-    let ok = syn.iter().all(|s| {
-        s["certificate"]["synthesis_p_accepted"] == true
-            && eta_ok(s)
-            && proved(&s["certificate"]["verify_verdict"])
-    });
-    Ok(Outcome {
-        found: if ok { Status::Confirmed } else { Status::Refuted },
-        summary: format!("synthesis P_i proved in floating point for (Qc_i, Sc, 0) within η = {} (η = 0: exact); kyp::verify from scratch: {}",
-            syn.iter().map(|s| format!("{:.1e}", s["certificate"]["synthesis_eta"].as_f64().unwrap_or(f64::NAN))).collect::<Vec<_>>().join(", "),
-            syn.iter().map(|s| s["certificate"]["verify_verdict"].as_str().unwrap_or("?").to_string()).collect::<Vec<_>>().join(", ")),
-        data: json!(syn.iter().map(|s| s["certificate"].clone()).collect::<Vec<_>>()),
-    })
-}
-
-fn robot_theorem2(_: &Context) -> Result<Outcome, PaperChecksError> {
-    let r = robot_report()?;
-    let t = &r["theorem2"];
-    let ok = ["scalar", "matrix_paper"].iter().all(|k| {
-        t[*k]["applies"] == true
-            && t[*k]["epsilon"].as_f64().unwrap_or(0.0) > 0.0
-            && t[*k]["delta"].as_f64() == Some(0.0)
-    });
-    Ok(Outcome {
-        found: if ok { Status::Confirmed } else { Status::Refuted },
-        summary: format!("Theorem 2 applies: scalar ε = {:.4e}, matrix (paper) ε = {:.4e}, δ = 0 (R = 0), S = Sc", t["scalar"]["epsilon"].as_f64().unwrap_or(f64::NAN), t["matrix_paper"]["epsilon"].as_f64().unwrap_or(f64::NAN)),
-        data: json!({"scalar": t["scalar"]["epsilon"], "matrix_paper": t["matrix_paper"]["epsilon"]}),
-    })
-}
-
-fn robot_published_code_not_certified(_: &Context) -> Result<Outcome, PaperChecksError> {
-    let r = robot_report()?;
-    let pc = &r["pseudo_commutation_residual"]["matrix_published_code"];
-    let t = &r["theorem2"]["matrix_published_code"];
-    let refuted = pc["exact_holds"] == false && t["applies"] == false;
-    Ok(Outcome {
-        found: if refuted { Status::Refuted } else { Status::Confirmed },
-        summary: format!("published code's Φ_u = VᵀZ̄V: pseudo-commutation residual {:.3} (exact, over all t), Theorem 2 fails: {}", pc["exact_max_residual"].as_f64().unwrap_or(f64::NAN), t["failed"]),
-        data: json!({"residual": pc["exact_max_residual"], "failed": t["failed"]}),
-    })
-}
-
-fn robot_stability(_: &Context) -> Result<Outcome, PaperChecksError> {
-    let r = robot_report()?;
-    let st = r["stability"]
-        .as_array()
-        .ok_or_else(|| fail("robot-stability", "no stability"))?;
-    let ok = st
-        .iter()
-        .filter(|s| s["certified"] == true)
-        .all(|s| s["negative_definite"] == true)
-        && st
-            .iter()
-            .any(|s| s["configuration"] == "matrix_paper" && s["certified"] == true);
-    Ok(Outcome {
-        found: if ok { Status::Confirmed } else { Status::Refuted },
-        summary: format!("ρ = 1: the stability matrix is diag(−D, −εI) ≺ 0 for every certified configuration ({})", st.iter().map(|s| format!("{}: λ_max = {:.3e}", s["configuration"].as_str().unwrap_or("?"), s["eigenvalues"].as_array().and_then(|e| e.iter().filter_map(|v| v.as_f64()).reduce(f64::max)).unwrap_or(f64::NAN))).collect::<Vec<_>>().join(", ")),
-        data: json!(st),
-    })
-}
-
-fn table_row(name: &str, published_key: &str) -> Result<Outcome, PaperChecksError> {
-    let r = robot_report()?;
-    let rec = &r["rms"][name];
-    let pubd = &r["published"][published_key];
-    if rec.get("e2").is_none() {
-        return Ok(Outcome {
-            found: Status::NotReproduced,
-            summary: format!("{name}: the simulation failed: {}", rec),
-            data: rec.clone(),
-        });
-    }
-    let mut worst: f64 = 0.0;
-    let mut parts = Vec::new();
-    for k in ["e2", "e3", "edot2", "edot3"] {
-        let (a, b) = (
-            rec[k].as_f64().unwrap_or(f64::NAN),
-            pubd[k].as_f64().unwrap_or(f64::NAN),
-        );
-        let rel = (a - b) / b;
-        worst = worst.max(rel.abs());
-        parts.push(format!("{k} {a:.4} vs {b:.4} ({:+.2}%)", 100.0 * rel));
-    }
-    Ok(Outcome {
-        found: if worst <= TABLE_III_RTOL {
-            Status::Reproduced
-        } else {
-            Status::NotReproduced
-        },
-        summary: format!(
-            "{name}: {} — worst {:.2}% (tolerance {:.0}%)",
-            parts.join(", "),
-            100.0 * worst,
-            100.0 * TABLE_III_RTOL
-        ),
-        data: json!({"recomputed": rec, "published": pubd, "worst_relative": worst}),
-    })
-}
-
-fn robot_table_unscheduled(_: &Context) -> Result<Outcome, PaperChecksError> {
-    table_row("unscheduled", "unscheduled")
-}
-fn robot_table_scalar(_: &Context) -> Result<Outcome, PaperChecksError> {
-    table_row("scalar", "scalar")
-}
-fn robot_table_matrix_paper(_: &Context) -> Result<Outcome, PaperChecksError> {
-    table_row("matrix_paper", "matrix")
-}
-fn robot_table_matrix_published_code(_: &Context) -> Result<Outcome, PaperChecksError> {
-    table_row("matrix_published_code", "matrix")
-}
-
-/// "The matrix GS controller realizes lower RMS angle error and RMS angle rate error" than the
-/// scalar one — for the schedules as printed (the certified ones).
-fn robot_matrix_beats_scalar(_: &Context) -> Result<Outcome, PaperChecksError> {
-    let r = robot_report()?;
-    let (m, s, pc) = (
-        &r["rms"]["matrix_paper"],
-        &r["rms"]["scalar"],
-        &r["rms"]["matrix_published_code"],
-    );
-    let keys = ["e2", "e3", "edot2", "edot3"];
-    let lower = |a: &Value| {
-        keys.iter()
-            .map(|k| a[*k].as_f64().unwrap_or(f64::NAN) < s[*k].as_f64().unwrap_or(f64::NAN))
-            .collect::<Vec<_>>()
-    };
-    let (lp, lc) = (lower(m), lower(pc));
-    Ok(Outcome {
-        found: if lp.iter().all(|b| *b) { Status::Confirmed } else { Status::Refuted },
-        summary: format!("printed (certified) matrix schedules lower than scalar in (e2, e3, ė2, ė3) = {lp:?}; published-code (not pseudo-commuting) schedules: {lc:?}"),
-        data: json!({"matrix_paper_lower": lp, "published_code_lower": lc}),
-    })
-}
-
-fn robot_dissipation_margins(_: &Context) -> Result<Outcome, PaperChecksError> {
-    let r = robot_report()?;
-    let dm = r["dissipation_margin"]
-        .as_object()
-        .ok_or_else(|| fail("robot-dissipation-margins", "no margins"))?;
-    let ok = dm
-        .values()
-        .filter(|m| m["certified"] == true)
-        .all(|m| m["holds"] == true);
-    Ok(Outcome {
-        found: if ok {
-            Status::Confirmed
-        } else {
-            Status::Refuted
-        },
-        summary: format!(
-            "min over the run of (∫ supply − ΔV)/scale: {}",
-            dm.iter()
-                .map(|(k, m)| format!(
-                    "{k} {:.1e}{}",
-                    m["relative_margin"].as_f64().unwrap_or(f64::NAN),
-                    if m["certified"] == true {
-                        ""
-                    } else {
-                        " (not certified)"
-                    }
-                ))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-        data: json!(dm),
-    })
-}
-
-/// "q̄_1 = θ_d(t_0), q̄_2 = θ_d(t_2), q̄_3 = θ_d(t_3)": with Table I, θ_d(t_3) = θ_d(t_2).
-fn robot_linearization_points(_: &Context) -> Result<Outcome, PaperChecksError> {
-    let tr = crate::robot::trajectory::Trajectory::paper();
-    let (a, b, c) = (tr.theta_d(3.0), tr.theta_d(7.0), tr.theta_d(9.0));
-    let same = (a - b).norm() < 1e-12;
-    Ok(Outcome {
-        found: if same { Status::Refuted } else { Status::Confirmed },
-        summary: format!("θ_d(t_2) = {:.1}°, θ_d(t_3) = {:.1}°: equal, so q̄_3 = θ_d(t_3) would repeat q̄_2; the published results use θ_d(t_4) = {:.1}°", a.map(f64::to_degrees).transpose(), b.map(f64::to_degrees).transpose(), c.map(f64::to_degrees).transpose()),
-        data: json!({"theta_d_t2_deg": a.iter().map(|v| v.to_degrees()).collect::<Vec<_>>(), "theta_d_t4_deg": c.iter().map(|v| v.to_degrees()).collect::<Vec<_>>()}),
-    })
-}
-
 pub fn exists(name: &str) -> bool {
     CHECKS.iter().any(|(n, _)| *n == name)
 }
 
+/// # Errors
+/// [`PaperChecksError::Check`] for an unknown check or a check that fails to run.
 pub fn run(name: &str, ctx: &Context) -> Result<Outcome, PaperChecksError> {
     let f = CHECKS
         .iter()
@@ -333,13 +96,6 @@ pub fn run(name: &str, ctx: &Context) -> Result<Outcome, PaperChecksError> {
             reason: "unknown check".into(),
         })?;
     f(ctx)
-}
-
-fn fail(check: &str, e: impl std::fmt::Display) -> PaperChecksError {
-    PaperChecksError::Check {
-        check: check.to_string(),
-        reason: e.to_string(),
-    }
 }
 
 fn seeded_runner(seed: u64) -> TestRunner {
@@ -374,7 +130,7 @@ fn kyp_certificates_random(ctx: &Context) -> Result<Outcome, PaperChecksError> {
                 worst_popov.min(popov::hermitian_min_eigenvalue(&pi) / inst.supply.scale());
         }
     }
-    let ok = all && worst_popov >= -1e-9;
+    let ok = all && worst_popov >= -PAPER_CHECK_POPOV_RTOL;
     Ok(Outcome {
         found: if ok { Status::Confirmed } else { Status::Refuted },
         summary: format!("{} random certified instances: every P passed the solver-free check (worst λ_max(M)/scale = {worst_lmi:.2e}); smallest Popov eigenvalue/scale on a 40-point grid = {worst_popov:.2e}", ctx.cases),
@@ -435,65 +191,9 @@ fn exact_random(name: &str, ctx: &Context, which: u8) -> Result<Outcome, PaperCh
             .wrapping_mul(6364136223846793005)
             .wrapping_add(k as u64 * 1442695040888963407 + which as u64);
         let (n, nu, ny, kk) = (1 + k % 3, 1 + k % 3, 1 + (k / 3) % 3, 1 + k % 4);
-        let (inst, concl, w) = match which {
-            0 => {
-                let inst = instances::theorem1_instance(seed, 1, nu, ny, kk);
-                let l = lemma1(&inst.subs[0], 0, &st).map_err(|e| fail(name, e))?;
-                if !l.applies {
-                    return Ok(Outcome {
-                        found: Status::Refuted,
-                        summary: format!(
-                            "case {k}: hypotheses failed on a valid instance: {:?}",
-                            l.failed
-                        ),
-                        data: json!({}),
-                    });
-                }
-                (
-                    inst,
-                    l.conclusion.expect("applies"),
-                    l.storage_weights.expect("applies"),
-                )
-            }
-            1 => {
-                let inst = instances::theorem1_instance(seed, n, nu, ny, kk);
-                let t = theorem1(&inst.subs, NuReading::InducedLowerBound, &st)
-                    .map_err(|e| fail(name, e))?;
-                if !t.applies {
-                    return Ok(Outcome {
-                        found: Status::Refuted,
-                        summary: format!(
-                            "case {k}: hypotheses failed on a valid instance: {:?}",
-                            t.failed
-                        ),
-                        data: json!({}),
-                    });
-                }
-                (
-                    inst,
-                    t.conclusion.expect("applies"),
-                    t.storage_weights.expect("applies"),
-                )
-            }
-            _ => {
-                let inst = instances::theorem2_instance(seed, n, nu, ny, kk, true, true);
-                let t = theorem2(&inst.subs, &st).map_err(|e| fail(name, e))?;
-                if !t.applies {
-                    return Ok(Outcome {
-                        found: Status::Refuted,
-                        summary: format!(
-                            "case {k}: hypotheses failed on a valid instance: {:?}",
-                            t.failed
-                        ),
-                        data: json!({}),
-                    });
-                }
-                (
-                    inst,
-                    t.conclusion.expect("applies"),
-                    t.storage_weights.expect("applies"),
-                )
-            }
+        let (inst, concl, w) = match exact_claim(name, which, k, seed, (n, nu, ny, kk), &st)? {
+            Ok(claim) => claim,
+            Err(refuted) => return Ok(refuted),
         };
         let rep = check(&inst.plant, &concl, &w, &CheckerSettings::default())
             .map_err(|e| fail(name, e))?;
@@ -519,12 +219,85 @@ fn exact_random(name: &str, ctx: &Context, which: u8) -> Result<Outcome, PaperCh
         .map_err(|e| fail(name, e))?;
         worst_mc = worst_mc.min(mc.min_relative);
     }
-    let ok = worst_mc >= -1e-7;
+    let ok = worst_mc >= -PAPER_CHECK_MONTE_CARLO_RTOL;
     Ok(Outcome {
         found: if ok { Status::Confirmed } else { Status::Refuted },
         summary: format!("{n_cases} random instances: conclusion holds by the exact checker (smallest λ_min(J_k)/scale = {worst:.2e}); Monte Carlo (8 trials each) smallest J/scale = {worst_mc:.2e}"),
         data: json!({"cases": n_cases, "worst_exact": worst, "worst_monte_carlo": worst_mc}),
     })
+}
+
+/// The instance of case `k` (dimensions `(n, nu, ny, kk)`) with the conclusion and storage
+/// weights of Lemma 1 (`which = 0`), Theorem 1 (1) or Theorem 2 (2); `Err` carries the
+/// refutation when the hypotheses fail on an instance valid by construction.
+fn exact_claim(
+    name: &str,
+    which: u8,
+    k: usize,
+    seed: u64,
+    (n, nu, ny, kk): (usize, usize, usize, usize),
+    st: &TheoremSettings,
+) -> Result<Result<(instances::Instance, SupplyRate, Vec<f64>), Outcome>, PaperChecksError> {
+    Ok(Ok(match which {
+        0 => {
+            let inst = instances::theorem1_instance(seed, 1, nu, ny, kk);
+            let l = lemma1(&inst.subs[0], 0, st).map_err(|e| fail(name, e))?;
+            if !l.applies {
+                return Ok(Err(Outcome {
+                    found: Status::Refuted,
+                    summary: format!(
+                        "case {k}: hypotheses failed on a valid instance: {:?}",
+                        l.failed
+                    ),
+                    data: json!({}),
+                }));
+            }
+            (
+                inst,
+                l.conclusion.expect("applies"),
+                l.storage_weights.expect("applies"),
+            )
+        }
+        1 => {
+            let inst = instances::theorem1_instance(seed, n, nu, ny, kk);
+            let t = theorem1(&inst.subs, NuReading::InducedLowerBound, st)
+                .map_err(|e| fail(name, e))?;
+            if !t.applies {
+                return Ok(Err(Outcome {
+                    found: Status::Refuted,
+                    summary: format!(
+                        "case {k}: hypotheses failed on a valid instance: {:?}",
+                        t.failed
+                    ),
+                    data: json!({}),
+                }));
+            }
+            (
+                inst,
+                t.conclusion.expect("applies"),
+                t.storage_weights.expect("applies"),
+            )
+        }
+        _ => {
+            let inst = instances::theorem2_instance(seed, n, nu, ny, kk, true, true);
+            let t = theorem2(&inst.subs, st).map_err(|e| fail(name, e))?;
+            if !t.applies {
+                return Ok(Err(Outcome {
+                    found: Status::Refuted,
+                    summary: format!(
+                        "case {k}: hypotheses failed on a valid instance: {:?}",
+                        t.failed
+                    ),
+                    data: json!({}),
+                }));
+            }
+            (
+                inst,
+                t.conclusion.expect("applies"),
+                t.storage_weights.expect("applies"),
+            )
+        }
+    }))
 }
 
 fn lemma1_exact_random(ctx: &Context) -> Result<Outcome, PaperChecksError> {
@@ -614,7 +387,7 @@ fn theorem2_hypotheses_matter(ctx: &Context) -> Result<Outcome, PaperChecksError
 /// Section V (OSP, Theorem 1 route): "R = 0 iff σ̄²_y,i/√ε_i = k for all i".
 fn osp_theorem1_r_zero_iff(_: &Context) -> Result<Outcome, PaperChecksError> {
     let r = osp_theorem1_r(&[1.0, 4.0], &[1.0, 2.0]);
-    let found = if r > 1e-9 {
+    let found = if r > PAPER_CHECK_OSP_R_ATOL {
         Status::Refuted
     } else {
         Status::Confirmed
@@ -639,7 +412,7 @@ fn osp_theorem1_r_nonnegative(ctx: &Context) -> Result<Outcome, PaperChecksError
         worst = worst.min(r / scale);
     }
     Ok(Outcome {
-        found: if worst >= -1e-14 {
+        found: if worst >= -PAPER_CHECK_NONNEGATIVE_RTOL {
             Status::Confirmed
         } else {
             Status::Refuted
@@ -686,7 +459,7 @@ fn corollary1_case_2_1(_: &Context) -> Result<Outcome, PaperChecksError> {
         ));
     }
     let decreasing = vals.windows(2).all(|w| w[1].1 <= w[0].1)
-        && vals.last().map(|v| v.1).unwrap_or(1.0) < 1e-30;
+        && vals.last().map(|v| v.1).unwrap_or(1.0) < PAPER_CHECK_VANISHING_ATOL;
     Ok(Outcome {
         found: if decreasing { Status::Refuted } else { Status::Confirmed },
         summary: format!("Φ_u(t) = e^(−t)·I is strongly active at every t, but the certified lower bounds of ν̄_u on [0, T] are {} (the true value is e^(−2T)): inf over t ≥ 0 is 0, so δ = 0, not δ < 0. The case holds on a compact horizon or on samples", vals.iter().map(|(t, v)| format!("{v:.2e} (T = {t})")).collect::<Vec<_>>().join(", ")),
@@ -720,7 +493,9 @@ fn isp_ryan_vs_base_case(ctx: &Context) -> Result<Outcome, PaperChecksError> {
             isp_delta_base_case(&d, &s).map_err(|e| fail("isp", e))?,
             ryan_isp_delta(&d, &s).map_err(|e| fail("isp", e))?,
         );
-        if (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1e-300) {
+        if (a - b).abs()
+            <= PAPER_CHECK_TIE_RTOL * a.abs().max(b.abs()).max(PAPER_CHECK_DENOMINATOR_FLOOR)
+        {
             ties += 1;
         } else if a > b {
             base_wins += 1;
@@ -752,7 +527,7 @@ fn l2_gamma_vs_forbes_damaren(ctx: &Context) -> Result<Outcome, PaperChecksError
             l2_gamma_base_case(&g, &s).map_err(|e| fail("l2", e))?,
             forbes_damaren_gamma(&g, &s).map_err(|e| fail("l2", e))?,
         );
-        if (a - b).abs() <= 1e-12 * a.max(b) {
+        if (a - b).abs() <= PAPER_CHECK_TIE_RTOL * a.max(b) {
             ties += 1;
         } else if a < b {
             ours += 1;
@@ -781,10 +556,10 @@ fn l2_forbes_damaren_vs_theorem1(ctx: &Context) -> Result<Outcome, PaperChecksEr
             .collect();
         let fdg = forbes_damaren_gamma(&g, &s).map_err(|e| fail("l2", e))?;
         let r1 = l2_theorem1_r_base_case(&g, &s).map_err(|e| fail("l2", e))?;
-        worst = worst.min((r1 - fdg * fdg) / r1.max(1e-300));
+        worst = worst.min((r1 - fdg * fdg) / r1.max(PAPER_CHECK_DENOMINATOR_FLOOR));
     }
     Ok(Outcome {
-        found: if worst >= -1e-12 { Status::Confirmed } else { Status::Refuted },
+        found: if worst >= -PAPER_CHECK_TIE_RTOL { Status::Confirmed } else { Status::Refuted },
         summary: format!("{total} random instances: Theorem 1's R = NΣγ_i²‖s_i‖⁴ ≥ (Σγ_i‖s_i‖²)² = γ_FD² always (smallest relative gap {worst:.2e})"),
         data: json!({"worst_relative_gap": worst}),
     })

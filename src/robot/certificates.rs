@@ -41,13 +41,15 @@
 use nalgebra::DMatrix;
 use serde::Serialize;
 
-use super::manipulator::{b_hat, ManipulatorParams};
+use super::configuration::Configuration;
+pub use super::configuration::ScheduledConfiguration;
+use super::manipulator::b_hat;
 use super::schedules::{svd_u, svd_v, z_bar_from_signals, MatrixScheduleVariant};
+pub use super::stability::{stability_matrix, stability_report, StabilityReport};
 use super::synthesis::SynthesizedSubcontroller;
 use super::trajectory::SchedulingSignal;
 use super::RobotError;
 use crate::kyp::{self, KypSettings, Verdict};
-use crate::linalg::{lambda_max, sym_eig, symmetrize};
 use crate::lti::StateSpace;
 use crate::scheduling::{self, FreeBlocks, PolySchedule, Schedule, SvdFactors};
 use crate::supply::SupplyRate;
@@ -62,6 +64,9 @@ pub const SCHEDULE_BREAKS: [f64; 6] = [0.0, 1.0, 4.0, 7.0, 9.0, SCHEDULE_HORIZON
 pub const COMMUTATION_GRID_POINTS: usize = 1_501;
 
 /// Serialize a matrix as an array of rows.
+///
+/// # Errors
+/// The serializer's error.
 pub fn ser_rows<S: serde::Serializer>(m: &DMatrix<f64>, ser: S) -> Result<S::Ok, S::Error> {
     use serde::ser::SerializeSeq;
     let mut seq = ser.serialize_seq(Some(m.nrows()))?;
@@ -110,6 +115,9 @@ pub struct SubcontrollerCertificate {
 }
 
 /// The subcontroller as an LTI system and its supply $(Q_{c,i}, S_c, 0)$.
+///
+/// # Errors
+/// [`RobotError`] when the subcontroller's matrices do not form a state-space system.
 pub fn subcontroller_system(
     s: &SynthesizedSubcontroller,
 ) -> Result<(StateSpace, SupplyRate), RobotError> {
@@ -131,6 +139,10 @@ pub fn subcontroller_system(
 }
 
 /// Check subcontroller `s` with its synthesis $P_i$ and by [`kyp::verify`].
+///
+/// # Errors
+/// [`RobotError`] when the subcontroller system or its supply cannot be built, or the KYP check or
+/// `kyp::verify` fails to run.
 pub fn certify_subcontroller(
     s: &SynthesizedSubcontroller,
     settings: &KypSettings,
@@ -172,32 +184,6 @@ pub fn certify_subcontroller(
 
 // ---------------------------------------------------------------------------------------------
 // Scheduling matrices.
-
-/// A scheduled configuration of the three subcontrollers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ScheduledConfiguration {
-    /// $\Phi_{u,i} = s_iI_3$, $\Phi_{y,i} = s_iI_2$.
-    Scalar,
-    /// Matrix scheduling as printed ($\Phi_{u,i} = V\bar Z_iV^\top$).
-    MatrixPaper,
-    /// Matrix scheduling as the published code computed it ($\Phi_{u,i} = V^\top\bar Z_iV$).
-    MatrixPublishedCode,
-}
-
-impl ScheduledConfiguration {
-    /// All three.
-    pub const ALL: [Self; 3] = [Self::Scalar, Self::MatrixPaper, Self::MatrixPublishedCode];
-
-    /// JSON key.
-    pub fn key(self) -> &'static str {
-        match self {
-            Self::Scalar => "scalar",
-            Self::MatrixPaper => "matrix_paper",
-            Self::MatrixPublishedCode => "matrix_published_code",
-        }
-    }
-}
 
 /// $\Phi_{u,i}(t) = \sum_k s_k(t)\,$`u[k]`, $\Phi_{y,i}(t) = \sum_k s_k(t)\,$`y[k]` for one subcontroller.
 #[derive(Debug, Clone, PartialEq)]
@@ -243,6 +229,9 @@ fn to2(m: &DMatrix<f64>) -> nalgebra::Matrix2<f64> {
 
 /// The unit-signal matrices of each subcontroller for a configuration, built by
 /// [`scheduling::construct`] (matrix variants) or directly (scalar).
+///
+/// # Errors
+/// [`RobotError`] when the general construction rejects the blocks of $\bar Z_i$ at a unit signal.
 pub fn linear_schedules(config: ScheduledConfiguration) -> Result<Vec<LinearSchedule>, RobotError> {
     let step = "scheduling matrices (scheduling::construct)";
     let s = s_c_dyn();
@@ -298,6 +287,9 @@ pub fn linear_schedules(config: ScheduledConfiguration) -> Result<Vec<LinearSche
 
 /// The schedules of the paper's simulation (`robot::schedules`) vs. the construction:
 /// largest entrywise difference over the fine grid.
+///
+/// # Errors
+/// [`RobotError`] when the unit-signal matrices or `robot::schedules` cannot be evaluated.
 pub fn compare_with_robot_schedules(
     config: ScheduledConfiguration,
     lin: &[LinearSchedule],
@@ -344,6 +336,9 @@ pub struct CommutationReport {
 }
 
 /// Residuals of a configuration's schedules.
+///
+/// # Errors
+/// [`RobotError`] when a pseudo-commutation test cannot be evaluated (shapes, schedules).
 pub fn commutation_report(
     config: ScheduledConfiguration,
     lin: &[LinearSchedule],
@@ -425,6 +420,9 @@ fn signal_coefficients(signal: SchedulingSignal, t_start: f64, t_end: f64) -> [f
 }
 
 /// $\Phi_{u,i}$ and $\Phi_{y,i}$ as exact piecewise-quartic [`PolySchedule`]s on [`SCHEDULE_BREAKS`].
+///
+/// # Errors
+/// [`RobotError`] when the polynomial schedules cannot be built on the break points.
 pub fn polynomial_schedules(l: &LinearSchedule) -> Result<(Schedule, Schedule), RobotError> {
     let step = "polynomial schedules";
     let mut pu = Vec::new();
@@ -470,8 +468,8 @@ pub struct HypothesisReport {
 /// Theorem 2 for one scheduled configuration.
 #[derive(Debug, Clone, Serialize)]
 pub struct Theorem2Report {
-    /// Configuration key.
-    pub configuration: String,
+    /// The configuration.
+    pub configuration: Configuration,
     /// All hypotheses hold.
     pub applies: bool,
     /// The failing hypotheses.
@@ -501,6 +499,10 @@ pub struct Theorem2Report {
 
 impl Theorem2Report {
     /// The supply $(Q, S, R)$ of the formula.
+    ///
+    /// # Errors
+    /// [`RobotError::Pipeline`] when $(Q, S, R)$ is not a valid supply (shapes, symmetry,
+    /// finiteness).
     pub fn supply(&self) -> Result<SupplyRate, RobotError> {
         SupplyRate::new(self.q.clone(), self.s.clone(), self.r.clone())
             .map_err(|e| err("Theorem 2 supply", e))
@@ -508,6 +510,9 @@ impl Theorem2Report {
 }
 
 /// Theorem 2 for subcontrollers `synth` scheduled by `lin`.
+///
+/// # Errors
+/// [`RobotError`] when the schedules or supplies cannot be built or Theorem 2 fails to evaluate.
 pub fn theorem2_report(
     config: ScheduledConfiguration,
     synth: &[SynthesizedSubcontroller],
@@ -540,7 +545,7 @@ pub fn theorem2_report(
         .collect();
     let delta = t2.lemma3.delta;
     Ok(Theorem2Report {
-        configuration: config.key().to_string(),
+        configuration: config.into(),
         applies: t2.applies,
         failed: t2.failed.iter().map(ToString::to_string).collect(),
         hypotheses,
@@ -553,54 +558,4 @@ pub fn theorem2_report(
         s: t2.s.clone(),
         r: DMatrix::identity(3, 3) * delta,
     })
-}
-
-/// The closed-loop condition of `eqn:QSR_Stability_Theorem` with $\rho = 1$.
-#[derive(Debug, Clone, Serialize)]
-pub struct StabilityReport {
-    /// Configuration key.
-    pub configuration: String,
-    /// $\rho$.
-    pub rho: f64,
-    /// Eigenvalues of the 5×5 matrix, increasing.
-    pub eigenvalues: Vec<f64>,
-    /// Largest eigenvalue < 0.
-    pub negative_definite: bool,
-    /// The controller triple was certified by Theorem 2 (else the matrix uses the formula only).
-    pub certified: bool,
-}
-
-/// The stability matrix for the plant $(-D, \tfrac12\hat B, 0)$ and controller `controller`.
-pub fn stability_matrix(
-    plant: &ManipulatorParams,
-    controller: &SupplyRate,
-    rho: f64,
-) -> DMatrix<f64> {
-    let d = super::linearization::to_dmatrix(&plant.damping_matrix());
-    let q1 = -d;
-    let s1 = super::linearization::to_dmatrix(&b_hat()) * 0.5;
-    let r1 = DMatrix::<f64>::zeros(2, 2);
-    let (q2, s2, r2) = (controller.q(), controller.s(), controller.r());
-    let m11 = &q1 * rho + r2;
-    let m12 = &s1 * -rho + s2.transpose();
-    let m22 = &r1 * rho + q2;
-    symmetrize(&crate::linalg::block2(&m11, &m12, &m12.transpose(), &m22))
-}
-
-/// Stability check of one controller triple.
-pub fn stability_report(
-    configuration: &str,
-    controller: &SupplyRate,
-    certified: bool,
-) -> StabilityReport {
-    let m = stability_matrix(&ManipulatorParams::measured_params(), controller, 1.0);
-    let (mut eig, _) = sym_eig(&m);
-    eig.sort_by(f64::total_cmp);
-    StabilityReport {
-        configuration: configuration.to_string(),
-        rho: 1.0,
-        negative_definite: lambda_max(&m) < 0.0,
-        eigenvalues: eig,
-        certified,
-    }
 }

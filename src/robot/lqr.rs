@@ -30,8 +30,10 @@ use nalgebra::{DMatrix, Schur};
 
 use super::RobotError;
 
-/// Required relative CARE residual (see [`care_relative_residual`]) for success.
-pub const CARE_RESIDUAL_TOL: f64 = 1e-10;
+pub use crate::tolerance::{
+    LQR_CARE_RESIDUAL_RTOL as CARE_RESIDUAL_TOL, LQR_PSD_RTOL as PSD_TOL,
+    LQR_SINGULAR_PIVOT_RATIO as SINGULAR_PIVOT_RATIO, LQR_SYMMETRY_RTOL as SYMMETRY_TOL,
+};
 /// Newton refinement stops once the relative residual is at roundoff level.
 pub const NEWTON_STOP_RESIDUAL: f64 = 1e-15;
 /// Maximum Newton–Kleinman refinement steps (quadratic convergence needs only a few).
@@ -46,12 +48,6 @@ pub const SIGN_STAGNATION_LEVEL: f64 = 1e-8;
 pub const SIGN_SCALING_OFF: f64 = 1e-2;
 /// Maximum sign-function iterations.
 pub const SIGN_MAX_ITER: usize = 100;
-/// Relative asymmetry `‖M − Mᵀ‖_F/‖M‖_F` tolerated in inputs `Q`, `R` and in the solution.
-pub const SYMMETRY_TOL: f64 = 1e-10;
-/// Relative negative-eigenvalue tolerance for positive semidefiniteness, `λ_min ≥ −tol·‖X‖₂`.
-pub const PSD_TOL: f64 = 1e-10;
-/// A pivot ratio below this marks a linear system singular to working precision.
-pub const SINGULAR_PIVOT_RATIO: f64 = 1e3 * f64::EPSILON;
 /// Largest Lyapunov size solved in Kronecker form (an `n²×n²` dense solve).
 pub const MAX_KRONECKER_DIM: usize = 32;
 /// Iteration budget of the real Schur decomposition used for eigenvalues.
@@ -128,6 +124,10 @@ fn min_symmetric_eigenvalue(m: &DMatrix<f64>) -> f64 {
 }
 
 /// Largest real part of the eigenvalues of a square matrix.
+///
+/// # Errors
+/// [`RobotError`] when the eigenvalues cannot be computed (non-square or non-finite input, no
+/// convergence).
 pub fn spectral_abscissa(m: &DMatrix<f64>) -> Result<f64, RobotError> {
     check_finite(m, "matrix for eigenvalues")?;
     let schur = Schur::try_new(m.clone(), f64::EPSILON, SCHUR_MAX_ITER)
@@ -142,6 +142,10 @@ pub fn spectral_abscissa(m: &DMatrix<f64>) -> Result<f64, RobotError> {
 /// Solves $\mathcal A^\top X + X\mathcal A + C = 0$ (Kronecker form, `n ≤ MAX_KRONECKER_DIM`).
 ///
 /// Errors if the operator is singular, i.e. $\mathcal A$ has eigenvalues $\lambda_i + \lambda_j = 0$.
+///
+/// # Errors
+/// [`RobotError`] for shapes that do not match, a system too large for the Kronecker form, or a
+/// singular Lyapunov operator.
 pub fn solve_lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Result<DMatrix<f64>, RobotError> {
     let n = a.nrows();
     check_shape(a, "Lyapunov A", n, n)?;
@@ -205,6 +209,9 @@ fn check_care_shapes(
 
 /// Relative residual $\|\mathcal R(X)\|_F / (\|Q\|_F + 2\|A^\top X\|_F + \|XGX\|_F)$ with
 /// $G = BR^{-1}B^\top$: the residual measured against the size of the terms that cancel.
+///
+/// # Errors
+/// [`RobotError::DimensionMismatch`] for matrices of incompatible shapes.
 pub fn care_relative_residual(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
@@ -290,6 +297,9 @@ fn matrix_sign(h: &DMatrix<f64>) -> Result<(DMatrix<f64>, usize), RobotError> {
 }
 
 /// Stabilizing solution of the CARE and the LQR gain, with [`CARE_RESIDUAL_TOL`].
+///
+/// # Errors
+/// As [`solve_care_with_tolerance`].
 pub fn solve_care(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
@@ -300,6 +310,11 @@ pub fn solve_care(
 }
 
 /// As [`solve_care`] with a caller-chosen relative residual tolerance (must be finite, > 0).
+///
+/// # Errors
+/// [`RobotError`] for invalid data (shapes, finiteness, symmetry, $Q \succeq 0$, $R \succ 0$), a
+/// sign iteration or stable-subspace solve that fails, a residual above `residual_tol`, or a
+/// solution that does not stabilize.
 pub fn solve_care_with_tolerance(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
@@ -314,6 +329,27 @@ pub fn solve_care_with_tolerance(
             reason: "must be finite and positive",
         });
     }
+    let (q, g) = care_inputs(a, b, q, r)?;
+    let (x, sign_iterations) = sign_solution(a, &g, &q)?;
+    let (x, residual, newton_iterations) = newton_kleinman(a, &g, &q, x);
+    let (x, k, closed_loop_max_real_part) = accept(a, b, r, x, residual, residual_tol)?;
+    Ok(CareSolution {
+        x,
+        k,
+        relative_residual: residual,
+        closed_loop_max_real_part,
+        sign_iterations,
+        newton_iterations,
+    })
+}
+
+/// The checks of the CARE data; the symmetrized $Q$ and $G = BR^{-1}B^\top$.
+fn care_inputs(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<(DMatrix<f64>, DMatrix<f64>), RobotError> {
     let (n, m) = check_care_shapes(a, b, q, r)?;
     if n == 0 || m == 0 {
         return Err(RobotError::DimensionMismatch {
@@ -342,11 +378,21 @@ pub fn solve_care_with_tolerance(
     }
     let g = gain_weight(b, r)?;
 
+    Ok((q, g))
+}
+
+/// Steps 1–2: the stabilizing solution from the matrix sign of the Hamiltonian.
+fn sign_solution(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+) -> Result<(DMatrix<f64>, usize), RobotError> {
+    let n = a.nrows();
     // Step 1-2: Hamiltonian and its sign.
     let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
     h.view_mut((0, 0), (n, n)).copy_from(a);
-    h.view_mut((0, n), (n, n)).copy_from(&(-&g));
-    h.view_mut((n, 0), (n, n)).copy_from(&(-&q));
+    h.view_mut((0, n), (n, n)).copy_from(&(-g));
+    h.view_mut((n, 0), (n, n)).copy_from(&(-q));
     h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
     let (w, sign_iterations) = matrix_sign(&h)?;
     let eye = DMatrix::<f64>::identity(n, n);
@@ -371,14 +417,22 @@ pub fn solve_care_with_tolerance(
     let x0 = svd.solve(&rhs, 0.0).map_err(|_| RobotError::Singular {
         what: "stable-subspace system of the Hamiltonian sign",
     })?;
-    let mut x = (&x0 + x0.transpose()) * 0.5;
+    Ok(((&x0 + x0.transpose()) * 0.5, sign_iterations))
+}
 
-    // Step 3: Newton–Kleinman defect correction.
-    let mut residual = relative_residual_with_g(a, &g, &q, &x);
+/// Step 3: Newton–Kleinman defect correction while it lowers the relative residual; the
+/// solution, its residual and the iterations.
+fn newton_kleinman(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    mut x: DMatrix<f64>,
+) -> (DMatrix<f64>, f64, usize) {
+    let mut residual = relative_residual_with_g(a, g, q, &x);
     let mut newton_iterations = 0;
     while newton_iterations < NEWTON_MAX_ITER && residual > NEWTON_STOP_RESIDUAL {
-        let ak = a - &g * &x;
-        let res = care_residual_matrix(a, &g, &q, &x);
+        let ak = a - g * &x;
+        let res = care_residual_matrix(a, g, q, &x);
         let delta = match solve_lyapunov(&ak, &res) {
             Ok(d) => d,
             // A singular correction step means X is far from stabilizing; keep the best so far
@@ -389,7 +443,7 @@ pub fn solve_care_with_tolerance(
             let c = &x + &delta;
             (&c + c.transpose()) * 0.5
         };
-        let cand_residual = relative_residual_with_g(a, &g, &q, &candidate);
+        let cand_residual = relative_residual_with_g(a, g, q, &candidate);
         newton_iterations += 1;
         if !(cand_residual < residual) {
             break; // roundoff floor reached
@@ -398,6 +452,19 @@ pub fn solve_care_with_tolerance(
         residual = cand_residual;
     }
 
+    (x, residual, newton_iterations)
+}
+
+/// Step 5: acceptance of $X$ (residual, symmetry, $X \succeq 0$) and the gain
+/// $K = R^{-1}B^\top X$, which must stabilize.
+fn accept(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    x: DMatrix<f64>,
+    residual: f64,
+    residual_tol: f64,
+) -> Result<(DMatrix<f64>, DMatrix<f64>, f64), RobotError> {
     // Step 5: acceptance.
     if !(residual <= residual_tol) {
         return Err(RobotError::RiccatiNotConverged {
@@ -436,12 +503,5 @@ pub fn solve_care_with_tolerance(
             max_real_part: closed_loop_max_real_part,
         });
     }
-    Ok(CareSolution {
-        x,
-        k,
-        relative_residual: residual,
-        closed_loop_max_real_part,
-        sign_iterations,
-        newton_iterations,
-    })
+    Ok((x, k, closed_loop_max_real_part))
 }

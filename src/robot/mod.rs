@@ -12,6 +12,7 @@
 
 pub mod certificates;
 pub mod closed_loop;
+pub mod configuration;
 pub mod error;
 #[cfg(feature = "figures")]
 pub mod figures;
@@ -21,7 +22,9 @@ pub mod lqr;
 pub mod manipulator;
 pub mod pipeline;
 pub mod schedules;
+pub mod stability;
 pub mod synthesis;
 pub mod trajectory;
 
+pub use configuration::{Configuration, PublishedRow, ScheduledConfiguration};
 pub use error::RobotError;
