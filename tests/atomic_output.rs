@@ -298,3 +298,29 @@ fn atomic_sets_leave_complete_files_or_none_and_unique_temporaries() {
     assert_eq!(std::fs::read_to_string(dir.join("a.svg")).unwrap(), a);
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `robot --out DIR` names the figures where they end up (in `DIR`, not in the staging
+/// directory they were written to).
+#[test]
+fn robot_reports_the_final_figure_paths() {
+    let root = temp_dir("paths");
+    let dir = root.join("figs");
+    let out = Command::new(BIN)
+        .args(["robot", "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let figs: Vec<&str> = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("figure: "))
+        .collect();
+    assert_eq!(figs.len(), FIGURES.len(), "{text}");
+    for f in figs {
+        assert!(
+            Path::new(f).starts_with(&dir) && Path::new(f).is_file(),
+            "{f}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(root);
+}
