@@ -184,3 +184,160 @@ fn errors_are_reported_not_panicked() {
     .unwrap_err();
     assert!(matches!(e, CheckerError::Grid { name: "phi_y", .. }));
 }
+
+/// The supply $cQ, cS, cR$.
+fn scaled_supply(s: &SupplyRate, c: f64) -> SupplyRate {
+    SupplyRate::new(s.q() * c, s.s() * c, s.r() * c).unwrap()
+}
+
+/// A claim that is false for the plant: the certified supply with $Q$ made larger by `by`·I.
+fn false_claim(claim: &SupplyRate, by: f64) -> SupplyRate {
+    let ny = claim.n_y();
+    SupplyRate::new(
+        claim.q() - DMatrix::identity(ny, ny) * by,
+        claim.s().clone(),
+        claim.r() - DMatrix::identity(claim.n_u(), claim.n_u()) * by,
+    )
+    .unwrap()
+}
+
+proptest! {
+    #![proptest_config(cfg(16))]
+
+    /// The verdict and every relative λ_min(J_k) are invariant under scaling the supply and the
+    /// storage weights by c > 0 ($J_k$ is then multiplied by c), for true and false claims.
+    #[test]
+    fn check_is_invariant_under_scaling_the_claim(seed in any::<u64>(), n in 1usize..=3, nu in 1usize..=3, ny in 1usize..=3, k in 1usize..=4, log_c in -6.0..6.0f64, by in 0.0..2.0f64) {
+        let (plant, claim, w) = random_plant(seed, n, nu, ny, k);
+        let claim = false_claim(&claim, by);
+        let c = 10f64.powf(log_c);
+        let base = check(&plant, &claim, &w, &CheckerSettings::default()).unwrap();
+        let wc: Vec<f64> = w.iter().map(|v| v * c).collect();
+        let sc = check(&plant, &scaled_supply(&claim, c), &wc, &CheckerSettings::default()).unwrap();
+        prop_assert_eq!(base.holds, sc.holds);
+        for (a, b) in base.relative_min_eigenvalues.iter().zip(&sc.relative_min_eigenvalues) {
+            prop_assert!(relative_eq!(*a, *b, epsilon = 1e-12, max_relative = 1e-8), "{} vs {}", a, b);
+        }
+    }
+
+    /// The scale of λ_min(J_k) dominates ‖J_k‖₂: every relative λ_min lies in [−1, 1], and a
+    /// false claim's witness is a unit vector z with $J_k(z)$ (re-evaluated along its
+    /// trajectory) equal to the reported λ_min < 0, confirmed by simulation.
+    #[test]
+    fn relative_eigenvalues_are_normalized_and_witnesses_attain_them(seed in any::<u64>(), n in 1usize..=3, nu in 1usize..=3, ny in 1usize..=3, k in 1usize..=4, by in 0.05..2.0f64) {
+        let (plant, claim, w) = random_plant(seed, n, nu, ny, k);
+        // Lowering R by b makes the claim false for b large enough ($J_k(0, u) \le
+        // (C - b\,\min_j h_j)\|u\|^2$): double b until it is.
+        let mut b = by;
+        let (claim, rep) = loop {
+            let lowered = SupplyRate::new(claim.q().clone(), claim.s().clone(), claim.r() - DMatrix::identity(nu, nu) * b).unwrap();
+            let rep = check(&plant, &lowered, &w, &CheckerSettings::default()).unwrap();
+            if !rep.holds || b > 1e12 {
+                break (lowered, rep);
+            }
+            b *= 2.0;
+        };
+        for r in &rep.relative_min_eigenvalues {
+            prop_assert!(r.abs() <= 1.0 + 1e-12, "relative λ_min {}", r);
+        }
+        let min = rep.relative_min_eigenvalues.iter().copied().fold(f64::INFINITY, f64::min);
+        prop_assert_eq!(rep.min_relative, min);
+        prop_assert_eq!(rep.relative_min_eigenvalues[rep.worst_horizon - 1], min);
+        prop_assert!(!rep.holds, "R lowered by {} still holds: {}", b, min);
+        let wit = rep.witness.unwrap();
+        prop_assert_eq!(wit.horizon, rep.worst_horizon);
+        prop_assert_eq!(wit.inputs.len(), wit.horizon);
+        let z2: f64 = wit.x0.iter().chain(&wit.inputs).map(|v| v.norm_squared()).sum();
+        prop_assert!(relative_eq!(z2, 1.0, epsilon = 1e-10));
+        let ex = exact_values(&plant, &claim, &w, &wit.x0, &wit.inputs).unwrap();
+        prop_assert!(wit.exact_value < 0.0);
+        prop_assert!(relative_eq!(ex[wit.horizon - 1], wit.exact_value, epsilon = 1e-9, max_relative = 1e-7));
+        prop_assert!(wit.confirmed);
+    }
+
+    /// The Monte Carlo's relative minimum and disagreement are invariant under scaling the
+    /// supply and the storage weights by c > 0.
+    #[test]
+    fn monte_carlo_is_invariant_under_scaling_the_claim(seed in any::<u64>(), n in 1usize..=2, nu in 1usize..=2, ny in 1usize..=2, k in 1usize..=3, log_c in -4.0..4.0f64) {
+        let (plant, claim, w) = random_plant(seed, n, nu, ny, k);
+        let c = 10f64.powf(log_c);
+        let set = CheckerSettings::default();
+        let base = monte_carlo(&plant, &claim, &w, 4, seed, &set).unwrap();
+        let wc: Vec<f64> = w.iter().map(|v| v * c).collect();
+        let sc = monte_carlo(&plant, &scaled_supply(&claim, c), &wc, 4, seed, &set).unwrap();
+        prop_assert_eq!(base.trials, 4);
+        prop_assert!(relative_eq!(base.min_relative, sc.min_relative, epsilon = 1e-13, max_relative = 1e-8));
+        prop_assert!(relative_eq!(base.max_disagreement, sc.max_disagreement, epsilon = 1e-12, max_relative = 1e-6));
+    }
+
+    /// Lemma 2 pointwise: the report is $\max_k\lambda_{\max}(M_k)/(\|\mathrm{blkdiag}\,Q\|_2 +
+    /// \varepsilon\|\Psi_k\|_2^2)$ over *every* interval, attained at the interval returned; a
+    /// violation at one interval, wherever it is, makes it fail.
+    #[test]
+    fn lemma2_pointwise_examines_every_interval(seed in any::<u64>(), ny in 1usize..=3, big_n in 1usize..=3, k in 1usize..=8, eps in 0.1..2.0f64) {
+        use qsr_sched::checker::pointwise::lemma2_pointwise;
+        let mut g = rng(seed);
+        let times = grid(&mut g, k);
+        let bad = g.gen_range(0..k);
+        let qs: Vec<DMatrix<f64>> = (0..big_n).map(|_| neg_def(&mut g, ny)).collect();
+        let sch: Vec<SampledSchedule> = (0..big_n)
+            .map(|_| {
+                let vals = (0..k).map(|j| if j == bad { DMatrix::identity(ny, ny) * 10.0 } else { randn(&mut g, ny, ny) * 0.01 }).collect();
+                SampledSchedule::new(times.clone(), vals).unwrap()
+            })
+            .collect();
+        let refs: Vec<&SampledSchedule> = sch.iter().collect();
+        let rep = lemma2_pointwise(&qs, &refs, eps).unwrap();
+        let mut bq = DMatrix::zeros(ny * big_n, ny * big_n);
+        for (i, q) in qs.iter().enumerate() {
+            bq.view_mut((i * ny, i * ny), (ny, ny)).copy_from(q);
+        }
+        let norm = |m: &DMatrix<f64>| m.clone().svd(false, false).singular_values.max();
+        let (mut want, mut at) = (f64::NEG_INFINITY, 0);
+        for j in 0..k {
+            let mut psi = DMatrix::zeros(ny, ny * big_n);
+            for (i, s) in sch.iter().enumerate() {
+                psi.view_mut((0, i * ny), (ny, ny)).copy_from(&s.values()[j]);
+            }
+            let m = &bq + psi.transpose() * &psi * eps;
+            let r = m.symmetric_eigen().eigenvalues.max() / (norm(&bq) + eps * norm(&psi).powi(2));
+            if r > want {
+                want = r;
+                at = j;
+            }
+        }
+        prop_assert!(relative_eq!(rep.worst_relative, want, epsilon = 1e-12, max_relative = 1e-9));
+        prop_assert_eq!(rep.worst_interval, at);
+        // The large sample at `bad` violates the lemma (λ_max(M) > 0 there).
+        prop_assert!(!rep.holds && at == bad);
+    }
+
+    /// Lemma 3 and pseudo-commutation pointwise fail when one interval, wherever it is, violates
+    /// them, and report that interval; schedules on different grids are an error.
+    #[test]
+    fn lemma3_and_pseudo_commutation_examine_every_interval(seed in any::<u64>(), nu in 1usize..=3, ny in 1usize..=3, k in 1usize..=8) {
+        use qsr_sched::checker::pointwise::{lemma3_pointwise, pseudo_commute_pointwise};
+        let mut g = rng(seed);
+        let times = grid(&mut g, k);
+        let bad = g.gen_range(0..k);
+        let s = randn(&mut g, ny, nu);
+        let (pu, py) = commuting_schedules(&mut g, &s, &times);
+        let mut vals: Vec<DMatrix<f64>> = pu.values().to_vec();
+        vals[bad] += randn(&mut g, nu, nu) + DMatrix::identity(nu, nu);
+        let broken = SampledSchedule::new(times.clone(), vals).unwrap();
+        prop_assert!(pseudo_commute_pointwise(&[s.clone()], &[&pu], &[&py]).unwrap().holds);
+        let rep = pseudo_commute_pointwise(&[s.clone()], &[&broken], &[&py]).unwrap();
+        prop_assert!(!rep.holds);
+        prop_assert_eq!(rep.worst_interval, bad);
+        // Lemma 3 with R = I and δ just above the largest σ_max² except at `bad`.
+        let r = DMatrix::identity(nu, nu);
+        let big = SampledSchedule::new(times.clone(), (0..k).map(|j| DMatrix::identity(nu, nu) * if j == bad { 2.0 } else { 1.0 }).collect()).unwrap();
+        let rep = lemma3_pointwise(&[r.clone()], &[&big], 1.5).unwrap();
+        prop_assert!(!rep.holds);
+        prop_assert_eq!(rep.worst_interval, bad);
+        prop_assert!(relative_eq!(rep.worst_relative, 2.5 / 5.5, epsilon = 1e-12));
+        prop_assert!(lemma3_pointwise(&[r.clone()], &[&big], 4.5).unwrap().holds);
+        let other = SampledSchedule::constant(grid(&mut g, k + 1), DMatrix::identity(nu, nu)).unwrap();
+        prop_assert!(lemma3_pointwise(&[r.clone(), r], &[&big, &other], 4.5).is_err());
+    }
+}

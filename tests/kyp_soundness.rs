@@ -6,7 +6,7 @@ use nalgebra::{dmatrix, Complex, DMatrix};
 use proptest::prelude::*;
 use qsr_sched::generators::{self, families, instances::rng};
 use qsr_sched::kyp::indices::{index, IndexAnswer, IndexKind, NoFiniteIndex};
-use qsr_sched::kyp::{check_certificate, verify, Acceptance, KypSettings, Verdict};
+use qsr_sched::kyp::{check_certificate, verify, Acceptance, KypSettings, Verdict, Witness};
 use qsr_sched::{StateSpace, SupplyRate};
 
 /// $G(j\omega)$ by a complex LU solve written here (not the library's `freq_response`).
@@ -211,4 +211,37 @@ fn unstable_systems_have_no_finite_isp_or_l2_index() {
     )
     .unwrap();
     assert!(matches!(v, Verdict::Dissipative(_)), "ε = −1.5 < −1: {v:?}");
+}
+
+proptest! {
+    #![proptest_config(generators::proptest_config(16, "proptest-regressions/kyp_soundness.txt"))]
+
+    /// $G = d + cb/(s - a)$, $a > 0$, $cb < 0 < d$, has $\mathrm{Re}\,G(j\omega) > 0$ at every
+    /// frequency, yet no $P \succeq 0$ makes it passive ($2aP \le 0$ forces $P = 0$, and $M(0)$
+    /// has the off-diagonal $-c \ne 0$): the answer is `not_dissipative` with a dual witness
+    /// $Z \succeq 0$, $\operatorname{tr}Z = 1$, $\langle M(P), Z\rangle \ge \langle M(0), Z\rangle > 0$
+    /// for every $P \succeq 0$ (re-checked here on random $P$).
+    #[test]
+    fn unstable_positive_real_has_a_dual_witness(a in 0.1..2.0f64, b in 0.2..2.0f64, c in -2.0..-0.1f64, d in 0.2..2.0f64, p_scale in 0.0..10.0f64) {
+        let sys = StateSpace::new(dmatrix![a], dmatrix![b], dmatrix![c], dmatrix![d]).unwrap();
+        let supply = SupplyRate::passive(1).unwrap();
+        let v = verify(&sys, &supply, &KypSettings::default()).unwrap();
+        let Verdict::NotDissipative(Witness::Dual { z, inner_product, z_min_eig, gradient_min_eig }) = v else {
+            return Err(TestCaseError::fail(format!("expected a dual witness, got {v:?}")));
+        };
+        let eig = z.clone().symmetric_eigen().eigenvalues;
+        prop_assert!(eig.min() >= -1e-12 * eig.max().abs().max(1.0), "Z not PSD: {eig}");
+        prop_assert!((z.trace() - 1.0).abs() <= 1e-6, "tr Z = {}", z.trace());
+        prop_assert!(z_min_eig >= -1e-12 && gradient_min_eig >= 0.0);
+        let m0 = qsr_sched::kyp::kyp_matrix(&sys, &supply, &dmatrix![0.0]);
+        let inner0 = z.dot(&m0);
+        prop_assert!(inner0 > 0.0 && (inner0 - inner_product).abs() <= 1e-9 * inner0.abs().max(1.0));
+        // The gradient block: ⟨M(P), Z⟩ − ⟨M(0), Z⟩ = P·(2aZ₁₁ + 2bZ₁₂) ≥ 0.
+        let grad = 2.0 * a * z[(0, 0)] + 2.0 * b * z[(0, 1)];
+        prop_assert!(grad >= -1e-12, "gradient {grad}");
+        for p in [0.0, 1e-3, 1.0, p_scale, 1e3] {
+            let mp = qsr_sched::kyp::kyp_matrix(&sys, &supply, &dmatrix![p]);
+            prop_assert!(z.dot(&mp) >= inner0 - 1e-12 * (1.0 + p), "⟨M({p}), Z⟩ = {} < ⟨M(0), Z⟩", z.dot(&mp));
+        }
+    }
 }

@@ -308,3 +308,183 @@ fn errors_name_the_argument() {
     assert!(matches!(e, ScheduleError::NotPseudoCommuting { .. }));
     assert!(Schedule::closure(1, 0.0, 1.0, f64::NAN, |_| DMatrix::identity(1, 1)).is_err());
 }
+
+/// $\|C\|_2$ by an SVD of the test's own (nalgebra), independent of the library's routines.
+fn spec(m: &DMatrix<f64>) -> f64 {
+    m.clone().svd(false, false).singular_values.max()
+}
+
+/// The stated derivative bound of piece coefficients on $[0, h]$: $\sum_j j\|C_j\|_2h^{j-1}$.
+fn stated_lipschitz(coeffs: &[DMatrix<f64>], h: f64) -> f64 {
+    coeffs
+        .iter()
+        .enumerate()
+        .skip(1)
+        .map(|(j, c)| j as f64 * spec(c) * h.powi(j as i32 - 1))
+        .sum()
+}
+
+proptest! {
+    #![proptest_config(cfg(64))]
+
+    /// On one polynomial piece cut into one cell, the certified σ̄ is the larger end-point
+    /// σ_max plus $\tfrac h2\sum_j j\|C_j\|_2h^{j-1}$, that derivative bound is ≥ every
+    /// finite-difference estimate of $\|\Phi'\|_2$, and σ̄ − margin ≤ sup σ_max(Φ(t)) ≤ σ̄.
+    #[test]
+    fn one_cell_margin_is_the_stated_derivative_bound(seed in any::<u64>(), n in 1usize..=4, deg in 1usize..=5, h in 0.2..3.0f64) {
+        let mut g = rng(seed);
+        let coeffs: Vec<DMatrix<f64>> = (0..=deg).map(|j| randn(&mut g, n, n) * 1.5f64.powi(-(j as i32))).collect();
+        let p = PolySchedule::new(vec![1.0, 1.0 + h], vec![coeffs.clone()]).unwrap();
+        let sch = Schedule::Polynomial(p.clone());
+        let sb = sigma_bar(&sch, &BoundSettings { cells_per_piece: 1 }).unwrap();
+        let l = stated_lipschitz(&coeffs, h);
+        let ends = spec(&p.eval(1.0)).max(spec(&p.eval(1.0 + h)));
+        prop_assert!(relative_eq!(sb.value, ends + 0.5 * h * l, epsilon = 1e-12, max_relative = 1e-10));
+        prop_assert!(relative_eq!(sb.certified_margin, 0.5 * h * l, epsilon = 1e-12, max_relative = 1e-9));
+        let m = 2000;
+        let mut sup = 0.0f64;
+        for i in 0..=m {
+            let t = 1.0 + h * i as f64 / m as f64;
+            sup = sup.max(spec(&p.eval(t)));
+            if i < m {
+                let dt = h / m as f64;
+                let fd = spec(&((p.eval(t + dt) - p.eval(t)) / dt));
+                prop_assert!(fd <= l * (1.0 + 1e-9) + 1e-12, "finite difference {} > bound {}", fd, l);
+            }
+        }
+        prop_assert!(sup <= sb.value + 1e-12);
+        prop_assert!(sb.value - sb.certified_margin <= sup + 1e-12);
+    }
+
+    /// The certified ν̄ of one polynomial cell is $\max(0, \min$ end-point $\sigma_{\min} -
+    /// \tfrac h2 L)$ with the stated $L$, hence ≤ inf σ_min(Φ(t)).
+    #[test]
+    fn one_cell_nu_bar_subtracts_the_stated_margin(seed in any::<u64>(), n in 1usize..=3, h in 0.05..0.5f64) {
+        let mut g = rng(seed);
+        let c0 = DMatrix::identity(n, n) * 3.0 + randn(&mut g, n, n) * 0.3;
+        let coeffs = vec![c0, randn(&mut g, n, n), randn(&mut g, n, n) * 0.5];
+        let p = PolySchedule::new(vec![0.0, h], vec![coeffs.clone()]).unwrap();
+        let nb = nu_bar(&Schedule::Polynomial(p.clone()), &BoundSettings { cells_per_piece: 1 }).unwrap();
+        let smin = |m: &DMatrix<f64>| m.clone().svd(false, false).singular_values.min();
+        let lo = smin(&p.eval(0.0)).min(smin(&p.eval(h)));
+        let want = (lo - 0.5 * h * stated_lipschitz(&coeffs, h)).max(0.0);
+        prop_assert!(relative_eq!(nb.value, want, epsilon = 1e-12, max_relative = 1e-10));
+        for i in 0..=200 {
+            prop_assert!(smin(&p.eval(h * i as f64 / 200.0)) >= nb.value - 1e-12);
+        }
+    }
+
+    /// On sampled schedules on one grid, σ̄_Ψ is exactly $\max_k\sigma_{\max}([\Phi_{1,k}\cdots
+    /// \Phi_{N,k}])$ (computed here by an SVD of the block row).
+    #[test]
+    fn sampled_sigma_bar_psi_is_the_block_row_maximum(seed in any::<u64>(), n in 1usize..=4, big_n in 1usize..=6, k in 1usize..=12) {
+        let mut g = rng(seed);
+        let times = grid(&mut g, k);
+        let schedules: Vec<Schedule> = (0..big_n)
+            .map(|_| Schedule::Sampled(SampledSchedule::new(times.clone(), (0..k).map(|_| randn(&mut g, n, n)).collect()).unwrap()))
+            .collect();
+        let refs: Vec<&Schedule> = schedules.iter().collect();
+        let b = sigma_bar_psi(&refs, &BoundSettings::default()).unwrap();
+        let mut want = 0.0f64;
+        for idx in 0..k {
+            let mut row = DMatrix::zeros(n, n * big_n);
+            for (i, s) in schedules.iter().enumerate() {
+                row.view_mut((0, i * n), (n, n)).copy_from(&s.eval(0.5 * (times[idx] + times[idx + 1])).unwrap());
+            }
+            want = want.max(spec(&row));
+        }
+        prop_assert!(b.exact && b.certified_margin == 0.0);
+        prop_assert!(relative_eq!(b.value, want, epsilon = 1e-12, max_relative = 1e-10));
+    }
+
+    /// For polynomial Φ_1..Φ_N on one cell, the margin of σ̄_Ψ is $\tfrac h2(\sum_iL_i^2)^{1/2}$
+    /// with each $L_i$ the stated derivative bound, and σ̄_Ψ ≥ sup σ_max(Ψ(t)).
+    #[test]
+    fn one_cell_sigma_bar_psi_margin(seed in any::<u64>(), n in 1usize..=3, big_n in 2usize..=4, h in 0.2..2.0f64) {
+        let mut g = rng(seed);
+        let coeffs: Vec<Vec<DMatrix<f64>>> = (0..big_n).map(|_| (0..3).map(|_| randn(&mut g, n, n)).collect()).collect();
+        let ps: Vec<PolySchedule> = coeffs.iter().map(|c| PolySchedule::new(vec![0.0, h], vec![c.clone()]).unwrap()).collect();
+        let schedules: Vec<Schedule> = ps.iter().cloned().map(Schedule::Polynomial).collect();
+        let refs: Vec<&Schedule> = schedules.iter().collect();
+        let b = sigma_bar_psi(&refs, &BoundSettings { cells_per_piece: 1 }).unwrap();
+        let l = coeffs.iter().map(|c| stated_lipschitz(c, h).powi(2)).sum::<f64>().sqrt();
+        prop_assert!(relative_eq!(b.certified_margin, 0.5 * h * l, epsilon = 1e-12, max_relative = 1e-9));
+        for i in 0..=400 {
+            let t = h * i as f64 / 400.0;
+            let mut row = DMatrix::zeros(n, n * big_n);
+            for (j, p) in ps.iter().enumerate() {
+                row.view_mut((0, j * n), (n, n)).copy_from(&p.eval(t));
+            }
+            prop_assert!(spec(&row) <= b.value + 1e-12);
+        }
+    }
+
+    /// rank_case matches rank(S) for every shape (tall, wide, square; full rank, rank-deficient,
+    /// zero) and names the case of the construction that the shape and rank select.
+    #[test]
+    fn rank_case_matches_rank_for_every_shape(seed in any::<u64>(), nu in 1usize..=5, ny in 1usize..=5) {
+        let mut g = rng(seed);
+        for rank in 0..=nu.min(ny) {
+            let s = rank_matrix(&mut g, ny, nu, rank);
+            let (r, case) = rank_case(&s).unwrap();
+            prop_assert_eq!(r, rank);
+            let want = if rank == 0 {
+                RankCase::Zero
+            } else if ny == nu && rank == nu {
+                // A nonzero 1×1 S is c·1; a random larger one is not.
+                if nu == 1 { RankCase::ScalarIdentity } else { RankCase::SquareFullRank }
+            } else if rank == ny && ny < nu {
+                RankCase::FullRowRank
+            } else if rank == nu && nu < ny {
+                RankCase::FullColumnRank
+            } else {
+                RankCase::RankDeficient
+            };
+            prop_assert_eq!(case, want, "S {}×{} of rank {}", ny, nu, rank);
+            prop_assert_eq!(svd_factors(&s).unwrap().rank(), rank);
+        }
+        let c = g.gen_range(0.1..3.0) * if g.gen_bool(0.5) { 1.0 } else { -1.0 };
+        prop_assert_eq!(rank_case(&(DMatrix::identity(nu, nu) * c)).unwrap(), (nu, RankCase::ScalarIdentity));
+    }
+
+    /// For polynomial schedules on common break points, the reported worst pair is the
+    /// coefficient pair with the largest residual/tolerance ratio, and `holds` iff every
+    /// coefficient pair pseudo-commutes.
+    #[test]
+    fn polynomial_pseudo_commutation_worst_is_the_largest_ratio(seed in any::<u64>(), nu in 1usize..=3, ny in 1usize..=3, pieces in 1usize..=4) {
+        let mut g = rng(seed);
+        let rank = g.gen_range(1..=nu.min(ny));
+        let s = rank_matrix(&mut g, ny, nu, rank);
+        let f = svd_factors(&s).unwrap();
+        let breaks = grid(&mut g, pieces);
+        let mut cu = Vec::new();
+        let mut cy = Vec::new();
+        for _ in 0..pieces {
+            let (mut pu, mut py) = (Vec::new(), Vec::new());
+            for _ in 0..3 {
+                let (a, b) = construct(&s, &free_blocks(&mut g, nu, ny, rank, 1.0), Some(&f)).unwrap();
+                // Perturb some coefficients off the solution space.
+                let bad = g.gen_bool(0.3);
+                pu.push(if bad { a + randn(&mut g, nu, nu) * g.gen_range(1e-6..1.0) } else { a });
+                py.push(b);
+            }
+            cu.push(pu);
+            cy.push(py);
+        }
+        let mut want = 0.0f64;
+        let mut all = true;
+        for (pu, py) in cu.iter().zip(&cy) {
+            for (a, b) in pu.iter().zip(py) {
+                let pc = pseudo_commutes(a, b, &s).unwrap();
+                all &= pc.holds;
+                want = want.max(if pc.tolerance > 0.0 { pc.residual / pc.tolerance } else { 0.0 });
+            }
+        }
+        let su = Schedule::Polynomial(PolySchedule::new(breaks.clone(), cu).unwrap());
+        let sy = Schedule::Polynomial(PolySchedule::new(breaks, cy).unwrap());
+        let r = qsr_sched::scheduling::pseudo_commute::schedules_pseudo_commute(&su, &sy, &s, 8).unwrap();
+        prop_assert!(r.exact);
+        prop_assert_eq!(r.holds, all);
+        prop_assert!(relative_eq!(r.worst.residual / r.worst.tolerance, want, epsilon = 1e-12, max_relative = 1e-9));
+    }
+}
