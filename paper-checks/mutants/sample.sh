@@ -9,9 +9,18 @@
 # return-value replacements of a function are one site, since cargo-mutants generates up to a
 # thousand of them for a tuple of matrices (almost all unviable) and they would otherwise crowd
 # out everything else. The drawn mutants are written to mutants.out/sample-SEED-N.txt and run
-# with one exact `--re` each; `--list` only prints them.
+# in a scratch copy of the tree; `--list` only prints them.
 #
-# Results: mutants.out/{caught,missed,unviable,timeout}.txt (cargo-mutants' own output).
+# Why not `cargo mutants --re NAME...`: cargo-mutants 27.1 lets every "delete field … from
+# struct … expression" mutant (15 here, in src/lmi/) through `--re`, `--exclude-re` and `--file`,
+# so each sample would run those 15 as well. This script therefore applies each drawn mutant's
+# own diff (from `cargo mutants --list --json`) itself and classifies it as cargo-mutants does:
+# the build fails → unviable; the core tests (additional_cargo_test_args of
+# .cargo/mutants.toml, profile `mutants`) fail → caught, pass → missed, exceed the time limit →
+# timeout. The scratch copy ($MUTANTS_SCRATCH, default /tmp/qsr-mutants-scratch) keeps its
+# target/ between runs, so only the library and the test binaries are rebuilt per mutant.
+#
+# Results: mutants.samples/SEED-N/{sample,caught,missed,unviable,timeout}.txt and times.tsv.
 set -euo pipefail
 if [[ $# -lt 2 ]]; then
     echo "usage: $0 SEED N [--list] [cargo-mutants args...]" >&2
@@ -26,9 +35,11 @@ if [[ ${1:-} == --list ]]; then
     shift
 fi
 cd "$(git rev-parse --show-toplevel)"
-mkdir -p mutants.out
-sample=mutants.out/sample-$seed-$n.txt
-cargo mutants --list --json | python3 -c '
+out=mutants.samples/$seed-$n
+mkdir -p "$out"
+sample=$out/sample.txt
+cargo mutants --list --json >"$out/all.json"
+python3 -c '
 import json, random, re, sys
 seed, n = int(sys.argv[1]), int(sys.argv[2])
 sites = {}
@@ -45,16 +56,67 @@ rng.shuffle(keys)
 for k in keys[:n]:
     print(rng.choice(sorted(sites[k])))
 print(f"{len(sites)} sites", file=sys.stderr)
-' "$seed" "$n" >"$sample"
+' "$seed" "$n" <"$out/all.json" >"$sample"
 echo "sample of $(wc -l <"$sample") mutants in $sample" >&2
 if [[ $list_only == 1 ]]; then
     cat "$sample"
     exit 0
 fi
-args=()
+scratch=${MUTANTS_SCRATCH:-/tmp/qsr-mutants-scratch}
+mkdir -p "$scratch"
+# Sync the sources (tracked and untracked, not ignored); target/ is copied only the first time.
+rm -rf "$scratch/src" "$scratch/tests"
+git ls-files -co --exclude-standard -z | tar --null -T - -cf - | tar -xf - -C "$scratch"
+[[ -d $scratch/target ]] || cp -a target "$scratch/target"
+mapfile -t test_args < <(python3 -c '
+import tomllib
+c = tomllib.load(open(".cargo/mutants.toml", "rb"))
+args = ["--profile", c.get("profile", "dev")]
+if c.get("no_default_features"):
+    args.append("--no-default-features")
+if c.get("features"):
+    args += ["--features", ",".join(c["features"])]
+print("\n".join(args + c.get("additional_cargo_test_args", [])))
+')
+limit=${MUTANTS_TEST_TIMEOUT:-300}
+cd "$scratch"
+: >"$OLDPWD/$out/times.tsv"
+for f in caught missed unviable timeout; do : >"$OLDPWD/$out/$f.txt"; done
+echo "baseline: cargo test ${test_args[*]}" >&2
+cargo test -q "${test_args[@]}" >"$OLDPWD/$out/baseline.log" 2>&1 || {
+    echo "baseline tests fail: see $out/baseline.log" >&2
+    exit 1
+}
+i=0
 while IFS= read -r name; do
-    # Exact match: escape the regex metacharacters of the name.
-    esc=$(printf '%s' "$name" | sed -e 's/[][\.*^$(){}+?|\\/]/\\&/g')
-    args+=(--re "^${esc}\$")
-done <"$sample"
-exec cargo mutants --no-shuffle "${args[@]}" "$@"
+    i=$((i + 1))
+    python3 -c '
+import json, sys
+for m in json.load(open(sys.argv[1])):
+    if m["name"] == sys.argv[2]:
+        open(sys.argv[3], "w").write(m["diff"]); print(m["file"])
+' "$OLDPWD/$out/all.json" "$name" "$scratch/.mutant.diff" >"$scratch/.mutant.file"
+    file=$(cat "$scratch/.mutant.file")
+    patch -s -p0 "$file" <"$scratch/.mutant.diff"
+    start=$(date +%s)
+    if ! timeout "$limit" cargo test -q --no-run "${test_args[@]}" >"$scratch/.build.log" 2>&1; then
+        result=unviable
+    else
+        rc=0
+        timeout -k 10 "$limit" cargo test -q "${test_args[@]}" >"$scratch/.test.log" 2>&1 || rc=$?
+        case $rc in
+        0) result=missed ;;
+        124) result=timeout ;;
+        *) result=caught ;;
+        esac
+    fi
+    patch -s -R -p0 "$file" <"$scratch/.mutant.diff"
+    secs=$(($(date +%s) - start))
+    echo "$name" >>"$OLDPWD/$out/$result.txt"
+    printf '%s\t%s\t%s\n' "$secs" "$result" "$name" >>"$OLDPWD/$out/times.tsv"
+    echo "[$i/$n] $result (${secs}s) $name" >&2
+done <"$OLDPWD/$sample"
+cd "$OLDPWD"
+for f in caught missed unviable timeout; do
+    printf '%s %s\n' "$(wc -l <"$out/$f.txt")" "$f"
+done
