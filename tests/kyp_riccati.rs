@@ -210,7 +210,8 @@ proptest! {
         prop_assert!(chk.accepted, "{chk:?}");
     }
 
-    /// Instances with a known storage (`generators::instances::dissipative`).
+    /// A system QSR-dissipative by construction with margin 0.1 (`generators::instances::dissipative`)
+    /// has a working Riccati candidate storage that the rigorous check proves.
     #[test]
     fn constructed_dissipative_instances(seed in any::<u64>(), nx in 1usize..=8, nu in 1usize..=3, ny in 1usize..=3) {
         let mut rng = instances::rng(seed);
@@ -257,7 +258,8 @@ proptest! {
         prop_assert!(!matches!(verdict, Verdict::NotDissipative(_)), "SDP route: {verdict:?}");
     }
 
-    /// ISP, OSP and conic supplies at half the (certified) index, or a 5% wider cone.
+    /// A passive system is dissipative for ISP and OSP supplies at half its certified index and
+    /// for a 5% wider cone, and the Riccati candidate proves it.
     #[test]
     fn passivity_and_conic_supplies(sys in generators::passive_system(3, 2, false)) {
         let s = settings();

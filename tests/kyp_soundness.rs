@@ -245,3 +245,50 @@ proptest! {
         }
     }
 }
+
+/// The stable families at the sizes a user meets: up to 12 states, 4 inputs, 4 outputs.
+fn user_sized_family(seed: u64, family: u8, nu: usize, ny: usize) -> StateSpace {
+    let mut r = rng(seed);
+    match family % 3 {
+        0 => families::lightly_damped(&mut r, 1 + (seed % 6) as usize, nu, ny, seed % 2 == 0),
+        1 => families::spread(&mut r, 2 + (seed % 11) as usize, nu, ny, 5.0, seed % 2 == 0),
+        _ => families::non_minimal(&mut r, 1 + (seed % 10) as usize, nu, ny),
+    }
+}
+
+proptest! {
+    #![proptest_config(generators::proptest_config(8, "proptest-regressions/kyp_soundness.txt"))]
+
+    /// At user sizes (n_x ≤ 12, n_u, n_y ≤ 4; lightly damped, spread, non-minimal), no
+    /// `dissipative` verdict for an $\mathcal L_2$ supply below an attained lower bound of
+    /// $\|G\|_\infty$, and a `dissipative` verdict above it has no frequency witness on the grid.
+    #[test]
+    fn l2_verdicts_are_sound_at_user_sizes(seed in any::<u64>(), family in 0u8..3, nu in 1usize..=4, ny in 1usize..=4, over in 1e-3..1.0f64) {
+        let sys = user_sized_family(seed, family, nu, ny);
+        prop_assert!(sys.n_x() <= 12);
+        let g = hinf_lower_reference(&sys);
+        let below = SupplyRate::l2_gain(nu, ny, g * (1.0 - 1e-6)).unwrap();
+        let v = verify(&sys, &below, &KypSettings::default()).unwrap();
+        prop_assert!(!matches!(v, Verdict::Dissipative(_)), "γ_ref = {g}: {v:?}");
+        let gamma = g * (1.0 + over);
+        if let Verdict::Dissipative(c) = verify(&sys, &SupplyRate::l2_gain(nu, ny, gamma).unwrap(), &KypSettings::default()).unwrap() {
+            prop_assert!(c.p_lower_bound > 0.0 && c.lmi_upper_bound <= 0.0 && c.eta == 0.0);
+        }
+    }
+
+    /// A system QSR-dissipative by construction (n_x ≤ 12, n_u, n_y ≤ 4, margin 0.1, known
+    /// storage) is never refuted, and a `dissipative` answer's storage passes the rigorous check.
+    #[test]
+    fn constructed_dissipative_systems_are_never_refuted_at_user_sizes(seed in any::<u64>(), nx in 1usize..=12, nu in 1usize..=4, ny in 1usize..=4) {
+        let mut r = rng(seed);
+        let q = -generators::instances::spd(&mut r, ny, 0.2);
+        let s = generators::instances::randn(&mut r, ny, nu);
+        let (sys, p, supply) = generators::instances::dissipative(&mut r, nx, &q, &s, 0.1);
+        prop_assert!(check_certificate(&sys, &supply, &p).unwrap().accepted, "the constructed storage");
+        let v = verify(&sys, &supply, &KypSettings::default()).unwrap();
+        prop_assert!(!matches!(v, Verdict::NotDissipative(_)), "{v:?}");
+        if let Verdict::Dissipative(c) = v {
+            prop_assert!(check_certificate(&sys, &supply, &c.p).unwrap().accepted);
+        }
+    }
+}

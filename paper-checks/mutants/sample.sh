@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # A seeded random sample of the core mutants (.cargo/mutants.toml), run by cargo-mutants.
 #
-#   paper-checks/mutants/sample.sh SEED N [--list] [extra cargo-mutants args...]
+#   paper-checks/mutants/sample.sh SEED N [--list]
+#   paper-checks/mutants/sample.sh @FILE   (run the mutants named in FILE, one per line)
 #
 # Lists every mutant (`cargo mutants --list --json`), groups them by mutation site and draws N
 # sites uniformly with a shuffle seeded by SEED; for each site one of its variants is drawn
@@ -22,13 +23,20 @@
 #
 # Results: mutants.samples/SEED-N/{sample,caught,missed,unviable,timeout}.txt and times.tsv.
 set -euo pipefail
-if [[ $# -lt 2 ]]; then
-    echo "usage: $0 SEED N [--list] [cargo-mutants args...]" >&2
+if [[ ${1:-} == @* ]]; then
+    names=$(realpath "${1#@}")
+    seed=named
+    n=$(wc -l <"$names")
+    shift
+elif [[ $# -ge 2 ]]; then
+    names=
+    seed=$1
+    n=$2
+    shift 2
+else
+    echo "usage: $0 SEED N [--list] | $0 @FILE" >&2
     exit 2
 fi
-seed=$1
-n=$2
-shift 2
 list_only=0
 if [[ ${1:-} == --list ]]; then
     list_only=1
@@ -39,6 +47,9 @@ out=mutants.samples/$seed-$n
 mkdir -p "$out"
 sample=$out/sample.txt
 cargo mutants --list --json >"$out/all.json"
+if [[ -n $names ]]; then
+    cp "$names" "$sample"
+else
 python3 -c '
 import json, random, re, sys
 seed, n = int(sys.argv[1]), int(sys.argv[2])
@@ -57,6 +68,7 @@ for k in keys[:n]:
     print(rng.choice(sorted(sites[k])))
 print(f"{len(sites)} sites", file=sys.stderr)
 ' "$seed" "$n" <"$out/all.json" >"$sample"
+fi
 echo "sample of $(wc -l <"$sample") mutants in $sample" >&2
 if [[ $list_only == 1 ]]; then
     cat "$sample"
@@ -67,6 +79,7 @@ mkdir -p "$scratch"
 # Sync the sources (tracked and untracked, not ignored); target/ is copied only the first time.
 rm -rf "$scratch/src" "$scratch/tests"
 git ls-files -co --exclude-standard -z | tar --null -T - -cf - | tar -xf - -C "$scratch"
+rm -rf "$scratch/mutants.samples"
 [[ -d $scratch/target ]] || cp -a target "$scratch/target"
 mapfile -t test_args < <(python3 -c '
 import tomllib
