@@ -292,3 +292,47 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(generators::proptest_config(16, "proptest-regressions/kyp_soundness.txt"))]
+
+    /// A storage proved only with $M(P) \preceq \eta I$ is reported `dissipative_within` exactly
+    /// when η is small against $|M(P)|$: for the lossless system above, $P = I$ and $R = -\eta_0$
+    /// ($M(I) = \mathrm{diag}(0, 0, \eta_0)$), the reported η is ≥ η₀ and ≤
+    /// `CERTIFICATE_RTOL`·`lmi_scale`, and every η₀ ≤ ½`CERTIFICATE_RTOL`·`lmi_scale` is reported.
+    #[test]
+    fn within_is_reported_for_small_eta_only(log_eta in -15.0..-6.0f64) {
+        use qsr_sched::tolerance::CERTIFICATE_RTOL;
+        let eta0 = 10f64.powf(log_eta);
+        let sys = lossless_with_unit_storage();
+        let supply = SupplyRate::new(dmatrix![0.0], dmatrix![0.5], dmatrix![-eta0]).unwrap();
+        let chk = check_certificate(&sys, &supply, &DMatrix::identity(2, 2)).unwrap();
+        prop_assert!(!chk.accepted);
+        let limit = CERTIFICATE_RTOL * chk.lmi_scale;
+        match chk.acceptance {
+            Acceptance::Within { eta } => prop_assert!(eta >= eta0 && eta <= limit, "η = {eta}, η₀ = {eta0}, limit {limit}"),
+            Acceptance::Rejected => prop_assert!(eta0 > 0.5 * limit, "η₀ = {eta0} ≤ ½·{limit} rejected"),
+            Acceptance::Exact => prop_assert!(false, "M(P) has the eigenvalue {eta0} > 0"),
+        }
+    }
+
+    /// A dual witness is reported only when it is significant: $\langle M_0, Z\rangle >$
+    /// `WITNESS_RTOL`$\cdot\max|M_0|\cdot(n + m)$, here for the positive-real unstable
+    /// $G = 1 + c/(s - 1)$ with small $c < 0$, whose best $\langle M_0, Z\rangle$ is about
+    /// $c^2/4$ and crosses the threshold.
+    #[test]
+    fn dual_witnesses_are_significant(log_c in -3.7..-2.5f64) {
+        use qsr_sched::tolerance::WITNESS_RTOL;
+        let c = -(10f64.powf(log_c));
+        let sys = StateSpace::new(dmatrix![1.0], dmatrix![1.0], dmatrix![c], dmatrix![1.0]).unwrap();
+        let supply = SupplyRate::passive(1).unwrap();
+        let m0 = qsr_sched::kyp::kyp_matrix(&sys, &supply, &dmatrix![0.0]);
+        let threshold = WITNESS_RTOL * m0.abs().max() * 2.0;
+        let v = verify(&sys, &supply, &KypSettings::default()).unwrap();
+        prop_assert!(!matches!(v, Verdict::Dissipative(_)), "{v:?}");
+        if let Verdict::NotDissipative(Witness::Dual { z, inner_product, .. }) = v {
+            prop_assert!(inner_product > threshold, "⟨M₀, Z⟩ = {inner_product} ≤ {threshold}");
+            prop_assert!((z.dot(&m0) - inner_product).abs() <= 1e-12);
+        }
+    }
+}
