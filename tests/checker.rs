@@ -386,18 +386,18 @@ proptest! {
         let mut vals: Vec<DMatrix<f64>> = pu.values().to_vec();
         vals[bad] += randn(&mut g, nu, nu) + DMatrix::identity(nu, nu);
         let broken = SampledSchedule::new(times.clone(), vals).unwrap();
-        prop_assert!(pseudo_commute_pointwise(&[s.clone()], &[&pu], &[&py]).unwrap().holds);
-        let rep = pseudo_commute_pointwise(&[s.clone()], &[&broken], &[&py]).unwrap();
+        prop_assert!(pseudo_commute_pointwise(std::slice::from_ref(&s), &[&pu], &[&py]).unwrap().holds);
+        let rep = pseudo_commute_pointwise(std::slice::from_ref(&s), &[&broken], &[&py]).unwrap();
         prop_assert!(!rep.holds);
         prop_assert_eq!(rep.worst_interval, bad);
         // Lemma 3 with R = I and δ just above the largest σ_max² except at `bad`.
         let r = DMatrix::identity(nu, nu);
         let big = SampledSchedule::new(times.clone(), (0..k).map(|j| DMatrix::identity(nu, nu) * if j == bad { 2.0 } else { 1.0 }).collect()).unwrap();
-        let rep = lemma3_pointwise(&[r.clone()], &[&big], 1.5).unwrap();
+        let rep = lemma3_pointwise(std::slice::from_ref(&r), &[&big], 1.5).unwrap();
         prop_assert!(!rep.holds);
         prop_assert_eq!(rep.worst_interval, bad);
         prop_assert!(relative_eq!(rep.worst_relative, 2.5 / 5.5, epsilon = 1e-12));
-        prop_assert!(lemma3_pointwise(&[r.clone()], &[&big], 4.5).unwrap().holds);
+        prop_assert!(lemma3_pointwise(std::slice::from_ref(&r), &[&big], 4.5).unwrap().holds);
         let other = SampledSchedule::constant(grid(&mut g, k + 1), DMatrix::identity(nu, nu)).unwrap();
         prop_assert!(lemma3_pointwise(&[r.clone(), r], &[&big, &other], 4.5).is_err());
     }
