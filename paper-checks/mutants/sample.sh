@@ -76,9 +76,10 @@ if [[ $list_only == 1 ]]; then
 fi
 scratch=${MUTANTS_SCRATCH:-/tmp/qsr-mutants-scratch}
 mkdir -p "$scratch"
-# Sync the sources (tracked and untracked, not ignored); target/ is copied only the first time.
+# Sync the sources (tracked and untracked, not ignored; extracted with fresh mtimes so that
+# cargo sees them as changed); target/ is copied only the first time.
 rm -rf "$scratch/src" "$scratch/tests"
-git ls-files -co --exclude-standard -z | tar --null -T - -cf - | tar -xf - -C "$scratch"
+git ls-files -co --exclude-standard -z | tar --null -T - -cf - | tar -xmf - -C "$scratch"
 rm -rf "$scratch/mutants.samples"
 [[ -d $scratch/target ]] || cp -a target "$scratch/target"
 mapfile -t test_args < <(python3 -c '
