@@ -488,3 +488,22 @@ proptest! {
         prop_assert!(relative_eq!(r.worst.residual / r.worst.tolerance, want, epsilon = 1e-12, max_relative = 1e-9));
     }
 }
+
+/// The horizon of a schedule is $(t_0, t_K)$ of its grid, break points or closure interval, and
+/// its break points are the grid.
+#[test]
+fn horizon_is_the_first_and_last_time() {
+    let sampled = Schedule::Sampled(
+        SampledSchedule::constant(vec![0.5, 1.0, 4.0], DMatrix::identity(2, 2)).unwrap(),
+    );
+    assert_eq!(sampled.horizon(), (0.5, 4.0));
+    assert_eq!(sampled.breakpoints(), vec![0.5, 1.0, 4.0]);
+    let poly =
+        Schedule::Polynomial(PolySchedule::scalar(vec![-2.0, 3.0], &[vec![1.0, 0.5]], 1).unwrap());
+    assert_eq!(poly.horizon(), (-2.0, 3.0));
+    let closure = Schedule::closure(1, 2.0, 7.0, 0.0, |_| DMatrix::identity(1, 1)).unwrap();
+    assert_eq!(closure.horizon(), (2.0, 7.0));
+    // The midpoint sampling must stay inside the horizon.
+    assert!(poly.sample_midpoints(&[-2.0, 0.0, 3.0]).is_ok());
+    assert!(poly.sample_midpoints(&[-3.0, 0.0, 3.0]).is_err());
+}
