@@ -6,7 +6,7 @@ use nalgebra::{dmatrix, Complex, DMatrix};
 use proptest::prelude::*;
 use qsr_sched::generators::{self, families, instances::rng};
 use qsr_sched::kyp::indices::{index, IndexAnswer, IndexKind, NoFiniteIndex};
-use qsr_sched::kyp::{check_certificate, verify, Acceptance, KypSettings, Verdict};
+use qsr_sched::kyp::{check_certificate, verify, Acceptance, KypSettings, Verdict, Witness};
 use qsr_sched::{StateSpace, SupplyRate};
 
 /// $G(j\omega)$ by a complex LU solve written here (not the library's `freq_response`).
@@ -243,4 +243,127 @@ fn a_hidden_unstable_mode_beyond_the_sdp_limit_is_not_certified_and_is_fast() {
         "{:?}",
         t0.elapsed()
     );
+
+proptest! {
+    #![proptest_config(generators::proptest_config(16, "proptest-regressions/kyp_soundness.txt"))]
+
+    /// $G = d + cb/(s - a)$, $a > 0$, $cb < 0 < d$, has $\mathrm{Re}\,G(j\omega) > 0$ at every
+    /// frequency, yet no $P \succeq 0$ makes it passive ($2aP \le 0$ forces $P = 0$, and $M(0)$
+    /// has the off-diagonal $-c \ne 0$): the answer is `not_dissipative` with a dual witness
+    /// $Z \succeq 0$, $\operatorname{tr}Z = 1$, $\langle M(P), Z\rangle \ge \langle M(0), Z\rangle > 0$
+    /// for every $P \succeq 0$ (re-checked here on random $P$).
+    #[test]
+    fn unstable_positive_real_has_a_dual_witness(a in 0.1..2.0f64, b in 0.2..2.0f64, c in -2.0..-0.1f64, d in 0.2..2.0f64, p_scale in 0.0..10.0f64) {
+        let sys = StateSpace::new(dmatrix![a], dmatrix![b], dmatrix![c], dmatrix![d]).unwrap();
+        let supply = SupplyRate::passive(1).unwrap();
+        let v = verify(&sys, &supply, &KypSettings::default()).unwrap();
+        let Verdict::NotDissipative(Witness::Dual { z, inner_product, z_min_eig, gradient_min_eig }) = v else {
+            return Err(TestCaseError::fail(format!("expected a dual witness, got {v:?}")));
+        };
+        let eig = z.clone().symmetric_eigen().eigenvalues;
+        prop_assert!(eig.min() >= -1e-12 * eig.max().abs().max(1.0), "Z not PSD: {eig}");
+        prop_assert!((z.trace() - 1.0).abs() <= 1e-6, "tr Z = {}", z.trace());
+        prop_assert!(z_min_eig >= -1e-12 && gradient_min_eig >= 0.0);
+        let m0 = qsr_sched::kyp::kyp_matrix(&sys, &supply, &dmatrix![0.0]);
+        let inner0 = z.dot(&m0);
+        prop_assert!(inner0 > 0.0 && (inner0 - inner_product).abs() <= 1e-9 * inner0.abs().max(1.0));
+        // The gradient block: ⟨M(P), Z⟩ − ⟨M(0), Z⟩ = P·(2aZ₁₁ + 2bZ₁₂) ≥ 0.
+        let grad = 2.0 * a * z[(0, 0)] + 2.0 * b * z[(0, 1)];
+        prop_assert!(grad >= -1e-12, "gradient {grad}");
+        for p in [0.0, 1e-3, 1.0, p_scale, 1e3] {
+            let mp = qsr_sched::kyp::kyp_matrix(&sys, &supply, &dmatrix![p]);
+            prop_assert!(z.dot(&mp) >= inner0 - 1e-12 * (1.0 + p), "⟨M({p}), Z⟩ = {} < ⟨M(0), Z⟩", z.dot(&mp));
+        }
+    }
+}
+
+/// The stable families at the sizes a user meets: up to 12 states, 4 inputs, 4 outputs.
+fn user_sized_family(seed: u64, family: u8, nu: usize, ny: usize) -> StateSpace {
+    let mut r = rng(seed);
+    match family % 3 {
+        0 => families::lightly_damped(&mut r, 1 + (seed % 6) as usize, nu, ny, seed % 2 == 0),
+        1 => families::spread(&mut r, 2 + (seed % 11) as usize, nu, ny, 5.0, seed % 2 == 0),
+        _ => families::non_minimal(&mut r, 1 + (seed % 10) as usize, nu, ny),
+    }
+}
+
+proptest! {
+    #![proptest_config(generators::proptest_config(8, "proptest-regressions/kyp_soundness.txt"))]
+
+    /// At user sizes (n_x ≤ 12, n_u, n_y ≤ 4; lightly damped, spread, non-minimal), no
+    /// `dissipative` verdict for an $\mathcal L_2$ supply below an attained lower bound of
+    /// $\|G\|_\infty$, and a `dissipative` verdict above it has no frequency witness on the grid.
+    #[test]
+    fn l2_verdicts_are_sound_at_user_sizes(seed in any::<u64>(), family in 0u8..3, nu in 1usize..=4, ny in 1usize..=4, over in 1e-3..1.0f64) {
+        let sys = user_sized_family(seed, family, nu, ny);
+        prop_assert!(sys.n_x() <= 12);
+        let g = hinf_lower_reference(&sys);
+        let below = SupplyRate::l2_gain(nu, ny, g * (1.0 - 1e-6)).unwrap();
+        let v = verify(&sys, &below, &KypSettings::default()).unwrap();
+        prop_assert!(!matches!(v, Verdict::Dissipative(_)), "γ_ref = {g}: {v:?}");
+        let gamma = g * (1.0 + over);
+        if let Verdict::Dissipative(c) = verify(&sys, &SupplyRate::l2_gain(nu, ny, gamma).unwrap(), &KypSettings::default()).unwrap() {
+            prop_assert!(c.p_lower_bound > 0.0 && c.lmi_upper_bound <= 0.0 && c.eta == 0.0);
+        }
+    }
+
+    /// A system QSR-dissipative by construction (n_x ≤ 12, n_u, n_y ≤ 4, margin 0.1, known
+    /// storage) is never refuted, and a `dissipative` answer's storage passes the rigorous check.
+    #[test]
+    fn constructed_dissipative_systems_are_never_refuted_at_user_sizes(seed in any::<u64>(), nx in 1usize..=12, nu in 1usize..=4, ny in 1usize..=4) {
+        let mut r = rng(seed);
+        let q = -generators::instances::spd(&mut r, ny, 0.2);
+        let s = generators::instances::randn(&mut r, ny, nu);
+        let (sys, p, supply) = generators::instances::dissipative(&mut r, nx, &q, &s, 0.1);
+        prop_assert!(check_certificate(&sys, &supply, &p).unwrap().accepted, "the constructed storage");
+        let v = verify(&sys, &supply, &KypSettings::default()).unwrap();
+        prop_assert!(!matches!(v, Verdict::NotDissipative(_)), "{v:?}");
+        if let Verdict::Dissipative(c) = v {
+            prop_assert!(check_certificate(&sys, &supply, &c.p).unwrap().accepted);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(generators::proptest_config(16, "proptest-regressions/kyp_soundness.txt"))]
+
+    /// A storage proved only with $M(P) \preceq \eta I$ is reported `dissipative_within` exactly
+    /// when η is small against $|M(P)|$: for the lossless system above, $P = I$ and $R = -\eta_0$
+    /// ($M(I) = \mathrm{diag}(0, 0, \eta_0)$), the reported η is ≥ η₀ and ≤
+    /// `CERTIFICATE_RTOL`·`lmi_scale`, and every η₀ ≤ ½`CERTIFICATE_RTOL`·`lmi_scale` is reported.
+    #[test]
+    fn within_is_reported_for_small_eta_only(log_eta in -15.0..-6.0f64) {
+        use qsr_sched::tolerance::CERTIFICATE_RTOL;
+        let eta0 = 10f64.powf(log_eta);
+        let sys = lossless_with_unit_storage();
+        let supply = SupplyRate::new(dmatrix![0.0], dmatrix![0.5], dmatrix![-eta0]).unwrap();
+        let chk = check_certificate(&sys, &supply, &DMatrix::identity(2, 2)).unwrap();
+        prop_assert!(!chk.accepted);
+        let limit = CERTIFICATE_RTOL * chk.lmi_scale;
+        match chk.acceptance {
+            Acceptance::Within { eta } => prop_assert!(eta >= eta0 && eta <= limit, "η = {eta}, η₀ = {eta0}, limit {limit}"),
+            Acceptance::Rejected => prop_assert!(eta0 > 0.5 * limit, "η₀ = {eta0} ≤ ½·{limit} rejected"),
+            Acceptance::Exact => prop_assert!(false, "M(P) has the eigenvalue {eta0} > 0"),
+        }
+    }
+
+    /// A dual witness is reported only when it is significant: $\langle M_0, Z\rangle >$
+    /// `WITNESS_RTOL`$\cdot\max|M_0|\cdot(n + m)$, here for the positive-real unstable
+    /// $G = 1 + c/(s - 1)$ with small $c < 0$, whose best $\langle M_0, Z\rangle$ is about
+    /// $c^2/4$ and crosses the threshold.
+    #[test]
+    fn dual_witnesses_are_significant(log_c in -3.7..-2.5f64) {
+        use qsr_sched::tolerance::WITNESS_RTOL;
+        let c = -(10f64.powf(log_c));
+        let sys = StateSpace::new(dmatrix![1.0], dmatrix![1.0], dmatrix![c], dmatrix![1.0]).unwrap();
+        let supply = SupplyRate::passive(1).unwrap();
+        let m0 = qsr_sched::kyp::kyp_matrix(&sys, &supply, &dmatrix![0.0]);
+        let threshold = WITNESS_RTOL * m0.abs().max() * 2.0;
+        let v = verify(&sys, &supply, &KypSettings::default()).unwrap();
+        prop_assert!(!matches!(v, Verdict::Dissipative(_)), "{v:?}");
+        if let Verdict::NotDissipative(Witness::Dual { z, inner_product, .. }) = v {
+            prop_assert!(inner_product > threshold, "⟨M₀, Z⟩ = {inner_product} ≤ {threshold}");
+            prop_assert!((z.dot(&m0) - inner_product).abs() <= 1e-12);
+        }
+    }
 }
