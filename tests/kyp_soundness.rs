@@ -243,6 +243,7 @@ fn a_hidden_unstable_mode_beyond_the_sdp_limit_is_not_certified_and_is_fast() {
         "{:?}",
         t0.elapsed()
     );
+}
 
 proptest! {
     #![proptest_config(generators::proptest_config(16, "proptest-regressions/kyp_soundness.txt"))]
