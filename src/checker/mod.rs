@@ -27,6 +27,7 @@
 
 pub mod pointwise;
 mod replay;
+mod van_loan;
 
 pub use replay::{exact_values, monte_carlo, replay, MonteCarloReport};
 
@@ -275,15 +276,7 @@ impl ScheduledLti {
         let mut f = DMatrix::zeros(m, m);
         f.view_mut((0, 0), (n, n)).copy_from(a);
         f.view_mut((0, n), (n, nu)).copy_from(&b);
-        let mut big = DMatrix::zeros(2 * m, 2 * m);
-        big.view_mut((0, 0), (m, m))
-            .copy_from(&(-f.transpose() * h));
-        big.view_mut((0, m), (m, m)).copy_from(&(&mm * h));
-        big.view_mut((m, m), (m, m)).copy_from(&(&f * h));
-        let e = big.exp();
-        let e12 = e.view((0, m), (m, m)).into_owned();
-        let e22 = e.view((m, m), (m, m)).into_owned();
-        (symmetrize(&(e22.transpose() * e12)), e22)
+        van_loan::supply_form(&f, &mm, h)
     }
 }
 
@@ -384,11 +377,7 @@ pub fn check(
         // Eigenvalues only (the same symmetric QR iteration without accumulating vectors, so
         // λ_min is the value `sym_eig` returns); the eigenvector is computed once, for the worst
         // horizon, from a copy of its matrix.
-        let lmin_k = j
-            .symmetric_eigenvalues()
-            .iter()
-            .copied()
-            .fold(f64::INFINITY, f64::min);
+        let lmin_k = crate::linalg::lambda_min(&j);
         let r = lmin_k / scale;
         rel.push(r);
         let tol = scaled(CHECKER_RTOL, 1.0, dn);
