@@ -195,8 +195,8 @@ impl Accumulator for Expansion {
 
 /// Ogita, Rump and Oishi's compensated dot product (`Dot2`, "Accurate sum and dot product",
 /// SIAM J. Sci. Comput. 26(6), 2005, Algorithm 5.3 and Proposition 5.5): for $K$ products
-/// without underflow, $|\mathrm{res} - x^	op y| \le u|x^	op y| + \gamma_K^2|x|^	op|y|$ —
-/// the cancellation in $PA + A^	op P$ costs $\gamma_K^2$ instead of $\gamma_K$. $O(1)$ per
+/// without underflow, $|\mathrm{res} - x^\top y| \le u|x^\top y| + \gamma_K^2|x|^\top|y|$ —
+/// the cancellation in $PA + A^\top P$ costs $\gamma_K^2$ instead of $\gamma_K$. $O(1)$ per
 /// product and no allocation, so usable at any size (unlike [`Expansion`]).
 #[derive(Debug, Clone, Copy, Default)]
 struct Dot2 {

@@ -298,8 +298,6 @@ impl Data {
     }
 }
 
-/// Round to the nearest power of two (exact scaling, no rounding error).
-
 /// The stabilizing candidate at one tightening and, unless it works, the anti-stabilizing one
 /// (`[]` without a clean split).
 fn solve_tightened(
