@@ -29,32 +29,7 @@ pub(crate) fn run(
             "--cases {cases} is more than the limit of {MAX_PAPER_CASES}"
         )));
     }
-    let reg = match &registry {
-        Some(p) => {
-            let text = super::input::read_regular_file(p).map_err(|e| match e {
-                CliError::Input(m) => CliError::Input(format!("--registry: {m}")),
-                other => other,
-            })?;
-            Registry::parse(&text, &p.display().to_string())
-                .map_err(|e| CliError::Input(e.to_string()))?
-        }
-        None => Registry::parse(BUILTIN_REGISTRY, "paper-checks/claims.toml (built in)")
-            .map_err(|e| CliError::Input(e.to_string()))?,
-    };
-    // From a checkout, every test a claim names must exist (the registry test checks the same).
-    if std::path::Path::new("tests").is_dir() && std::path::Path::new("Cargo.toml").is_file() {
-        let missing = reg.missing_tests(std::path::Path::new("."));
-        if !missing.is_empty() {
-            let list = missing
-                .iter()
-                .map(|(id, t)| format!("{id} → {t}"))
-                .collect::<Vec<_>>()
-                .join(", ");
-            return Err(CliError::Input(format!(
-                "registry entries name tests that do not exist: {list}"
-            )));
-        }
-    }
+    let reg = load_registry(registry.as_deref())?;
     let dir = out.unwrap_or_else(|| PathBuf::from("paper-checks"));
     // Fail on an unwritable directory (or figures directory) before spending the run.
     check_out_dir(&dir, "--out")?;
@@ -86,7 +61,55 @@ pub(crate) fn run(
         .map_err(|e| CliError::Internal(e.to_string()))?;
     report::write(&rep, set.path()).map_err(|e| CliError::Internal(e.to_string()))?;
     set.commit().map_err(io)?;
-    let summary = if as_json {
+    let summary = summary(&rep, &dir, as_json)?;
+    if !rep.disagreements.is_empty() {
+        return Err(CliError::Internal(format!(
+            "{summary}{} claim(s) did not come out as the registry records",
+            rep.disagreements.len()
+        )));
+    }
+    Ok(summary)
+}
+
+/// The registry given with `--registry` (a regular file) or the built-in one; from a checkout,
+/// every test a claim names must exist (the registry test checks the same).
+fn load_registry(registry: Option<&std::path::Path>) -> Result<Registry, CliError> {
+    let reg = match registry {
+        Some(p) => {
+            let text = super::input::read_regular_file(p).map_err(|e| match e {
+                CliError::Input(m) => CliError::Input(format!("--registry: {m}")),
+                other => other,
+            })?;
+            Registry::parse(&text, &p.display().to_string())
+                .map_err(|e| CliError::Input(e.to_string()))?
+        }
+        None => Registry::parse(BUILTIN_REGISTRY, "paper-checks/claims.toml (built in)")
+            .map_err(|e| CliError::Input(e.to_string()))?,
+    };
+    // From a checkout, every test a claim names must exist (the registry test checks the same).
+    if std::path::Path::new("tests").is_dir() && std::path::Path::new("Cargo.toml").is_file() {
+        let missing = reg.missing_tests(std::path::Path::new("."));
+        if !missing.is_empty() {
+            let list = missing
+                .iter()
+                .map(|(id, t)| format!("{id} → {t}"))
+                .collect::<Vec<_>>()
+                .join(", ");
+            return Err(CliError::Input(format!(
+                "registry entries name tests that do not exist: {list}"
+            )));
+        }
+    }
+    Ok(reg)
+}
+
+/// The closing summary: JSON (counts, disagreements, time, report path) or text.
+fn summary(
+    rep: &report::RunReport,
+    dir: &std::path::Path,
+    as_json: bool,
+) -> Result<String, CliError> {
+    Ok(if as_json {
         serde_json::to_string(&serde_json::json!({"counts": rep.counts, "disagreements": rep.disagreements, "seconds": rep.seconds, "report": dir.join("REPORT.md")})).map_err(|e| CliError::Internal(e.to_string()))?
     } else {
         let mut s = format!("{} claims: ", rep.claims.len());
@@ -108,12 +131,5 @@ pub(crate) fn run(
             s.push_str(&format!("DISAGREES: {d}\n"));
         }
         s
-    };
-    if !rep.disagreements.is_empty() {
-        return Err(CliError::Internal(format!(
-            "{summary}{} claim(s) did not come out as the registry records",
-            rep.disagreements.len()
-        )));
-    }
-    Ok(summary)
+    })
 }

@@ -1,0 +1,178 @@
+//! The primal side of [`super::verify`]: candidate storages (Riccati, then the margin SDP)
+//! offered to the rigorous check ([`super::assess`]), keeping the best exact and the best
+//! `dissipative_within` certificate.
+
+use nalgebra::DMatrix;
+
+use super::{
+    assess, certificate_from, kyp_matrix, lmi, riccati, Certificate, CertificateCheck, KypError,
+    KypSettings, RICCATI_CANDIDATES,
+};
+use crate::linalg::max_abs;
+use crate::lmi::{LmiSettings, Problem};
+use crate::lti::StateSpace;
+use crate::supply::SupplyRate;
+use crate::tolerance::RANK_RTOL;
+
+/// Outcome of the primal side of [`verify`].
+pub(crate) struct PrimalAttempt {
+    /// An exact certificate.
+    pub certificate: Option<Certificate>,
+    /// The best `dissipative_within` certificate, when no exact one was found.
+    pub within: Option<Certificate>,
+    pub last_check: Option<CertificateCheck>,
+    pub last_status: crate::lmi::SolveStatus,
+    /// The SDP was not solved ([`KypSettings::sdp_max_states`]).
+    pub sdp_skipped: bool,
+}
+
+impl PrimalAttempt {
+    pub(super) fn new() -> Self {
+        PrimalAttempt {
+            certificate: None,
+            within: None,
+            last_check: None,
+            last_status: crate::lmi::SolveStatus::Other,
+            sdp_skipped: false,
+        }
+    }
+
+    /// Offer the best [`RICCATI_CANDIDATES`] of `cands` (finite ones); true at the first exact
+    /// certificate.
+    pub(super) fn offer_all(
+        &mut self,
+        sys: &StateSpace,
+        supply: &SupplyRate,
+        cands: impl Iterator<Item = riccati::RiccatiCandidate>,
+    ) -> bool {
+        for c in cands.take(RICCATI_CANDIDATES) {
+            if crate::linalg::all_finite(&c.p)
+                && self.offer(sys, supply, crate::linalg::symmetrize(&c.p))
+            {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Record the check of candidate `p`; true when it is an exact certificate.
+    fn offer(&mut self, sys: &StateSpace, supply: &SupplyRate, p: DMatrix<f64>) -> bool {
+        let check = assess(sys, supply, &p);
+        let lmi = kyp_matrix(sys, supply, &p);
+        match certificate_from(p, lmi, &check) {
+            Some(c) if c.eta == 0.0 => {
+                self.certificate = Some(c);
+                return true;
+            }
+            Some(c) if self.within.as_ref().map_or(true, |w| c.eta < w.eta) => {
+                self.within = Some(c)
+            }
+            _ => {}
+        }
+        self.last_check = Some(check);
+        false
+    }
+}
+
+/// The primal side of [`verify`] alone (no frequency scan, no witness search): the margin SDP,
+/// the repair of the singular case, and the solver-free check. Used directly where only a
+/// certificate is wanted (the certified side of an index).
+pub(crate) fn primal_certificate(
+    sys: &StateSpace,
+    supply: &SupplyRate,
+    settings: &KypSettings,
+) -> Result<PrimalAttempt, KypError> {
+    let cands = if settings.riccati {
+        // A failure of the Riccati route (no definite R̂, a LAPACK failure) leaves the SDP to decide.
+        riccati::riccati_storages(sys, supply).unwrap_or_default()
+    } else {
+        Vec::new()
+    };
+    primal_rest(sys, supply, settings, PrimalAttempt::new(), cands)
+}
+
+/// Offer the Riccati candidates `cands`, then (unless one is accepted) solve the margin SDP.
+pub(super) fn primal_rest(
+    sys: &StateSpace,
+    supply: &SupplyRate,
+    settings: &KypSettings,
+    mut out: PrimalAttempt,
+    cands: Vec<riccati::RiccatiCandidate>,
+) -> Result<PrimalAttempt, KypError> {
+    if out.offer_all(sys, supply, cands.into_iter()) {
+        return Ok(out);
+    }
+    if sys.n_x() > settings.sdp_max_states {
+        out.sdp_skipped = true;
+        return Ok(out);
+    }
+    sdp_certificate(sys, supply, settings, out)
+}
+
+/// The margin SDP of [`primal_certificate`].
+fn sdp_certificate(
+    sys: &StateSpace,
+    supply: &SupplyRate,
+    settings: &KypSettings,
+    mut out: PrimalAttempt,
+) -> Result<PrimalAttempt, KypError> {
+    let fam = lmi::SupplyFamily::fixed(supply);
+    let (qh, sh, rh) = lmi::hats(sys, supply.q(), supply.s(), supply.r());
+    let data_scale = sys
+        .scale()
+        .max(max_abs(&qh))
+        .max(max_abs(&sh))
+        .max(max_abs(&rh))
+        .max(f64::MIN_POSITIVE);
+
+    // Maximise a common margin t on P ⪰ tI and the reduced LMI ⪯ −tI.
+    let mut prob = Problem::new();
+    let k = lmi::build(&mut prob, sys, &fam, None, RANK_RTOL)?;
+    let t = prob.scalar();
+    let n = sys.n_x();
+    let eye_n = DMatrix::identity(n, n);
+    let nr = k.reduced.shape().0;
+    prob.psd("P ⪰ tI", k.p.expr().sub(&t.times(&eye_n))?, 0.0)?;
+    prob.nsd(
+        "reduced KYP LMI ⪯ −tI",
+        k.reduced.add(&t.times(&DMatrix::identity(nr, nr)))?,
+        0.0,
+    )?;
+    if let Some(eq) = &k.equality {
+        prob.equal("(PB − Ŝ)W = 0", eq.clone())?;
+    }
+    prob.scalar_ge("t ≤ cap", t.expr().scale(-1.0), -data_scale)?;
+    prob.maximize(&t.expr())?;
+    // First the fast, loose solve; if its point is not accepted (a boundary case such as a
+    // lossless system needs the solver's full accuracy), once more with the tight settings.
+    let attempts: &[&LmiSettings] = if settings.verify_lmi == settings.lmi {
+        &[&settings.verify_lmi]
+    } else {
+        &[&settings.verify_lmi, &settings.lmi]
+    };
+    for lmi_settings in attempts {
+        let sol = prob.solve(lmi_settings)?;
+        out.last_status = sol.status;
+        // Acceptance rests only on the solver-free check, so the last iterate of a solve that
+        // stopped on a numerical difficulty is worth checking too (badly scaled, stiff systems
+        // such as the robot's subcontrollers end that way within a small gap of the optimum).
+        let usable = sol.status.has_solution()
+            || (!sol.status.is_infeasible() && sol.x.iter().all(|v| v.is_finite()));
+        if !usable {
+            continue;
+        }
+        let mut p = crate::linalg::symmetrize(&sol.sym(&k.p));
+        if k.w.ncols() > 0 {
+            let bw = sys.b() * &k.w;
+            let target = &sh * &k.w;
+            p = crate::linalg::symmetrize(&lmi::repair_equality(&p, &bw, &target));
+        }
+        if !crate::linalg::all_finite(&p) {
+            continue;
+        }
+        if out.offer(sys, supply, p) {
+            return Ok(out);
+        }
+    }
+    Ok(out)
+}
