@@ -368,3 +368,35 @@ proptest! {
         }
     }
 }
+
+/// Beyond the exact evaluation's size (where the compensated evaluation of $M(P)$ proves the
+/// certified side): the certified $\mathcal L_2$ gain of 60-state lightly damped and spread
+/// systems is never below the gain attained on the test's own frequency grid (LU solves written
+/// here), and the bracket is not inverted.
+#[test]
+fn certified_l2_side_at_sixty_states_is_above_an_independent_reference() {
+    for (seed, family) in [(61u64, 1u8), (62, 2)] {
+        let mut r = rng(seed);
+        let sys = if family == 1 {
+            families::lightly_damped(&mut r, 30, 1, 1, true)
+        } else {
+            families::spread(&mut r, 60, 1, 1, 5.0, true)
+        };
+        let reference = hinf_lower_reference(&sys);
+        let ans = index(&sys, &IndexKind::L2Gain, &KypSettings::default()).unwrap();
+        let IndexAnswer::Certified(b) = ans else {
+            panic!("seed {seed}: not certified: {ans:?}");
+        };
+        assert!(
+            b.lower <= b.upper,
+            "seed {seed}: inverted [{}, {}]",
+            b.lower,
+            b.upper
+        );
+        assert!(
+            b.upper >= reference * (1.0 - 1e-10),
+            "seed {seed}: certified γ = {} below the attained {reference}",
+            b.upper
+        );
+    }
+}

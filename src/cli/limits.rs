@@ -17,8 +17,8 @@ pub const MAX_TIME: f64 = 1e6;
 
 /// Largest state dimension $n_x$. The KYP decisions are $O(n^3)$ (Riccati storages, the exact
 /// frequency search); the SDP fallbacks run only up to [`crate::kyp::KypSettings::sdp_max_states`]
-/// (40) states. Measured on the lightly damped benchmark systems at $n = 200$ (shared 2-core
-/// machine): `verify` about 0.3 s, `index --kind l2` about 5 s.
+/// (40) states. `verify` at $n = 200$ on the lightly damped benchmark system: 220 ms (criterion
+/// median, `cargo bench --bench kyp_scale -- 'verify growth'`, README *KYP at scale*).
 pub const MAX_STATES: usize = 200;
 
 /// Largest number of inputs or outputs of a system or supply.

@@ -448,4 +448,37 @@ mod tests {
         assert!(ed < 1e-13, "{ed}");
         assert_eq!(Dot2::default().result(), (0.0, 0.0));
     }
+
+    /// The same containment beyond the exact evaluation's size limit, where the compensated
+    /// bound is what the proof uses: 60 states, lightly damped (ζ down to 1e-4) and poles spread
+    /// over five decades, with the L2 supply 1e-6 above the gain (storages with heavy
+    /// cancellation in $PA + A^\top P$), against the error-free expansion run without its guard.
+    #[test]
+    fn compensated_bound_contains_the_exact_matrix_at_sixty_states() {
+        for (seed, spread) in [(31u64, false), (32, true)] {
+            let mut rng = crate::generators::instances::rng(seed);
+            let sys = if spread {
+                crate::generators::families::spread(&mut rng, 60, 1, 1, 5.0, true)
+            } else {
+                crate::generators::families::lightly_damped(&mut rng, 30, 1, 1, true)
+            };
+            assert!(sys.n_x() + sys.n_u() > EXACT_KYP_MAX_DIM);
+            let g = crate::kyp::hinf::hinf_norm(&sys).expect("stable").upper;
+            let supply = crate::supply::SupplyRate::l2_gain(1, 1, g * (1.0 + 1e-6)).expect("γ > 0");
+            let cands = crate::kyp::riccati::riccati_storages(&sys, &supply).expect("no error");
+            let c = cands.first().expect("a Riccati storage");
+            let p = crate::linalg::symmetrize(&c.p);
+            let (ve, ee) = kyp_accumulated::<Expansion>(&sys, &supply, &p);
+            let (vc, ec) = kyp_compensated(&sys, &supply, &p).expect("safe");
+            for i in 0..ve.nrows() {
+                for j in 0..ve.ncols() {
+                    let d = (vc[(i, j)] - ve[(i, j)]).abs();
+                    assert!(
+                        d <= ec[(i, j)] + ee[(i, j)],
+                        "seed {seed} ({i}, {j}): {d:e}"
+                    );
+                }
+            }
+        }
+    }
 }
