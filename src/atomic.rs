@@ -69,6 +69,8 @@ pub fn write_set_atomic(dir: &Path, files: &[(&str, &[u8])]) -> std::io::Result<
 /// to renaming the files one by one: each is still complete or absent, but a kill during that
 /// loop can leave a mixture of two sets.
 pub struct OutputSet {
+    /// The target as the caller named it (relative paths stay relative in reports).
+    given: PathBuf,
     dir: PathBuf,
     stage: PathBuf,
     done: bool,
@@ -80,8 +82,8 @@ const STAGING_TAG: &str = ".qsr-staging.";
 impl OutputSet {
     /// Prepare the set for `dir` (created later, by the commit, if it does not exist). Staging
     /// directories left by killed runs (their process gone) are removed.
-    pub fn begin(dir: &Path) -> std::io::Result<Self> {
-        let dir = absolute(dir)?;
+    pub fn begin(given: &Path) -> std::io::Result<Self> {
+        let dir = absolute(given)?;
         let (parent, name) = split(&dir)?;
         std::fs::create_dir_all(&parent)?;
         remove_stale_stagings(&parent, &name);
@@ -91,6 +93,7 @@ impl OutputSet {
         );
         std::fs::create_dir(&stage)?;
         let set = OutputSet {
+            given: given.to_path_buf(),
             dir,
             stage,
             done: false,
@@ -104,6 +107,15 @@ impl OutputSet {
     /// Where the run writes its files (a directory beside the target, on the same file system).
     pub fn path(&self) -> &Path {
         &self.stage
+    }
+
+    /// Where a file written at `staged` (inside [`OutputSet::path`]) is after the commit; other
+    /// paths are returned unchanged.
+    pub fn final_path(&self, staged: &Path) -> PathBuf {
+        match staged.strip_prefix(&self.stage) {
+            Ok(rel) => self.given.join(rel),
+            Err(_) => staged.to_path_buf(),
+        }
     }
 
     /// Make the staged files the content of the target directory, atomically where possible.

@@ -117,21 +117,27 @@ pub(crate) fn asymmetry(m: &DMatrix<f64>) -> f64 {
 /// failure; the command line refuses any verdict printed with a NaN).
 pub(crate) fn sym_eig(m: &DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
     let n = m.nrows();
+    match scaled_dsyev(m, b'V') {
+        Some((w, vecs)) => (w, vecs),
+        None => (vec![f64::NAN; n], DMatrix::identity(n, n)),
+    }
+}
+
+/// `dsyev` on $M/2^e$ ([`exact_scale`]), eigenvalues scaled back; the identity for a zero
+/// matrix, `None` for a non-finite entry or a LAPACK failure.
+fn scaled_dsyev(m: &DMatrix<f64>, jobz: u8) -> Option<(Vec<f64>, DMatrix<f64>)> {
+    let n = m.nrows();
     if !all_finite(m) {
-        return (vec![f64::NAN; n], DMatrix::identity(n, n));
+        return None;
     }
     if n == 0 || max_abs(m) == 0.0 {
-        return (vec![0.0; n], DMatrix::identity(n, n));
+        return Some((vec![0.0; n], DMatrix::identity(n, n)));
     }
     let scale = exact_scale(m);
     let mut a = symmetrize(&(m / scale));
-    match dsyev(b'V', &mut a) {
-        Some(mut w) => {
-            w.iter_mut().for_each(|v| *v *= scale);
-            (w, a)
-        }
-        None => (vec![f64::NAN; n], DMatrix::identity(n, n)),
-    }
+    let mut w = dsyev(jobz, &mut a)?;
+    w.iter_mut().for_each(|v| *v *= scale);
+    Some((w, a))
 }
 
 /// LAPACK `dsyev` on the lower triangle of `a` (overwritten by the eigenvectors when `jobz` is
@@ -181,22 +187,7 @@ pub(crate) fn lambda_max(m: &DMatrix<f64>) -> f64 {
 /// flops, a few times cheaper than [`sym_eig`]), on $M/2^e$ as in [`sym_eig`]. NaN eigenvalues
 /// for a non-finite entry or when LAPACK reports non-convergence.
 pub(crate) fn sym_eigenvalues(m: &DMatrix<f64>) -> Vec<f64> {
-    let n = m.nrows();
-    if !all_finite(m) {
-        return vec![f64::NAN; n];
-    }
-    if n == 0 || max_abs(m) == 0.0 {
-        return vec![0.0; n];
-    }
-    let scale = exact_scale(m);
-    let mut a = symmetrize(&(m / scale));
-    match dsyev(b'N', &mut a) {
-        Some(mut w) => {
-            w.iter_mut().for_each(|v| *v *= scale);
-            w
-        }
-        None => vec![f64::NAN; n],
-    }
+    scaled_dsyev(m, b'N').map_or_else(|| vec![f64::NAN; m.nrows()], |(w, _)| w)
 }
 
 /// Real embedding of a Hermitian matrix.

@@ -41,15 +41,12 @@ pub(crate) fn run(out: Option<PathBuf>, as_json: bool) -> Result<String, CliErro
     let mut report = pipeline::run(&options).map_err(robot_error)?;
     if let (Some(set), Some(dir)) = (set, &out) {
         // The figures were written into the staging directory: report where they are now.
-        let stage = set.path().to_path_buf();
-        report.figures = report
-            .figures
-            .iter()
-            .map(|f| match std::path::Path::new(f).strip_prefix(&stage) {
-                Ok(rel) => dir.join(rel).display().to_string(),
-                Err(_) => f.clone(),
-            })
-            .collect();
+        for f in &mut report.figures {
+            *f = set
+                .final_path(std::path::Path::new(f))
+                .display()
+                .to_string();
+        }
         set.commit().map_err(|source| CliError::Io {
             what: format!("--out {}", dir.display()),
             source,

@@ -14,7 +14,7 @@
 use nalgebra::DMatrix;
 
 use super::super::KypError;
-use super::schur::lapack_err;
+use super::schur::{lapack_err, with_workspace};
 use super::Data;
 use crate::tolerance::{scaled, RICCATI_AXIS_RTOL};
 
@@ -96,17 +96,7 @@ pub(super) fn schur(mut h: DMatrix<f64>) -> Result<Schur, KypError> {
         }
         info
     };
-    let mut query = [0.0; 1];
-    let info = dgees(&mut query, -1);
-    if info != 0 {
-        return Err(lapack_err("Riccati Schur workspace query (dgees)", info));
-    }
-    let lwork = (query[0] as usize).max(3 * k + 16);
-    let mut work = vec![0.0; lwork];
-    let info = dgees(&mut work, lwork as i32);
-    if info != 0 {
-        return Err(lapack_err("Riccati Schur form (dgees)", info));
-    }
+    with_workspace(&mut dgees, 3 * k + 16, "Riccati Schur form (dgees)")?;
     Ok(Schur { t: h, z, wr, wi })
 }
 
