@@ -42,6 +42,11 @@ fn null_pairs(s: &DMatrix<f64>) -> Vec<(DMatrix<f64>, DMatrix<f64>)> {
         .collect()
 }
 
+/// Absolute round-trip tolerance of a well-conditioned $S$ (unit-scale blocks).
+const ROUND_TRIP_ATOL: f64 = 1e-8;
+/// Units of roundoff, times $\kappa(S)^2$, of the round trip pair → blocks → pair.
+const ROUND_TRIP_COND_FACTOR: f64 = 64.0;
+
 proptest! {
     #![proptest_config(cfg(128))]
 
@@ -73,10 +78,17 @@ proptest! {
         let f = svd_factors(&s).unwrap();
         let pairs = null_pairs(&s);
         prop_assert_eq!(pairs.len(), free_entry_count(nu, ny, rank));
+        // The basis from the SVD of the map is accurate to u·κ(S) (its gap is σ_min(S)), and
+        // the round trip applies Σ⁻¹(·)Σ once more: u·κ(S)², beside the old absolute 1e-8.
+        let sv = s.singular_values();
+        let (smax, smin) = (sv.max(), sv.iter().copied().filter(|v| *v > 0.0).fold(f64::INFINITY, f64::min));
+        let kappa = if smin.is_finite() { smax / smin } else { 1.0 };
+        let tol = ROUND_TRIP_ATOL.max(ROUND_TRIP_COND_FACTOR * f64::EPSILON * kappa * kappa);
         for (pu, py) in pairs {
             let b = recover(&s, &pu, &py, Some(&f)).unwrap();
             let (pu2, py2) = construct(&s, &b, Some(&f)).unwrap();
-            prop_assert!((pu2 - &pu).abs().max() < 1e-8 && (py2 - &py).abs().max() < 1e-8);
+            let (eu, ey) = ((pu2 - &pu).abs().max(), (py2 - &py).abs().max());
+            prop_assert!(eu < tol && ey < tol, "round trip {eu:e}, {ey:e} > {tol:e} (κ(S) = {kappa:e})");
         }
     }
 
