@@ -10,13 +10,25 @@
 //! Run: `cargo bench --bench kyp_scale -- --warm-up-time 1 --measurement-time 3`; one group:
 //! `cargo bench --bench kyp_scale -- 'verify growth'`.
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};
 use qsr_sched::kyp::indices::{index, IndexAnswer, IndexKind};
 use qsr_sched::kyp::{verify, KypSettings};
 use qsr_sched::{StateSpace, SupplyRate, Verdict};
 
 #[path = "support/kyp_scale.rs"]
 mod kyp_scale;
+
+/// A copy of `sys` built anew, so that no answer memoised on the system (its Hurwitz test) is
+/// carried from one timed call to the next.
+fn fresh(sys: &StateSpace) -> StateSpace {
+    StateSpace::new(
+        sys.a().clone(),
+        sys.b().clone(),
+        sys.c().clone(),
+        sys.d().clone(),
+    )
+    .expect("a valid system stays valid")
+}
 
 fn assert_dissipative(sys: &StateSpace, supply: &SupplyRate, settings: &KypSettings, what: &str) {
     let v = verify(sys, supply, settings).expect("verify runs");
@@ -36,7 +48,11 @@ fn bench_verify_growth(c: &mut Criterion) {
         let (sys, _, supply) = kyp_scale::instance(n);
         assert_dissipative(&sys, &supply, &settings, &format!("verify n = {n}"));
         g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
-            b.iter(|| verify(&sys, &supply, &settings).expect("verify"))
+            b.iter_batched(
+                || fresh(&sys),
+                |s| verify(&s, &supply, &settings).expect("verify"),
+                BatchSize::SmallInput,
+            )
         });
     }
     g.finish();
@@ -56,10 +72,18 @@ fn bench_sdp_vs_default(c: &mut Criterion) {
         assert_dissipative(&sys, &supply, &sdp, &format!("sdp path n = {n}"));
         assert_dissipative(&sys, &supply, &default, &format!("default path n = {n}"));
         g.bench_with_input(BenchmarkId::new("sdp", n), &n, |b, _| {
-            b.iter(|| verify(&sys, &supply, &sdp).expect("verify"))
+            b.iter_batched(
+                || fresh(&sys),
+                |s| verify(&s, &supply, &sdp).expect("verify"),
+                BatchSize::SmallInput,
+            )
         });
         g.bench_with_input(BenchmarkId::new("default", n), &n, |b, _| {
-            b.iter(|| verify(&sys, &supply, &default).expect("verify"))
+            b.iter_batched(
+                || fresh(&sys),
+                |s| verify(&s, &supply, &default).expect("verify"),
+                BatchSize::SmallInput,
+            )
         });
     }
     g.finish();
@@ -78,7 +102,11 @@ fn bench_index_l2(c: &mut Criterion) {
             "index l2 n = {n}: expected certified, got {answer:?}"
         );
         g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
-            b.iter(|| index(&sys, &IndexKind::L2Gain, &settings).expect("index"))
+            b.iter_batched(
+                || fresh(&sys),
+                |s| index(&s, &IndexKind::L2Gain, &settings).expect("index"),
+                BatchSize::SmallInput,
+            )
         });
     }
     g.finish();

@@ -13,7 +13,7 @@ use nalgebra::DMatrix;
 use qsr_sched::kyp::hinf::hinf_norm;
 use qsr_sched::kyp::indices::{index, IndexAnswer, IndexKind};
 use qsr_sched::kyp::{verify, KypSettings};
-use qsr_sched::Verdict;
+use qsr_sched::{StateSpace, Verdict};
 use serde_json::{json, Value};
 
 #[path = "../benches/support/kyp_scale.rs"]
@@ -76,11 +76,22 @@ fn main() {
             IndexAnswer::Certified(b) => b.clone(),
             other => panic!("n = {n}: index l2 not certified: {other:?}"),
         };
+        // A system built anew in every repetition: nothing memoised on it (its Hurwitz test)
+        // is carried from one timed call to the next.
+        let fresh = || {
+            StateSpace::new(
+                sys.a().clone(),
+                sys.b().clone(),
+                sys.c().clone(),
+                sys.d().clone(),
+            )
+            .expect("valid")
+        };
         let index_ms = median_ms(repeats, || {
-            std::hint::black_box(index(&sys, &IndexKind::L2Gain, &settings).expect("index"));
+            std::hint::black_box(index(&fresh(), &IndexKind::L2Gain, &settings).expect("index"));
         });
         let verify_ms = median_ms(repeats, || {
-            std::hint::black_box(verify(&sys, &supply, &settings).expect("verify"));
+            std::hint::black_box(verify(&fresh(), &supply, &settings).expect("verify"));
         });
         systems.push(json!({
             "n": n, "seed": kyp_scale::SEED_BASE + n as u64,

@@ -57,6 +57,20 @@ pub struct StateSpace {
     b: DMatrix<f64>,
     c: DMatrix<f64>,
     d: DMatrix<f64>,
+    /// [`StateSpace::is_hurwitz`], computed once (a Lyapunov solve): the fields are immutable.
+    #[serde(skip)]
+    hurwitz: HurwitzCache,
+}
+
+/// The memo of [`StateSpace::is_hurwitz`]: not part of the value (equal systems compare equal
+/// whether or not either has been asked).
+#[derive(Debug, Clone, Default)]
+struct HurwitzCache(std::sync::OnceLock<bool>);
+
+impl PartialEq for HurwitzCache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// The serialized fields of a [`StateSpace`], validated by [`StateSpace::new`] on the way in.
@@ -174,7 +188,13 @@ impl StateSpace {
                 cols: d.ncols(),
             });
         }
-        Ok(Self { a, b, c, d })
+        Ok(Self {
+            a,
+            b,
+            c,
+            d,
+            hurwitz: HurwitzCache::default(),
+        })
     }
 
     /// $A$.
@@ -242,6 +262,10 @@ impl StateSpace {
     /// proves $A$ Hurwitz. So "not Hurwitz" means no certificate exists in double precision: a
     /// pole on or right of the axis, or one within rounding of it.
     pub fn is_hurwitz(&self) -> bool {
+        *self.hurwitz.0.get_or_init(|| self.hurwitz_uncached())
+    }
+
+    fn hurwitz_uncached(&self) -> bool {
         if !crate::linalg::all_finite(&self.a) {
             return false;
         }

@@ -91,6 +91,13 @@ pub const ROBOT_SUBCONTROLLER_ETA: f64 = 1e-9;
 /// about $\sqrt{\epsilon}$ relative under rounding).
 pub const PENCIL_IMAG_RTOL: f64 = 1e-6;
 
+/// Above this condition number of $\hat R$ (of $\hat R_\eta$ for a Riccati solve; estimated
+/// there by the squared ratio of the extreme diagonal entries of its Cholesky factor, a lower
+/// bound), the Hamiltonian matrix is not formed and the even pencil is used instead: forming
+/// $\hat R^{-1}$ would amplify the rounding of the data by more than the Newton refinement (or,
+/// for the crossings of the exact frequency search, the generous [`PENCIL_IMAG_RTOL`]) absorbs.
+pub const HAMILTONIAN_MAX_COND: f64 = 1e6;
+
 /// Absolute floor of the same test, relative to the norm of the (balanced) pencil: eigenvalues
 /// with $|\operatorname{Re} s| \le$ `PENCIL_IMAG_FLOOR_RTOL`$\cdot\|\mathcal M\|$ count as crossings
 /// however small $|s|$ is (QZ perturbs every eigenvalue by about $\epsilon\|\mathcal M\|\kappa$).

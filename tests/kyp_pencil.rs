@@ -6,6 +6,7 @@ use proptest::prelude::*;
 use qsr_sched::__kyp_levelset_testing::{level_set_index, LevelSet};
 use qsr_sched::__kyp_pencil_testing::{
     exact_frequency_witness, grid_frequency_witness, hessenberg_response, popov_crossings,
+    sample_magnitude,
 };
 use qsr_sched::generators;
 use qsr_sched::kyp::hinf::hinf_norm;
@@ -185,7 +186,7 @@ proptest! {
     }
 
     /// Drop-in replacement: whenever the 60-point grid finds a witness, the exact search finds
-    /// one at least as negative (relative to its scale).
+    /// one at least as negative relative to the size of the terms of Π (its own normalization).
     #[test]
     fn exact_witness_dominates_grid(
         sys in generators::stable_system(3, 2, 2),
@@ -196,9 +197,12 @@ proptest! {
         if let Some(exact) = &exact {
             assert_witness(&sys, &supply, exact);
         }
-        if let Some(Witness::Frequency { eigenvalue, scale, .. }) = grid_frequency_witness(&sys, &supply, 60).unwrap() {
+        if let Some(Witness::Frequency { eigenvalue, scale, omega, .. }) = grid_frequency_witness(&sys, &supply, 60).unwrap() {
             let Some(Witness::Frequency { eigenvalue: e, scale: sc, .. }) = exact else { panic!("the exact search missed the grid's witness") };
-            prop_assert!(e / sc <= eigenvalue / scale * (1.0 - 1e-12));
+            // Both in the exact search's normalization (the size of the terms of Π at each
+            // frequency): its test frequencies include the grid's.
+            let mag = sample_magnitude(&sys, &supply, omega).unwrap().expect("no pole at a grid witness");
+            prop_assert!(e / sc <= eigenvalue / mag * (1.0 - 1e-12), "{e} / {sc} vs {eigenvalue} / {mag} (grid scale {scale})");
         }
     }
 
@@ -568,4 +572,22 @@ fn l2_level_set_of_lightly_damped_resonance() {
         (omega / (w0 * (1.0 - 2.0 * zeta * zeta).sqrt()) - 1.0).abs() < 1e-5,
         "ω = {omega}"
     );
+}
+
+/// A zero at s = 0 realised with cancellation, G(s) = s/(s + a) = 1 − a/(s + a): Re G(jω) =
+/// ω²/(a² + ω²) ≥ 0, so no frequency witnesses non-passivity, although near ω = 0 the computed
+/// Re G is rounding (C(jωI − A)⁻¹B and D cancel) and can come out negative.
+#[test]
+fn cancellation_in_g_is_not_a_witness() {
+    for a in [1e-3, 1.0, 1e3, 1e6] {
+        let sys = ss(dmatrix![-a], dmatrix![1.0], dmatrix![-a], dmatrix![1.0]);
+        let passive = SupplyRate::passive(1).unwrap();
+        let w = exact_frequency_witness(&sys, &passive).unwrap();
+        assert!(w.is_none(), "a = {a}: false witness {w:?}");
+        // OSP: Π_ε = (1 − ε)ω²/(a² + ω²) ≥ 0 exactly for ε ≤ 1.
+        let eye = DMatrix::<f64>::identity(1, 1);
+        let osp = SupplyRate::new(&eye * -0.999, &eye * 0.5, DMatrix::zeros(1, 1)).unwrap();
+        let w = exact_frequency_witness(&sys, &osp).unwrap();
+        assert!(w.is_none(), "a = {a}, ε = 0.999: false witness {w:?}");
+    }
 }

@@ -321,7 +321,7 @@ pub fn verify(
     // search is then not needed.
     let search = if settings.riccati {
         // A failure of the Riccati route (a LAPACK failure) leaves the SDP to decide.
-        riccati::RiccatiSearch::start(sys, supply).unwrap_or(None)
+        riccati::RiccatiSearch::start(sys, supply, &[]).unwrap_or(None)
     } else {
         None
     };
@@ -336,8 +336,7 @@ pub fn verify(
     if let Some(w) = pencil::exact_frequency_witness(sys, supply)? {
         return Ok(Verdict::NotDissipative(w));
     }
-    let rest = search.map(|s| s.rest().unwrap_or_default());
-    let attempt = primal_rest(sys, supply, settings, attempt, rest.unwrap_or_default())?;
+    let attempt = primal_rest(sys, supply, settings, attempt, search.as_ref(), &[])?;
     if let Some(c) = attempt.certificate {
         return Ok(Verdict::Dissipative(c));
     }

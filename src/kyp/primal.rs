@@ -74,33 +74,51 @@ impl PrimalAttempt {
     }
 }
 
-/// The primal side of [`verify`] alone (no frequency scan, no witness search): the margin SDP,
-/// the repair of the singular case, and the solver-free check. Used directly where only a
-/// certificate is wanted (the certified side of an index).
+/// The primal side of [`verify`] alone (no frequency scan, no witness search): the Riccati
+/// storages, the margin SDP, the repair of the singular case, and the solver-free check. Used
+/// directly where only a certificate is wanted (the certified side of an index, whose peak
+/// frequency is the hint: see [`riccati::RiccatiSearch::start`]).
 pub(crate) fn primal_certificate(
     sys: &StateSpace,
     supply: &SupplyRate,
     settings: &KypSettings,
+    hints: &[f64],
 ) -> Result<PrimalAttempt, KypError> {
-    let cands = if settings.riccati {
-        // A failure of the Riccati route (no definite R̂, a LAPACK failure) leaves the SDP to decide.
-        riccati::riccati_storages(sys, supply).unwrap_or_default()
+    let mut out = PrimalAttempt::new();
+    // A failure of the Riccati route (no definite R̂, a LAPACK failure) leaves the SDP to decide.
+    let search = if settings.riccati {
+        riccati::RiccatiSearch::start(sys, supply, hints).unwrap_or(None)
     } else {
-        Vec::new()
+        None
     };
-    primal_rest(sys, supply, settings, PrimalAttempt::new(), cands)
+    if let Some(s) = &search {
+        if out.offer_all(sys, supply, s.first().iter().cloned()) {
+            return Ok(out);
+        }
+    }
+    primal_rest(sys, supply, settings, out, search.as_ref(), hints)
 }
 
-/// Offer the Riccati candidates `cands`, then (unless one is accepted) solve the margin SDP.
+/// The other Riccati tightenings of `search` (each candidate checked as soon as it is
+/// computed, the search stopping at the first exact certificate), then, unless one is
+/// accepted, the margin SDP.
 pub(super) fn primal_rest(
     sys: &StateSpace,
     supply: &SupplyRate,
     settings: &KypSettings,
     mut out: PrimalAttempt,
-    cands: Vec<riccati::RiccatiCandidate>,
+    search: Option<&riccati::RiccatiSearch>,
+    hints: &[f64],
 ) -> Result<PrimalAttempt, KypError> {
-    if out.offer_all(sys, supply, cands.into_iter()) {
-        return Ok(out);
+    if let Some(s) = search {
+        // A LAPACK failure in a later tightening leaves the SDP to decide.
+        let _ = s.rest_until(hints, |c| {
+            crate::linalg::all_finite(&c.p)
+                && out.offer(sys, supply, crate::linalg::symmetrize(&c.p))
+        });
+        if out.certificate.is_some() {
+            return Ok(out);
+        }
     }
     if sys.n_x() > settings.sdp_max_states {
         out.sdp_skipped = true;

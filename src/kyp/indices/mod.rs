@@ -383,7 +383,7 @@ pub fn index(
             (freq, sdp_optimum(sys, kind, &f, freq, settings)?, omega)
         }
     };
-    let (th, cert) = certify_near(sys, kind, &f, theta_start, settings)?;
+    let (th, cert) = certify_near(sys, kind, &f, theta_start, omega, settings)?;
     // Report in the index's own units (γ and r are square roots of θ).
     let to_index = |v: f64| match kind {
         IndexKind::L2Gain | IndexKind::Conic { .. } => v.max(0.0).sqrt(),
@@ -484,8 +484,12 @@ fn certify_near(
     kind: &IndexKind,
     f: &Family,
     theta_star: f64,
+    omega_star: f64,
     settings: &KypSettings,
 ) -> Result<(f64, Certificate), KypError> {
+    // Where the index is attained the Popov function of a backed-off supply is smallest: the
+    // margin estimate of the Riccati route must see that frequency.
+    let hints: Vec<f64> = [omega_star].into_iter().filter(|w| w.is_finite()).collect();
     let data_scale = sys
         .scale()
         .max(f.fam.s0.iter().fold(0.0_f64, |a, v| a.max(v.abs())))
@@ -500,29 +504,36 @@ fn certify_near(
     };
     let mut within: Option<(f64, Certificate)> = None;
     let mut best: Option<(f64, Certificate)> = None;
-    // Bisection over the steps (a larger back-off is easier to prove): about three attempts
-    // instead of seven, and the smallest step that proves is the one reported.
-    let (mut lo, mut hi) = (0usize, BACKOFF_STEPS.len());
-    while lo < hi {
-        let mid = (lo + hi) / 2;
-        let th = at(BACKOFF_STEPS[mid]);
+    let mut attempt_at = |k: usize| -> Result<bool, KypError> {
+        let th = at(BACKOFF_STEPS[k]);
         // Only a certificate is wanted here: no frequency scan, no witness search.
-        let attempt = super::primal_certificate(sys, &supply_at(&f.fam, th)?, settings)?;
+        let attempt = super::primal_certificate(sys, &supply_at(&f.fam, th)?, settings, &hints)?;
         if let Some(c) = attempt.certificate {
             best = Some((th, c));
-            hi = mid;
-        } else {
-            if within.is_none() {
-                within = attempt.within.map(|c| (th, c));
-            }
-            lo = mid + 1;
+            return Ok(true);
         }
-    }
-    if best.is_none() {
-        // No exact proof at any step: the tightest `within` certificate, from the smallest step.
-        let th = at(BACKOFF_STEPS[0]);
-        if let Some(c) = super::primal_certificate(sys, &supply_at(&f.fam, th)?, settings)?.within {
-            within = Some((th, c));
+        // The tightest `within` certificate is the one from the smallest step tried.
+        if let Some(c) = attempt.within {
+            if within.as_ref().map_or(true, |(t, _)| {
+                (t - theta_star).abs() > (th - theta_star).abs()
+            }) {
+                within = Some((th, c));
+            }
+        }
+        Ok(false)
+    };
+    // The smallest step first (with the peak frequency as the hint it usually proves, in one
+    // Riccati solve); otherwise bisection over the larger steps (a larger back-off is easier to
+    // prove), and the smallest step that proves is the one reported.
+    if !attempt_at(0)? {
+        let (mut lo, mut hi) = (1usize, BACKOFF_STEPS.len());
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            if attempt_at(mid)? {
+                hi = mid;
+            } else {
+                lo = mid + 1;
+            }
         }
     }
     best.or(within).ok_or_else(|| KypError::Numerical {

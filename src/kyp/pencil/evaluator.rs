@@ -17,6 +17,8 @@ pub(crate) struct Evaluator<'a> {
     h: DMatrix<f64>,
     ub: DMatrix<f64>,
     cu: DMatrix<f64>,
+    /// $|CU|$ entrywise, for the size of the terms of $G$ ([`Self::response_with_size`]).
+    cu_abs: DMatrix<f64>,
     pub grid: Vec<f64>,
 }
 
@@ -26,11 +28,13 @@ impl<'a> Evaluator<'a> {
         let ub = u.transpose() * sys.b();
         let cu = sys.c() * &u;
         let grid = popov::frequency_grid(sys, SAFETY_GRID_POINTS);
+        let cu_abs = cu.abs();
         Self {
             sys,
             h,
             ub,
             cu,
+            cu_abs,
             grid,
         }
     }
@@ -38,8 +42,18 @@ impl<'a> Evaluator<'a> {
     /// $G(j\omega)$; `omega = ∞` gives $D$; [`LtiError::PoleOnAxis`] when $j\omega I - H$ is
     /// singular in floating point.
     pub(crate) fn response(&self, omega: f64) -> Result<CMatrix, LtiError> {
+        self.response_with_size(omega).map(|(g, _)| g)
+    }
+
+    /// $G(j\omega)$ and the size of the terms it is summed from,
+    /// $\max_{ij}\,(|CU|\,|X| + |D|)_{ij}$ with $X = (j\omega I - H)^{-1}U^\top B$: what the rounding
+    /// of $G$ is relative to. It exceeds $\max|G_{ij}|$ when $C(j\omega I - A)^{-1}B$ and $D$
+    /// cancel (a zero near $j\omega$, e.g. $s/(s+1) = 1 - 1/(s+1)$ near $\omega = 0$), where a
+    /// threshold relative to $|G|$ alone would take rounding for a sign.
+    pub(crate) fn response_with_size(&self, omega: f64) -> Result<(CMatrix, f64), LtiError> {
         if !omega.is_finite() {
-            return self.sys.freq_response(omega);
+            let g = self.sys.freq_response(omega)?;
+            return Ok((g, crate::linalg::max_abs(self.sys.d())));
         }
         let n = self.h.nrows();
         let mut m: CMatrix = self.h.map(|v| Complex::new(-v, 0.0));
@@ -77,6 +91,8 @@ impl<'a> Evaluator<'a> {
         if !x.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
             return Err(LtiError::PoleOnAxis { omega });
         }
-        Ok(to_complex(&self.cu) * x + to_complex(self.sys.d()))
+        let x_abs = x.map(|z| z.norm());
+        let size = crate::linalg::max_abs(&(&self.cu_abs * x_abs + self.sys.d().abs()));
+        Ok((to_complex(&self.cu) * x + to_complex(self.sys.d()), size))
     }
 }

@@ -23,7 +23,11 @@
 //!
 //! The eigenvalues come from LAPACK's QZ (`dggev`) after a diagonal scaling by powers of two
 //! that keeps $\mathcal N$ unchanged (similarity on the $x$, $\lambda$ blocks, free row and
-//! column scaling on the $u$ block). QZ does not preserve the pencil's symmetry, so crossings
+//! column scaling on the $u$ block); when $\hat R$ is well conditioned, from the $2n\times 2n$
+//! Hamiltonian matrix instead ([`hamiltonian`], the same finite spectrum at a fraction of the
+//! cost). Each evaluated sample carries the size of the terms of $\Pi(j\omega)$, including
+//! those $G(j\omega)$ is summed from, so that rounding in a cancelling $G$ (a zero near
+//! $j\omega$) is never taken for a negative eigenvalue. QZ does not preserve the pencil's symmetry, so crossings
 //! are accepted generously ([`PENCIL_IMAG_RTOL`]): an extra test frequency is harmless.
 //!
 //! References: N. A. Bruinsma and M. Steinbuch, "A fast algorithm to compute the
@@ -229,12 +233,23 @@ pub(crate) fn crossings_detailed(
             reason: "non-finite entry".into(),
         });
     }
+    // A well-conditioned R̂: the same finite eigenvalues from the 2n × 2n Hamiltonian matrix,
+    // balanced as the pencil would be (a similarity), at a fraction of the QZ's cost.
+    if let Some(mut h) = hamiltonian::hamiltonian(sys.a(), sys.b(), qh, sh, rh) {
+        balance(&mut h, n2);
+        let norm = max_abs(&h);
+        let eig = hamiltonian::eigenvalues(h)?;
+        return Ok(Some(crossings_of(
+            eig.into_iter().map(|(re, im)| (re, im, 1.0)),
+            norm,
+        )));
+    }
     balance(&mut mm, n2);
     let dim = mm.nrows();
     let norm = max_abs(&mm);
     let eig = qz(&mm, &nn)?;
     let inf_tol = PENCIL_INFINITE_RTOL * dim as f64;
-    let mut out: Vec<Crossing> = Vec::new();
+    let mut finite = Vec::with_capacity(dim);
     for &(ar, ai, be) in &eig {
         if be.abs() <= inf_tol {
             if ar.hypot(ai) <= scaled(PENCIL_SINGULAR_RTOL, norm, dim) {
@@ -242,6 +257,17 @@ pub(crate) fn crossings_detailed(
             }
             continue;
         }
+        finite.push((ar, ai, be));
+    }
+    Ok(Some(crossings_of(finite.into_iter(), norm)))
+}
+
+/// The imaginary-axis eigenvalues $j\omega$, $\omega \ge 0$, among the finite eigenvalues
+/// $(\alpha_r + j\alpha_i)/\beta$ (within [`PENCIL_IMAG_RTOL`] relative and
+/// [`PENCIL_IMAG_FLOOR_RTOL`] of `norm`), sorted, with near-double ones marked.
+fn crossings_of(eig: impl Iterator<Item = (f64, f64, f64)>, norm: f64) -> Vec<Crossing> {
+    let mut out: Vec<Crossing> = Vec::new();
+    for (ar, ai, be) in eig {
         let (re, im) = (ar / be, ai / be);
         let mag = re.hypot(im);
         if !mag.is_finite() || im < 0.0 {
@@ -261,12 +287,9 @@ pub(crate) fn crossings_detailed(
             out[k - 1].near_double = true;
         }
     }
-    Ok(Some(out))
+    out
 }
 
-/// The frequencies $\omega \ge 0$ where $\Pi(j\omega)$ may be singular: the imaginary
-/// eigenvalues of the even pencil (module documentation), increasing, possibly with a few
-/// extra ones (never fewer).
 pub(crate) fn popov_crossings(
     sys: &StateSpace,
     qh: &DMatrix<f64>,
@@ -344,7 +367,7 @@ pub(crate) fn sample(
     supply_scale: f64,
     omega: f64,
 ) -> Result<Option<Sample>, KypError> {
-    let g = match ev.response(omega) {
+    let (g, g_terms) = match ev.response_with_size(omega) {
         Ok(g) => g,
         Err(LtiError::PoleOnAxis { .. }) => return Ok(None),
         Err(e) => return Err(e.into()),
@@ -352,8 +375,12 @@ pub(crate) fn sample(
     let pi = popov::popov_from_g(&g, q, s, r);
     let gnorm = g.iter().fold(0.0_f64, |a, z| a.max(z.norm()));
     let scale = supply_scale.max(f64::MIN_POSITIVE) * (1.0 + gnorm).powi(2);
-    let magnitude =
-        (max_abs(q) * gnorm * gnorm + 2.0 * max_abs(s) * gnorm + max_abs(r)).max(f64::MIN_POSITIVE);
+    // Rounding in Π = G*QG + G*S + S*G + R: of the products, relative to |Q||G|² + 2|S||G| + |R|,
+    // and of G itself, relative to the size of its terms (g_terms ≥ |G|), carried through
+    // the terms linear in G.
+    let g_size = g_terms.max(gnorm);
+    let magnitude = (max_abs(q) * gnorm * g_size + 2.0 * max_abs(s) * g_size + max_abs(r))
+        .max(f64::MIN_POSITIVE);
     let (eigenvalue, direction) = crate::linalg::hermitian_min_eig(&pi);
     Ok(Some(Sample {
         omega,
@@ -417,6 +444,7 @@ pub(crate) fn exact_frequency_witness(
 pub mod testing;
 
 mod evaluator;
+mod hamiltonian;
 pub(crate) use evaluator::Evaluator;
 
 #[cfg(test)]

@@ -67,3 +67,22 @@ fn plain_grid_witness(
     }
     Ok(worst)
 }
+
+/// The normalization of a sample of the exact search at `omega` (the `scale` its witnesses
+/// carry: the size of the terms of $\Pi(j\omega)$, see [`super::sample`]); `None` at a pole.
+pub fn sample_magnitude(
+    sys: &StateSpace,
+    supply: &SupplyRate,
+    omega: f64,
+) -> Result<Option<f64>, KypError> {
+    let ev = super::Evaluator::new(sys);
+    Ok(super::sample(
+        &ev,
+        supply.q(),
+        supply.s(),
+        supply.r(),
+        supply.scale(),
+        omega,
+    )?
+    .map(|s| s.magnitude))
+}

@@ -16,13 +16,7 @@ use nalgebra::DMatrix;
 use super::super::KypError;
 use super::schur::{lapack_err, with_workspace};
 use super::Data;
-use crate::tolerance::{scaled, RICCATI_AXIS_RTOL};
-
-/// Above this condition number of $\hat R_\eta$ (estimated by the squared ratio of the largest
-/// to the smallest diagonal entry of its Cholesky factor, a lower bound), the pencil route is
-/// used instead: forming $\hat R_\eta^{-1}$ would amplify the rounding of the data by more than
-/// the Newton refinement can recover.
-const HAMILTONIAN_MAX_COND: f64 = 1e6;
+use crate::tolerance::{scaled, HAMILTONIAN_MAX_COND, RICCATI_AXIS_RTOL};
 
 /// $H$ for the data tightened by `eta`; `None` when $\hat R_\eta$ is not (well-conditioned)
 /// positive definite.

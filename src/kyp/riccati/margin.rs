@@ -12,8 +12,10 @@ use crate::supply::SupplyRate;
 /// $\min_\omega \lambda_{\min}(L^{-1}\Pi(j\omega)L^{-*})$ with $LL^* = I + X^*X$,
 /// $X = (j\omega I - A)^{-1}B$ (the largest $\eta$ with $\Pi - \eta(I + X^*X) \succeq 0$ at
 /// $\omega$: the Popov matrix of the tightened data), over the frequency grid of the system,
-/// for the data balanced by `d` = $[T; V]$; at most $\lambda_{\min}(\hat R)$ (the value at
-/// $\omega = \infty$).
+/// for the data balanced by `d` = $[T; V]$, together with the frequencies `extra` (where the
+/// caller knows the Popov function to be smallest: the peak of an index, the exact test
+/// frequencies of the pencil, which a grid misses on a lightly damped resonance); at most
+/// $\lambda_{\min}(\hat R)$ (the value at $\omega = \infty$).
 ///
 /// With $A$ in Hessenberg form $U^\top \tilde A U = H$, $\tilde X = UY$ and
 /// $(j\omega I - H)Y = U^\top\tilde B$ costs $O(n^2m)$ per frequency; the Popov matrix is formed
@@ -24,6 +26,7 @@ pub(super) fn margin_estimate(
     supply: &SupplyRate,
     data: &Data,
     d: &[f64],
+    extra: &[f64],
 ) -> Result<f64, KypError> {
     let (n, m) = (sys.n_x(), sys.n_u());
     let (t, v) = d.split_at(n);
@@ -39,8 +42,9 @@ pub(super) fn margin_estimate(
         Complex::new(if i == j { 1.0 / v[i] } else { 0.0 }, 0.0)
     });
     let mut mu = lambda_min(&data.rh);
-    for omega in popov::frequency_grid(sys, ETA_GRID_POINTS) {
-        if !omega.is_finite() {
+    let grid = popov::frequency_grid(sys, ETA_GRID_POINTS);
+    for &omega in grid.iter().chain(extra) {
+        if !(omega.is_finite() && omega >= 0.0) {
             continue;
         }
         let Some(y) = hessenberg_solve(&h, omega, &rhs) else {

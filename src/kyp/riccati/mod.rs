@@ -55,7 +55,7 @@
 mod hamiltonian;
 mod margin;
 mod newton;
-mod schur;
+pub(in crate::kyp) mod schur;
 
 use margin::margin_estimate;
 use newton::refine;
@@ -133,7 +133,7 @@ pub(crate) fn riccati_storages(
     sys: &StateSpace,
     supply: &SupplyRate,
 ) -> Result<Vec<RiccatiCandidate>, KypError> {
-    let Some(search) = RiccatiSearch::start(sys, supply)? else {
+    let Some(search) = RiccatiSearch::start(sys, supply, &[])? else {
         return Ok(Vec::new());
     };
     let mut out = search.first().to_vec();
@@ -157,11 +157,13 @@ pub(crate) struct RiccatiSearch<'a> {
 }
 
 impl<'a> RiccatiSearch<'a> {
-    /// Balancing, the margin estimate and the candidates at the first tightening; `None` when
-    /// this route does not apply ($\hat R$ not definite, no positive margin on the grid).
+    /// Balancing, the margin estimate (on the grid and at the frequencies `hints`, see
+    /// [`margin_estimate`]) and the candidates at the first tightening; `None` when this route
+    /// does not apply ($\hat R$ not definite, no positive margin).
     pub(crate) fn start(
         sys: &'a StateSpace,
         supply: &'a SupplyRate,
+        hints: &[f64],
     ) -> Result<Option<Self>, KypError> {
         check_dims(sys, supply)?;
         let (qh, sh, rh) = lmi::hats(sys, supply.q(), supply.s(), supply.r());
@@ -177,7 +179,7 @@ impl<'a> RiccatiSearch<'a> {
         }
         let d = balancing(&orig)?;
         let bal = orig.scaled(&d);
-        let mu = margin_estimate(sys, supply, &bal, &d)?;
+        let mu = margin_estimate(sys, supply, &bal, &d, hints)?;
         if mu.is_nan() || mu <= 0.0 {
             return Ok(None);
         }
@@ -202,10 +204,23 @@ impl<'a> RiccatiSearch<'a> {
     }
 
     /// The candidates at the other tightenings, best first (`[]` when one at the first works):
-    /// when the candidates at the first satisfy the LMI margin but $P$ is not definite enough,
-    /// larger tightenings (up to the cap; $\lambda_{\min}(P)$ grows with $\eta$), otherwise
-    /// smaller ones, until one works.
+    /// see [`rest_until`](Self::rest_until).
     pub(crate) fn rest(&self) -> Result<Vec<RiccatiCandidate>, KypError> {
+        self.rest_until(&[], |_| false)
+    }
+
+    /// The other tightenings, each candidate handed to `accept` as soon as it is computed; the
+    /// search stops at the first one `accept` takes (the caller's rigorous check), and returns
+    /// the candidates computed, best first. When the candidates at the first tightening satisfy
+    /// the LMI margin but $P$ is not definite enough: larger tightenings (up to the cap;
+    /// $\lambda_{\min}(P)$ grows with $\eta$); otherwise smaller ones, starting from a fraction of
+    /// the margin re-estimated at the frequencies `hints` when that is below the first one
+    /// (the grid estimate overshoots on a narrow resonance, and each tenfold step costs a QZ).
+    pub(crate) fn rest_until(
+        &self,
+        hints: &[f64],
+        mut accept: impl FnMut(&RiccatiCandidate) -> bool,
+    ) -> Result<Vec<RiccatiCandidate>, KypError> {
         let lmi_ok = |c: &RiccatiCandidate| {
             c.p_min_eig > 0.0 && c.balanced_lmi_max_eig <= -RICCATI_MARGIN_FRACTION * c.eta
         };
@@ -215,6 +230,14 @@ impl<'a> RiccatiSearch<'a> {
         }
         let up = self.first.iter().any(lmi_ok);
         let mut eta = self.eta0;
+        if !up && !hints.is_empty() {
+            let mu = margin_estimate(self.sys, self.supply, &self.bal, &self.d, hints)?;
+            let hinted = RICCATI_ETA_FRACTION * mu;
+            // Start one tenfold step above the hinted value (the loop divides first).
+            if hinted > 0.0 && 10.0 * hinted < eta {
+                eta = 10.0 * hinted;
+            }
+        }
         for _ in 1..if up { ETA_UP_TRIES + 1 } else { ETA_TRIES } {
             eta = if up { eta * 10.0 } else { eta / 10.0 };
             if eta >= self.cap {
@@ -225,7 +248,14 @@ impl<'a> RiccatiSearch<'a> {
                 cands.iter().any(RiccatiCandidate::works),
                 cands.iter().any(lmi_ok),
             );
-            out.extend(cands);
+            for c in cands {
+                let taken = accept(&c);
+                out.push(c);
+                if taken {
+                    sort_best_first(&mut out);
+                    return Ok(out);
+                }
+            }
             if works || (up && !clean) {
                 break;
             }

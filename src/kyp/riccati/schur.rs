@@ -112,7 +112,7 @@ pub(super) struct Qz {
 
 /// Run a LAPACK call `call(work, lwork) -> info` twice: the workspace query (`lwork = -1`), then
 /// the call with the queried size (at least `min`); a nonzero `info` is an error of `step`.
-pub(super) fn with_workspace(
+pub(in crate::kyp) fn with_workspace(
     call: &mut impl FnMut(&mut [f64], i32) -> i32,
     min: usize,
     step: &'static str,
