@@ -57,17 +57,21 @@ pub struct StateSpace {
     b: DMatrix<f64>,
     c: DMatrix<f64>,
     d: DMatrix<f64>,
-    /// [`StateSpace::is_hurwitz`], computed once (a Lyapunov solve): the fields are immutable.
+    /// [`StateSpace::is_hurwitz`] and [`StateSpace::poles`], each computed once (a Lyapunov
+    /// solve, a Schur form): the fields are immutable.
     #[serde(skip)]
-    hurwitz: HurwitzCache,
+    memo: Memo,
 }
 
-/// The memo of [`StateSpace::is_hurwitz`]: not part of the value (equal systems compare equal
-/// whether or not either has been asked).
+/// The memo of [`StateSpace::is_hurwitz`] and [`StateSpace::poles`]: not part of the value
+/// (equal systems compare equal whether or not either has been asked).
 #[derive(Debug, Clone, Default)]
-struct HurwitzCache(std::sync::OnceLock<bool>);
+struct Memo {
+    hurwitz: std::sync::OnceLock<bool>,
+    poles: std::sync::OnceLock<Vec<Complex<f64>>>,
+}
 
-impl PartialEq for HurwitzCache {
+impl PartialEq for Memo {
     fn eq(&self, _: &Self) -> bool {
         true
     }
@@ -193,7 +197,7 @@ impl StateSpace {
             b,
             c,
             d,
-            hurwitz: HurwitzCache::default(),
+            memo: Memo::default(),
         })
     }
 
@@ -237,8 +241,13 @@ impl StateSpace {
     /// Eigenvalues of $A$. If the (iteration-capped) Schur decomposition does not converge, the
     /// poles are reported as NaN, so that $A$ counts as not Hurwitz rather than hanging.
     pub fn poles(&self) -> Vec<Complex<f64>> {
-        crate::linalg::eigenvalues(&self.a)
-            .unwrap_or_else(|| vec![Complex::new(f64::NAN, f64::NAN); self.n_x()])
+        self.memo
+            .poles
+            .get_or_init(|| {
+                crate::linalg::eigenvalues(&self.a)
+                    .unwrap_or_else(|| vec![Complex::new(f64::NAN, f64::NAN); self.n_x()])
+            })
+            .clone()
     }
 
     /// Largest real part of the eigenvalues of $A$ (the spectral abscissa).
@@ -262,7 +271,7 @@ impl StateSpace {
     /// proves $A$ Hurwitz. So "not Hurwitz" means no certificate exists in double precision: a
     /// pole on or right of the axis, or one within rounding of it.
     pub fn is_hurwitz(&self) -> bool {
-        *self.hurwitz.0.get_or_init(|| self.hurwitz_uncached())
+        *self.memo.hurwitz.get_or_init(|| self.hurwitz_uncached())
     }
 
     fn hurwitz_uncached(&self) -> bool {

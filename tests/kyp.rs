@@ -338,3 +338,51 @@ fn osp_index_of_rank_deficient_system_regression() {
         "{osp:?} vs {exact}"
     );
 }
+
+/// `verify` never refutes a passive system by rounding: G(s) = s/(s + a) = 1 − a/(s + a) has
+/// Re G(jω) = ω²/(a² + ω²) ≥ 0, and near ω = 0 the computed Re G is rounding of the cancelling
+/// terms (it was answered `not_dissipative` at a = 10⁻³ with a witness at ω = 0).
+#[test]
+fn a_cancelling_zero_at_the_origin_is_not_refuted() {
+    for a in [1e-3, 1.0, 1e3] {
+        let sys = ss(dmatrix![-a], dmatrix![1.0], dmatrix![-a], dmatrix![1.0]);
+        let v = verify(
+            &sys,
+            &SupplyRate::passive(1).unwrap(),
+            &KypSettings::default(),
+        )
+        .unwrap();
+        assert!(!matches!(v, Verdict::NotDissipative(_)), "a = {a}: {v:?}");
+    }
+}
+
+proptest! {
+    #![proptest_config(generators::proptest_config(24, "proptest-regressions/kyp.txt"))]
+
+    /// OSP of a strictly proper MIMO system (D = 0, so R̂ = 0) that admits a storage with
+    /// PB = Ŝ exactly is certified exactly, at a value at least the constructive bound
+    /// λ_min(M + Mᵀ)/λ_max(CᵀC) of that storage: A = −P⁻¹M with M + Mᵀ ≻ 0, B = [I; 0],
+    /// C = 2BᵀP, so PA + AᵀP = −(M + Mᵀ) and PB = Cᵀ/2 hold (the latter exactly in floating
+    /// point: both sides are the first columns of P).
+    #[test]
+    fn osp_of_strictly_proper_mimo_systems_is_certified_exactly(
+        seed in any::<u64>(), n in 2usize..=10, m_req in 1usize..=4,
+    ) {
+        let m = m_req.min(n);
+        let mut g = generators::instances::rng(seed);
+        let p = generators::instances::spd(&mut g, n, 0.5);
+        let p = (&p + p.transpose()) * 0.5;
+        let w = generators::instances::randn(&mut g, n, n);
+        let mm = DMatrix::<f64>::identity(n, n) * 0.5 + (&w - w.transpose()) * 0.5 + &w * w.transpose() * 0.1;
+        let a = -p.clone().lu().solve(&mm).unwrap();
+        let b = DMatrix::from_fn(n, m, |i, j| if i == j { 1.0 } else { 0.0 });
+        let c = b.transpose() * &p * 2.0;
+        let sys = ss(a, b, c.clone(), DMatrix::zeros(m, m));
+        let sym = &mm + mm.transpose();
+        let bound = sym.symmetric_eigenvalues().min() / (c.transpose() * &c).symmetric_eigenvalues().max();
+        let b = certified(&sys, &IndexKind::Osp);
+        prop_assert!(b.lower <= b.upper, "{b:?}");
+        // The constructive P proves OSP at the bound only up to the rounding of forming A.
+        prop_assert!(b.value >= bound * (1.0 - 1e-6), "certified {} below the constructive bound {bound}", b.value);
+    }
+}

@@ -43,7 +43,8 @@ use crate::linalg::{hermitian_embedding, lambda_max, max_abs, sym_eig};
 use crate::lti::{LtiError, StateSpace};
 use crate::supply::SupplyRate;
 use crate::tolerance::{
-    scaled, IMAG_AXIS_RTOL, LEVEL_SET_EIG_RTOL, LEVEL_SET_FEASIBLE_RTOL, RANK_RTOL,
+    scaled, IMAG_AXIS_RTOL, LEVEL_SET_EIG_RTOL, LEVEL_SET_FEASIBLE_G_FRACTION,
+    LEVEL_SET_FEASIBLE_RTOL, RANK_RTOL,
 };
 
 /// Iteration cap of the level-set search.
@@ -114,12 +115,13 @@ impl Family<'_> {
 
     /// Below this, an evaluated eigenvalue proves the level infeasible.
     fn threshold(&self, s: &Sample) -> f64 {
-        scaled(LEVEL_SET_EIG_RTOL, s.magnitude, self.sys.n_u())
+        scaled(LEVEL_SET_EIG_RTOL, s.magnitude, self.sys.n_u()) + s.g_rounding
     }
 
     /// Above this at every test frequency, the level counts as feasible.
     fn feasible_threshold(&self, s: &Sample) -> f64 {
         scaled(LEVEL_SET_FEASIBLE_RTOL, s.magnitude, self.sys.n_u())
+            + LEVEL_SET_FEASIBLE_G_FRACTION * s.g_rounding
     }
 
     /// $\bar t(\omega)$: the largest $t$ with $\Pi_0 + t\Pi_1 \succeq 0$ on the range of $-\Pi_1$

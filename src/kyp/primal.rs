@@ -120,6 +120,13 @@ pub(super) fn primal_rest(
             return Ok(out);
         }
     }
+    if settings.riccati {
+        // R̂ = 0 (D = 0, R = 0): Riccati storages of regularised data, corrected to PB = Ŝ.
+        let _ = riccati::singular_storages(sys, supply, |p| out.offer(sys, supply, p));
+        if out.certificate.is_some() {
+            return Ok(out);
+        }
+    }
     if sys.n_x() > settings.sdp_max_states {
         out.sdp_skipped = true;
         return Ok(out);

@@ -44,8 +44,8 @@ use crate::linalg::max_abs;
 use crate::lti::{LtiError, StateSpace};
 use crate::supply::SupplyRate;
 use crate::tolerance::{
-    scaled, NEAR_CROSSING_RTOL, PENCIL_DOUBLE_RTOL, PENCIL_IMAG_FLOOR_RTOL, PENCIL_IMAG_RTOL,
-    PENCIL_INFINITE_RTOL, PENCIL_SINGULAR_RTOL, WITNESS_RTOL,
+    scaled, G_ROUNDING_ALLOWANCE, NEAR_CROSSING_RTOL, PENCIL_DOUBLE_RTOL, PENCIL_IMAG_FLOOR_RTOL,
+    PENCIL_IMAG_RTOL, PENCIL_INFINITE_RTOL, PENCIL_SINGULAR_RTOL, WITNESS_RTOL,
 };
 
 /// Sweeps of the diagonal scaling of the pencil.
@@ -72,6 +72,8 @@ pub(crate) struct Sample {
     /// $\|Q\|g^2 + 2\|S\|g + \|R\|$ with $g = \|G(j\omega)\|_{\max}$ (max-entry norms): the size
     /// of the terms summed into $\Pi$, hence of its rounding error (tighter than `scale`).
     pub magnitude: f64,
+    /// Bound on the rounding of $\Pi$ caused by the rounding of $G(j\omega)$ (see [`sample`]).
+    pub g_rounding: f64,
 }
 
 /// The pencil $(\mathcal M, \mathcal N)$ of the module documentation.
@@ -375,12 +377,18 @@ pub(crate) fn sample(
     let pi = popov::popov_from_g(&g, q, s, r);
     let gnorm = g.iter().fold(0.0_f64, |a, z| a.max(z.norm()));
     let scale = supply_scale.max(f64::MIN_POSITIVE) * (1.0 + gnorm).powi(2);
-    // Rounding in Π = G*QG + G*S + S*G + R: of the products, relative to |Q||G|² + 2|S||G| + |R|,
-    // and of G itself, relative to the size of its terms (g_terms ≥ |G|), carried through
-    // the terms linear in G.
-    let g_size = g_terms.max(gnorm);
-    let magnitude = (max_abs(q) * gnorm * g_size + 2.0 * max_abs(s) * g_size + max_abs(r))
-        .max(f64::MIN_POSITIVE);
+    let magnitude =
+        (max_abs(q) * gnorm * gnorm + 2.0 * max_abs(s) * gnorm + max_abs(r)).max(f64::MIN_POSITIVE);
+    // The rounding of G itself is relative to the size of the terms it is summed from
+    // (g_terms ≥ |G|; far larger where C(jωI − A)⁻¹B and D cancel), carried into Π through the
+    // terms linear in G: a floor under every threshold that proves a sign.
+    let n = ev.sys.n_x() as f64;
+    let g_rounding = G_ROUNDING_ALLOWANCE
+        * (n + 2.0)
+        * f64::EPSILON
+        * 2.0
+        * (max_abs(q) * gnorm + max_abs(s))
+        * g_terms;
     let (eigenvalue, direction) = crate::linalg::hermitian_min_eig(&pi);
     Ok(Some(Sample {
         omega,
@@ -388,6 +396,7 @@ pub(crate) fn sample(
         direction,
         scale,
         magnitude,
+        g_rounding,
     }))
 }
 
@@ -421,7 +430,7 @@ pub(crate) fn exact_frequency_witness(
     // rounding in forming Π is relative to), not |(Q, S, R)|·(1 + |G|)²: the latter grows like
     // γ⁴ for an L2 supply whose violation grows like γ², and hid real witnesses of high gains.
     for s in &samples {
-        let beyond = s.eigenvalue < -scaled(WITNESS_RTOL, s.magnitude, m);
+        let beyond = s.eigenvalue < -(scaled(WITNESS_RTOL, s.magnitude, m) + s.g_rounding);
         if beyond
             && worst.map_or(true, |w| {
                 s.eigenvalue / s.magnitude < w.eigenvalue / w.magnitude

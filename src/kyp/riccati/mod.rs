@@ -56,6 +56,9 @@ mod hamiltonian;
 mod margin;
 mod newton;
 pub(in crate::kyp) mod schur;
+mod singular;
+
+pub(crate) use singular::singular_storages;
 
 use margin::margin_estimate;
 use newton::refine;

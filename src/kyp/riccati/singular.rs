@@ -1,0 +1,102 @@
+//! Candidate storages for the singular case $D = 0$, $R = 0$ ($\hat R = 0$: passivity and OSP of
+//! strictly proper systems), where the Riccati equation of the supply does not exist.
+//!
+//! **Statement.** If some symmetric $P$ satisfies $PB = \hat S$ and
+//! $M_{11}(P) = A^\top P + PA - \hat Q \preceq -\eta_1 I$, then the regularised data
+//! $(\hat Q - \eta_1 I, \hat S, \rho I)$, $\rho > 0$, satisfy the KYP inequality with the same
+//! $P$, so their Riccati equation $M_{11}(P) + \eta_1 I + (PB - \hat S)(PB - \hat S)^\top/\rho = 0$
+//! has solutions; any solution has $M_{11}(P) \preceq -\eta_1 I$ and
+//! $\|PB - \hat S\|_2^2 \le \rho\,\|M_{11}(P) + \eta_1 I\|_2$.
+//!
+//! *Proof outline.* The first claim is the Schur complement of the regularised KYP matrix,
+//! $\operatorname{diag}(M_{11}(P) + \eta_1 I, -\rho I) \preceq 0$. For a solution,
+//! $(PB - \hat S)(PB - \hat S)^\top = -\rho(M_{11}(P) + \eta_1 I) \succeq 0$. So as $\rho \to 0$ the
+//! equality defect vanishes like $\sqrt\rho$ while the margin $\eta_1$ of $M_{11}$ stays: the
+//! symmetric correction $\Delta$ with $(P + \Delta)B = \hat S$ (of norm $O(\|PB - \hat S\|)$, see
+//! [`crate::kyp::proof`]'s singular case) then keeps $M_{11}(P + \Delta) \prec 0$. The corrected
+//! $P$ is formed here in floating point ($\Delta = TB^+ + (TB^+)^\top - B^{+\top}B^\top TB^+$,
+//! $T = \hat S - PB$); the proof re-derives its own bound on the remaining defect.
+//!
+//! Nothing is accepted here: every candidate goes through the rigorous check.
+
+use nalgebra::DMatrix;
+
+use super::{balancing, solve_tightened, Data};
+use crate::kyp::{lmi, KypError};
+use crate::linalg::{all_finite, max_abs, symmetrize};
+use crate::lti::StateSpace;
+use crate::supply::SupplyRate;
+
+/// Tightenings $\eta_1$ of $\hat Q$ tried, relative to the scale of $M_{11}$
+/// ($\|\hat Q\| + \|\hat S\|\|A\|/\|B\|$), largest first.
+const Q_TIGHTENINGS: [f64; 4] = [1e-2, 1e-4, 1e-6, 1e-8];
+
+/// Regularisations $\rho$ of $\hat R$, relative to $\eta_1$ (the defect of $PB = \hat S$ scales
+/// like $\sqrt{\rho}$).
+const REGULARISATIONS: [f64; 2] = [1e-6, 1e-10];
+
+/// The candidates of the module documentation, each corrected towards $PB = \hat S$; `[]`
+/// outside the singular case or when $B$ is not of full column rank.
+pub(crate) fn singular_storages(
+    sys: &StateSpace,
+    supply: &SupplyRate,
+    mut accept: impl FnMut(DMatrix<f64>) -> bool,
+) -> Result<(), KypError> {
+    let exact_zero = |m: &DMatrix<f64>| m.iter().all(|v| *v == 0.0);
+    if !(exact_zero(sys.d()) && exact_zero(supply.r())) {
+        return Ok(());
+    }
+    let (qh, sh, _) = lmi::hats(sys, supply.q(), supply.s(), supply.r());
+    let b = sys.b();
+    let Some(pinv) = pseudo_inverse(b) else {
+        return Ok(());
+    };
+    let (n, m) = (sys.n_x(), sys.n_u());
+    let scale = max_abs(&qh) + max_abs(&sh) * max_abs(sys.a()) / max_abs(b).max(f64::MIN_POSITIVE);
+    if !(scale.is_finite() && scale > 0.0) {
+        return Ok(());
+    }
+    for tq in Q_TIGHTENINGS {
+        let eta1 = tq * scale;
+        for tr in REGULARISATIONS {
+            let data = Data {
+                a: sys.a().clone(),
+                b: b.clone(),
+                qh: &qh - DMatrix::identity(n, n) * eta1,
+                sh: sh.clone(),
+                rh: DMatrix::identity(m, m) * (tr * eta1),
+            };
+            let d = balancing(&data)?;
+            let bal = data.scaled(&d);
+            for c in solve_tightened(sys, supply, &bal, &d, 0.0)? {
+                let p = corrected(&c.p, b, &sh, &pinv);
+                if all_finite(&p) && accept(p) {
+                    return Ok(());
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// $B^+ = (B^\top B)^{-1}B^\top$ (`None` without full column rank).
+fn pseudo_inverse(b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let btb = b.transpose() * b;
+    let chol = btb.cholesky()?;
+    let pinv = chol.solve(&b.transpose());
+    all_finite(&pinv).then_some(pinv)
+}
+
+/// $P + \Delta$ with the symmetric $\Delta$ of the module documentation.
+fn corrected(
+    p: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    sh: &DMatrix<f64>,
+    pinv: &DMatrix<f64>,
+) -> DMatrix<f64> {
+    let p = symmetrize(p);
+    let t = sh - &p * b;
+    let tb = &t * pinv;
+    let delta = &tb + tb.transpose() - pinv.transpose() * (b.transpose() * &t) * pinv;
+    symmetrize(&(p + delta))
+}
