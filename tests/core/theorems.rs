@@ -1,10 +1,9 @@
 //! Section IV: the conclusions of Lemma 1 and Theorems 1 and 2 validated by the exact checker,
 //! their hypotheses (typed failures), and counterexamples without them. Section V is in
-//! `tests/special_cases.rs`.
-mod common;
+//! `tests/core/special_cases.rs`.
 
 use approx::relative_eq;
-use common::*;
+use crate::common::*;
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRunner};

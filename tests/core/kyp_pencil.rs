@@ -490,7 +490,7 @@ fn ill_scaled_fast_poles() {
     }
 }
 
-/// Timing of the exact witness search (release: `cargo test --release --test kyp_pencil -- --ignored --nocapture timing`).
+/// Timing of the exact witness search (release: `cargo test --release --test core -- --ignored --nocapture kyp_pencil::timing`).
 #[test]
 #[ignore]
 fn timing_exact_frequency_witness() {

@@ -3,7 +3,7 @@
 //! `kyp_matrix` with nalgebra's own eigensolver.
 //!
 //! Case count: `PROPTEST_CASES` (default [`DEFAULT_CASES`]). The large chains are `#[ignore]`d:
-//! `cargo test --release --test kyp_riccati -- --ignored --nocapture`.
+//! `cargo test --release --test core -- --ignored --nocapture kyp_riccati::`.
 
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
@@ -359,14 +359,14 @@ fn timed_chain(masses: usize, l2: bool) {
 }
 
 #[test]
-#[ignore = "release timing: cargo test --release --test kyp_riccati -- --ignored --nocapture"]
+#[ignore = "release timing: cargo test --release --test core -- --ignored --nocapture kyp_riccati::"]
 fn chain_n100_timed() {
     timed_chain(50, false);
     timed_chain(50, true);
 }
 
 #[test]
-#[ignore = "release timing: cargo test --release --test kyp_riccati -- --ignored --nocapture"]
+#[ignore = "release timing: cargo test --release --test core -- --ignored --nocapture kyp_riccati::"]
 fn chain_n400_timed() {
     timed_chain(200, false);
 }

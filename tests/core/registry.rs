@@ -55,7 +55,7 @@ id = "a"
 section = "II"
 label = "x"
 statement = "s"
-check = "test:tests/supply.rs::f"
+check = "test:tests/core/supply.rs::f"
 status = "confirmed"
 evidence = ""
 "#;
@@ -67,13 +67,13 @@ evidence = ""
         .contains("duplicate"));
     assert!(Registry::parse(&ok.replace("confirmed", "maybe"), "t").is_err());
     assert!(Registry::parse(
-        &ok.replace("test:tests/supply.rs::f", "runner:no-such-check"),
+        &ok.replace("test:tests/core/supply.rs::f", "runner:no-such-check"),
         "t"
     )
     .unwrap_err()
     .to_string()
     .contains("unknown runner check"));
-    assert!(Registry::parse(&ok.replace("test:tests/supply.rs::f", "shell:ls"), "t").is_err());
+    assert!(Registry::parse(&ok.replace("test:tests/core/supply.rs::f", "shell:ls"), "t").is_err());
     assert!(Registry::parse(
         &ok.replace("status = \"confirmed\"", "status = \"refuted\""),
         "t"

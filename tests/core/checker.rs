@@ -1,8 +1,7 @@
 //! The exact checker: a known case, agreement with simulation, Monte Carlo never contradicts it.
-mod common;
 
 use approx::relative_eq;
-use common::*;
+use crate::common::*;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 use proptest::test_runner::Config;

@@ -1,9 +1,8 @@
 //! Scheduling matrices: construction (both directions of lemma AS = SB), free-entry count,
 //! activity, certified bounds.
-mod common;
 
 use approx::relative_eq;
-use common::*;
+use crate::common::*;
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::Config;

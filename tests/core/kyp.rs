@@ -266,7 +266,7 @@ proptest! {
 
     /// The certified L2 gain (the storage proved at the backed-off level) agrees to 1e-6 relative
     /// with `hinf_norm` (the level set alone, no storage); the independent references are in
-    /// `tests/kyp_soundness.rs` and `tests/kyp_families.rs`.
+    /// `tests/core/kyp_soundness.rs` and `tests/kyp_families.rs`.
     #[test]
     fn lmi_and_hamiltonian_l2_gains_agree(sys in (1usize..=5, 1usize..=3, 1usize..=3).prop_flat_map(|(n, nu, ny)| generators::stable_system(n, nu, ny))) {
         let l2 = certified(&sys, &IndexKind::L2Gain);

@@ -1,9 +1,8 @@
 //! Section V: the special cases against the general theorems, the literature bounds, and
 //! Corollary 1.
-mod common;
 
 use approx::relative_eq;
-use common::*;
+use crate::common::*;
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::Config;
