@@ -1,7 +1,7 @@
 //! The exact checker: a known case, agreement with simulation, Monte Carlo never contradicts it.
 
-use approx::relative_eq;
 use crate::common::*;
+use approx::relative_eq;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 use proptest::test_runner::Config;

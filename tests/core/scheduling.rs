@@ -1,8 +1,8 @@
 //! Scheduling matrices: construction (both directions of lemma AS = SB), free-entry count,
 //! activity, certified bounds.
 
-use approx::relative_eq;
 use crate::common::*;
+use approx::relative_eq;
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::Config;

@@ -1,8 +1,8 @@
 //! Section V: the special cases against the general theorems, the literature bounds, and
 //! Corollary 1.
 
-use approx::relative_eq;
 use crate::common::*;
+use approx::relative_eq;
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::Config;

@@ -2,8 +2,8 @@
 //! their hypotheses (typed failures), and counterexamples without them. Section V is in
 //! `tests/core/special_cases.rs`.
 
-use approx::relative_eq;
 use crate::common::*;
+use approx::relative_eq;
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRunner};
