@@ -93,6 +93,15 @@ if c.get("features"):
 print("\n".join(args + c.get("additional_cargo_test_args", [])))
 ')
 limit=${MUTANTS_TEST_TIMEOUT:-300}
+# The tests of a mutant run under cargo-nextest when it is installed: it stops at the first
+# failing test (a caught mutant costs the tests up to its first failure, not the whole core
+# binary, where libtest would finish every test of the binary first). MUTANTS_TEST_TOOL=cargo
+# runs them with `cargo test` instead. Same profile, features and targets either way.
+if [[ ${MUTANTS_TEST_TOOL:-nextest} == nextest ]] && cargo nextest --version >/dev/null 2>&1; then
+    run_tests=(cargo nextest run --fail-fast --cargo-quiet "${test_args[@]/#--profile/--cargo-profile}")
+else
+    run_tests=(cargo test -q "${test_args[@]}")
+fi
 cd "$scratch"
 : >"$OLDPWD/$out/times.tsv"
 for f in caught missed unviable timeout; do : >"$OLDPWD/$out/$f.txt"; done
@@ -117,7 +126,7 @@ for m in json.load(open(sys.argv[1])):
         result=unviable
     else
         rc=0
-        timeout -k 10 "$limit" cargo test -q "${test_args[@]}" >"$scratch/.test.log" 2>&1 || rc=$?
+        timeout -k 10 "$limit" "${run_tests[@]}" >"$scratch/.test.log" 2>&1 || rc=$?
         case $rc in
         0) result=missed ;;
         124) result=timeout ;;
