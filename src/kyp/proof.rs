@@ -410,3 +410,7 @@ mod tests {
         assert!(lambda_min_lower_bound(&x, 0.0).is_none());
     }
 }
+
+#[cfg(test)]
+#[path = "proof_tests.rs"]
+mod proof_tests;
