@@ -128,3 +128,7 @@ pub(super) fn back_substitute(k: &CMatrix, y: &mut CMatrix) -> bool {
 fn l1(z: Complex<f64>) -> f64 {
     z.re.abs() + z.im.abs()
 }
+
+#[cfg(test)]
+#[path = "margin_tests.rs"]
+mod margin_tests;
