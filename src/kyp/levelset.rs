@@ -511,3 +511,7 @@ pub mod testing {
         super::level_set_index(sys, q0, q1, s0, s1, r0, r1, maximize, rtol)
     }
 }
+
+#[cfg(test)]
+#[path = "levelset_tests.rs"]
+mod levelset_tests;

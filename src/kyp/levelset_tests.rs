@@ -1,0 +1,167 @@
+//! One level test ([`super::step`]) and the choice of the next level ([`super::Search::next_level`])
+//! on the $\mathcal L_2$ family ($Q = -I$, $S = 0$, $R = \theta I$, minimised: $t = -\theta$,
+//! $\bar t(\omega) = -\sigma_{\max}^2(G(j\omega))$), against singular values computed here.
+
+use nalgebra::{Complex, DMatrix};
+
+use super::*;
+use crate::generators::instances;
+
+fn l2_family(sys: &StateSpace) -> Family<'_> {
+    let (m, p) = (sys.n_u(), sys.n_y());
+    let z = |r, c| DMatrix::<f64>::zeros(r, c);
+    let (q0, r1) = (-DMatrix::identity(p, p), DMatrix::identity(m, m));
+    family(sys, &q0, &z(p, p), &z(p, m), &z(p, m), &z(m, m), &r1, false).expect("valid family")
+}
+
+/// $\sigma_{\max}^2(G(j\omega))$ by a dense complex solve and an SVD.
+fn gain2(sys: &StateSpace, omega: f64) -> f64 {
+    let n = sys.n_x();
+    let k = DMatrix::from_fn(n, n, |i, j| {
+        Complex::new(-sys.a()[(i, j)], if i == j { omega } else { 0.0 })
+    });
+    let cx = |m: &DMatrix<f64>| m.map(|v| Complex::new(v, 0.0));
+    let g = cx(sys.c()) * k.lu().solve(&cx(sys.b())).expect("not a pole") + cx(sys.d());
+    g.singular_values().max().powi(2)
+}
+
+fn systems() -> Vec<StateSpace> {
+    (0..4u64)
+        .map(|seed| {
+            let mut rng = instances::rng(6300 + seed);
+            crate::generators::families::lightly_damped(&mut rng, 4, 1, 1, seed % 2 == 0)
+        })
+        .collect()
+}
+
+fn search(ub: f64, t_scale: f64) -> Search {
+    Search {
+        ub,
+        feasible: None,
+        infeasible: None,
+        undecided: None,
+        t_scale,
+        quadratic: true,
+        down_step: 0.5 * t_scale,
+        up_step: 0.0,
+    }
+}
+
+/// A level $t$ above the index ($\gamma^2 = -t$ below $\|G\|_\infty^2$): the step lowers the
+/// upper bound to $\bar t(\omega) = -\sigma_{\max}^2(G(j\omega))$ at a frequency where
+/// $\Pi_t \not\succeq 0$ (so below $t$ and at least $-\|G\|_\infty^2$), and the infeasible level
+/// it records has $\sigma_{\max}^2(G(j\omega)) > -t_{\rm inf}$ at its frequency.
+#[test]
+fn a_step_above_the_index_lowers_the_bound_to_a_violated_frequency() {
+    for sys in systems() {
+        let f = l2_family(&sys);
+        let h = crate::kyp::hinf::hinf_norm(&sys).expect("stable");
+        let star = -h.upper * h.upper;
+        let t = 0.5 * star;
+        let mut st = search(0.0, star.abs());
+        step(&f, &mut st, t).expect("exact");
+        assert!(
+            st.ub < t && st.ub >= star * (1.0 + 1e-9),
+            "ub {:e}, t {t:e}, t* {star:e}",
+            st.ub
+        );
+        // ub is t̄ at some frequency where Π_t is indefinite: −σ²(G(jω)) = ub there.
+        let (ti, w) = st.infeasible.expect("an evaluated infeasible level");
+        assert!(
+            ti > star * (1.0 + 1e-12) && gain2(&sys, w) > -ti,
+            "{ti:e} at ω = {w:e}"
+        );
+        assert!(st.feasible.is_none());
+        // The bound moved to the smallest t̄ among the violated frequencies: below the value
+        // at every probe of the interval around the reported infeasible frequency.
+        assert!(
+            st.ub <= -gain2(&sys, w) * (1.0 - 1e-9),
+            "{:e} vs {:e}",
+            st.ub,
+            -gain2(&sys, w)
+        );
+        // A second step from the new bound goes on down to the index (quadratic convergence:
+        // a few steps reach it to 1e-9).
+        for _ in 0..6 {
+            let t = st.ub - 1e-12 * star.abs();
+            if t <= star * (1.0 - 1e-9) {
+                break;
+            }
+            step(&f, &mut st, t).expect("exact");
+        }
+        assert!(
+            (st.ub - star).abs() <= 1e-9 * star.abs(),
+            "{:e} vs {star:e}",
+            st.ub
+        );
+    }
+}
+
+/// A level below the index is feasible: the step records the largest feasible level and
+/// leaves the bound alone.
+#[test]
+fn a_step_below_the_index_is_feasible() {
+    for sys in systems() {
+        let f = l2_family(&sys);
+        let h = crate::kyp::hinf::hinf_norm(&sys).expect("stable");
+        let star = -h.lower * h.lower;
+        let mut st = search(0.5 * star, star.abs());
+        step(&f, &mut st, 1.5 * star).expect("exact");
+        assert_eq!(st.feasible, Some(1.5 * star));
+        step(&f, &mut st, 2.0 * star).expect("exact");
+        assert_eq!(st.feasible, Some(1.5 * star), "feasible levels only go up");
+        assert_eq!(st.ub, 0.5 * star);
+        assert!(st.infeasible.is_none());
+    }
+}
+
+/// The next level lies strictly inside the bracket (feasible, lowest non-feasible) once both
+/// ends are known; bisection halves it; without an infeasible level the levels climb above
+/// every feasible one by growing steps, without a feasible one they descend by growing steps.
+#[test]
+fn next_level_stays_inside_the_bracket_and_escapes_geometrically() {
+    let target = 1e-3;
+    let mut st = search(-1.0, 1.0);
+    st.feasible = Some(-3.0);
+    st.infeasible = Some((-0.9, 1.0));
+    let t = st.next_level(target);
+    assert!(
+        t > -3.0 && t < -0.9 && t <= -1.0 - 0.5 * target * (1.0 - 1e-12),
+        "{t}"
+    );
+    st.quadratic = false;
+    assert_eq!(st.next_level(target), -1.95, "bisection of [−3, −0.9]");
+    st.undecided = Some(-2.0);
+    assert_eq!(st.next_level(target), -2.5, "bisection of [−3, −2]");
+    // Climbing from a feasible level with nothing infeasible yet.
+    let mut st = search(-1.0, 1.0);
+    st.feasible = Some(-2.0);
+    let mut last = -1.0;
+    let mut inc = 0.0;
+    for k in 0..6 {
+        let t = st.next_level(target);
+        assert!(t > last || k == 0 && t > -1.0, "{t} after {last}");
+        let up = t - (-1.0);
+        assert!(
+            k == 0 && (up - target).abs() <= 1e-15 || up >= 2.0 * inc,
+            "{up} after {inc}"
+        );
+        inc = up;
+        last = t;
+    }
+    // Descending with nothing feasible yet (bisection mode).
+    let mut st = search(-1.0, 1.0);
+    st.quadratic = false;
+    st.infeasible = Some((-1.0, 1.0));
+    let (mut last, mut gap) = (-1.0, 0.0);
+    for _ in 0..5 {
+        let t = st.next_level(target);
+        assert!(t < last && (-1.0 - t) >= 2.0 * gap, "{t} after {last}");
+        gap = -1.0 - t;
+        last = t;
+    }
+    // Quadratic mode, nothing feasible: just below the bound by half the width.
+    let mut st = search(-1.0, 1.0);
+    st.infeasible = Some((-0.5, 1.0));
+    assert!((st.next_level(target) - (-1.0 - 0.5 * target)).abs() <= 1e-15);
+}
