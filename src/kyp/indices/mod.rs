@@ -533,3 +533,7 @@ fn certify_near(
         ),
     })
 }
+
+#[cfg(test)]
+#[path = "frequency_tests.rs"]
+mod frequency_tests;

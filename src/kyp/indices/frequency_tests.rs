@@ -1,0 +1,96 @@
+//! The grid-and-golden-section frequency bound ([`super::frequency_bound`], the fallback when the
+//! pencil fails) on systems whose indices are known in closed form.
+
+use nalgebra::{dmatrix, DMatrix};
+
+use super::*;
+
+fn ss(a: DMatrix<f64>, b: DMatrix<f64>, c: DMatrix<f64>, d: DMatrix<f64>) -> StateSpace {
+    StateSpace::new(a, b, c, d).expect("valid")
+}
+
+/// $G(s) = 2\zeta\omega_0^2/(s^2 + 2\zeta\omega_0 s + \omega_0^2)$.
+fn resonance(zeta: f64, w0: f64) -> StateSpace {
+    ss(
+        dmatrix![0.0, 1.0; -w0 * w0, -2.0 * zeta * w0],
+        dmatrix![0.0; 1.0],
+        dmatrix![2.0 * zeta * w0 * w0, 0.0],
+        dmatrix![0.0],
+    )
+}
+
+fn bound(sys: &StateSpace, kind: IndexKind) -> (f64, f64) {
+    let f = family::family(sys, &kind).expect("square");
+    frequency_bound(sys, &f, 120).expect("no error")
+}
+
+/// $1/(s + a)$: $\mathcal L_2$ gain $\gamma^2 = 1/a^2$ attained at $\omega = 0$; $(s + b)/(s + a)$
+/// with $b < a$: ISP index $\min_\omega \operatorname{Re} G = b/a$ at $\omega = 0$; with $b > a$:
+/// $\inf_\omega \operatorname{Re} G = 1$ approached at $\omega = \infty$ (from above).
+#[test]
+fn first_order_indices_in_closed_form() {
+    for a in [0.5, 2.0, 30.0] {
+        let lag = ss(dmatrix![-a], dmatrix![1.0], dmatrix![1.0], dmatrix![0.0]);
+        let (g2, w) = bound(&lag, IndexKind::L2Gain);
+        assert!(
+            (g2 - 1.0 / (a * a)).abs() <= 1e-12 / (a * a) && w == 0.0,
+            "{g2} at {w}"
+        );
+        for b in [0.25 * a, 4.0 * a] {
+            // (s + b)/(s + a) = 1 + (b − a)/(s + a).
+            let sys = ss(dmatrix![-a], dmatrix![1.0], dmatrix![b - a], dmatrix![1.0]);
+            let (delta, w) = bound(&sys, IndexKind::Isp);
+            if b < a {
+                assert!(
+                    (delta - b / a).abs() <= 1e-12 && w == 0.0,
+                    "b = {b}: {delta} at {w}"
+                );
+            } else {
+                assert!(
+                    (delta - 1.0).abs() <= 1e-12 && delta >= 1.0 - 1e-15,
+                    "b = {b}: {delta}"
+                );
+            }
+        }
+    }
+}
+
+/// The resonance: $\max_\omega |G|^2 = 1/(1 - \zeta^2)$ at $\omega_0\sqrt{1 - 2\zeta^2}$, an
+/// interior maximum that the refinement must find to $10^{-10}$ (the grid alone is $10^{-3}$ off);
+/// and $\min_\omega \operatorname{Re} G$ of $G + d$: the ISP index of a peak that is a minimum.
+#[test]
+fn interior_extrema_are_refined() {
+    for (zeta, w0) in [(0.3, 2.0), (0.1, 0.05), (0.45, 700.0)] {
+        let sys = resonance(zeta, w0);
+        let (g2, w) = bound(&sys, IndexKind::L2Gain);
+        let want = 1.0 / (1.0 - zeta * zeta);
+        let w_peak = w0 * (1.0 - 2.0 * zeta * zeta).sqrt();
+        assert!(
+            (g2 - want).abs() <= 1e-10 * want,
+            "ζ = {zeta}: {g2} vs {want}"
+        );
+        assert!(
+            (w - w_peak).abs() <= 1e-3 * w_peak,
+            "ζ = {zeta}: ω = {w} vs {w_peak}"
+        );
+        // Re G(jω) = 2ζω₀²(ω₀² − ω²)/((ω₀² − ω²)² + 4ζ²ω₀²ω²): with x = ω²/ω₀² its minimum over
+        // x > 1 is at x = 1 + 2ζ, value −1/(2(1 + ζ)).
+        let shifted = ss(
+            sys.a().clone(),
+            sys.b().clone(),
+            sys.c().clone(),
+            dmatrix![1.0],
+        );
+        let (delta, w) = bound(&shifted, IndexKind::Isp);
+        let want = 1.0 - 1.0 / (2.0 * (1.0 + zeta));
+        let w_min = w0 * (1.0 + 2.0 * zeta).sqrt();
+        assert!(
+            (delta - want).abs() <= 1e-10,
+            "ζ = {zeta}: ISP {delta} vs {want}"
+        );
+        assert!(
+            (w - w_min).abs() <= 1e-3 * w_min,
+            "ζ = {zeta}: ω = {w} vs {w_min}"
+        );
+    }
+}
