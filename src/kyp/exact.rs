@@ -482,3 +482,7 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+#[path = "exact_tests.rs"]
+mod exact_tests;
