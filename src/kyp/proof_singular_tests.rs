@@ -131,6 +131,21 @@ fn singular_case_proves_storages_with_exact_ps_hat() {
             "seed {seed}: correction {:e} vs data scale {scale:e}",
             proof.correction
         );
+        // The stated bound: ‖T‖₂ ≤ ‖fl(T)‖_F + 2γ_{n+n_y+6}‖|C|ᵀ|S| + |P||B|‖_F, times
+        // 2/σ_min + σ_max/σ_min² (σ_max ≤ ‖B‖_F in the proof).
+        let (n, ny) = (c.sys.n_x(), c.sys.n_y());
+        let fl_t = b * 0.5 - &c.p * b;
+        let mag = c.sys.c().abs().transpose() * c.supply.s().abs() + c.p.abs() * b.abs();
+        let amp = 2.0 / sv.min() + sv.max() / sv.min().powi(2);
+        let lo = 2.0 * gamma(n + ny + 6) * mag.norm() * amp;
+        // σ_max(B) is bounded by ‖B‖_F in the proof.
+        let amp_f = 2.0 / sv.min() + b.norm() / sv.min().powi(2);
+        let hi = (fl_t.norm() + 2.0 * gamma(n + ny + 6) * mag.norm()) * amp_f;
+        assert!(
+            lo * (1.0 - 1e-9) <= proof.correction && proof.correction <= hi * (1.0 + 1e-9),
+            "seed {seed}: correction {:e} outside the stated [{lo:e}, {hi:e}]",
+            proof.correction
+        );
         let lam = crate::linalg::lambda_min(&(&c.p + &delta));
         assert!(
             proof.p_lower > 0.0 && proof.p_lower <= lam,

@@ -208,7 +208,8 @@ fn formation_cases() -> Vec<(StateSpace, SupplyRate, DMatrix<f64>)> {
 }
 
 /// $|\mathrm{fl}(M(P)) - M(P)| \le E$ entrywise against the error-free expansion, with $E$ the
-/// stated a-priori bound: $2\gamma_K|M| \le E \le (2\gamma_K + 3u)|M|$ ($K = n + 2n_y + n_u + 10$),
+/// stated a-priori bound: $(2\gamma_K + 2u)|M| + u|\mathrm{fl}(M)| \le E \le (2\gamma_K + 3u)|M|$
+/// ($K = n + 2n_y + n_u + 10$; $u|\mathrm{fl}(M)|$ the symmetrization, $2u|M|$ for $\mathrm{fl}(|M|)$),
 /// `error` the largest row sum of $E$ (so $\ge \|E\|_2$), `magnitude` the largest entry of $|M|$.
 #[test]
 fn formation_bound_contains_the_exact_matrix_and_is_the_stated_one() {
@@ -228,7 +229,8 @@ fn formation_bound_contains_the_exact_matrix_and_is_the_stated_one() {
                     diff <= e + exact_err[(i, j)],
                     "({i}, {j}): {diff:e} > {e:e}"
                 );
-                let lo = 2.0 * gamma(k) * mag[(i, j)] * (1.0 - 1e-12);
+                let lo = ((2.0 * gamma(k) + 2.0 * U) * mag[(i, j)] + U * eval.m[(i, j)].abs())
+                    * (1.0 - 1e-12);
                 let hi = (2.0 * gamma(k) + 3.0 * U) * mag[(i, j)] * (1.0 + 1e-12);
                 assert!(
                     lo <= e && e <= hi,
