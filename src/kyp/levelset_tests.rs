@@ -129,6 +129,11 @@ fn next_level_stays_inside_the_bracket_and_escapes_geometrically() {
         t > -3.0 && t < -0.9 && t <= -1.0 - 0.5 * target * (1.0 - 1e-12),
         "{t}"
     );
+    // With the bound near the feasible end the quadratic step is not taken below the midpoint:
+    // a feasible answer at least halves the bracket.
+    st.ub = -2.9;
+    assert_eq!(st.next_level(target), -1.95, "midpoint of [−3, −0.9]");
+    st.ub = -1.0;
     st.quadratic = false;
     assert_eq!(st.next_level(target), -1.95, "bisection of [−3, −0.9]");
     st.undecided = Some(-2.0);
