@@ -158,6 +158,15 @@ fn symmetry_is_decided_exactly() {
         Some(false),
         "S(1, 1) + 1 ulp"
     );
+    // S must be p × m: a wrong row or column count alone is declined.
+    for (r, c) in [(2, 3), (3, 2), (1, 2), (2, 1)] {
+        let bad = DMatrix::from_element(r, c, 0.5);
+        assert_eq!(
+            btcts_is_symmetric(&b, &c2, &bad),
+            None,
+            "S of shape {r} × {c}"
+        );
+    }
     let mut big = b.clone();
     big[(0, 0)] = 1e100;
     assert_eq!(
