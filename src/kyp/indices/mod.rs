@@ -544,3 +544,7 @@ fn certify_near(
         ),
     })
 }
+
+#[cfg(test)]
+#[path = "frequency_tests.rs"]
+mod frequency_tests;
