@@ -1,9 +1,10 @@
-//! The exact checker: a known case, agreement with simulation, Monte Carlo never contradicts it.
+//! The exact checker: known cases, verdicts and witnesses, invariances, pointwise lemmas (its
+//! values against independent references and simulation: `tests/checker_reference.rs`).
 mod common;
 
 use approx::relative_eq;
 use common::*;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::Config;
 use qsr_sched::checker::*;
@@ -73,6 +74,7 @@ fn passive_first_order_system() {
     );
 }
 
+/// [`random_plant_sized`] with subsystems of up to 6 states (the regressions' sizes).
 fn random_plant(
     seed: u64,
     n: usize,
@@ -81,6 +83,17 @@ fn random_plant(
     k: usize,
 ) -> (ScheduledLti, SupplyRate, Vec<f64>) {
     random_plant_sized(seed, n, nu, ny, k, 6)
+}
+
+/// [`random_plant_sized`] at user sizes: N subsystems of up to min(6, 12/N) states (n_x ≤ 12).
+fn user_plant(
+    seed: u64,
+    n: usize,
+    nu: usize,
+    ny: usize,
+    k: usize,
+) -> (ScheduledLti, SupplyRate, Vec<f64>) {
+    random_plant_sized(seed, n, nu, ny, k, (12 / n).min(6))
 }
 
 /// N = `n` subsystems of 1..=`nx_max` states each, dissipative by construction, on K = `k`
@@ -112,36 +125,6 @@ fn random_plant_sized(
         th.conclusion.unwrap(),
         th.storage_weights.unwrap(),
     )
-}
-
-proptest! {
-    #![proptest_config(cfg(16))]
-
-    /// Exact per-trajectory values agree with plain simulation.
-    #[test]
-    fn exact_values_agree_with_simulation(seed in any::<u64>(), n in 1usize..=3, nu in 1usize..=3, ny in 1usize..=3, k in 1usize..=4) {
-        let (plant, claim, w) = random_plant(seed, n, nu, ny, k);
-        let mut g = rng(seed ^ 0x55);
-        let x0: Vec<DVector<f64>> = plant.subsystems().iter().map(|s| DVector::from_fn(s.system.n_x(), |_, _| g.gen_range(-1.0..1.0))).collect();
-        let u: Vec<DVector<f64>> = (0..plant.intervals()).map(|_| DVector::from_fn(plant.n_u(), |_, _| g.gen_range(-1.0..1.0))).collect();
-        let ex = exact_values(&plant, &claim, &w, &x0, &u).unwrap();
-        let sim = replay(&plant, &claim, &w, &x0, &u, 32).unwrap();
-        let scale: f64 = ex.iter().map(|v| v.abs()).fold(1.0, f64::max);
-        for (a, b) in ex.iter().zip(&sim) {
-            prop_assert!(relative_eq!(*a, *b, epsilon = 1e-6 * scale, max_relative = 1e-6), "{} vs {}", a, b);
-        }
-    }
-
-    /// Monte Carlo never violates what the exact check certifies.
-    #[test]
-    fn monte_carlo_never_contradicts_exact_check(seed in any::<u64>(), n in 1usize..=3, nu in 1usize..=3, ny in 1usize..=3, k in 1usize..=4) {
-        let (plant, claim, w) = random_plant(seed, n, nu, ny, k);
-        let rep = check(&plant, &claim, &w, &CheckerSettings::default()).unwrap();
-        prop_assert!(rep.holds);
-        let mc = monte_carlo(&plant, &claim, &w, 8, seed, &CheckerSettings::default()).unwrap();
-        prop_assert!(mc.min_relative >= -1e-7, "{}", mc.min_relative);
-        prop_assert!(mc.max_disagreement <= 1e-6);
-    }
 }
 
 #[test]
@@ -267,8 +250,8 @@ proptest! {
     /// The verdict and every relative λ_min(J_k) are invariant under scaling the supply and the
     /// storage weights by c > 0 ($J_k$ is then multiplied by c), for true and false claims.
     #[test]
-    fn check_is_invariant_under_scaling_the_claim(seed in any::<u64>(), n in 1usize..=3, nu in 1usize..=3, ny in 1usize..=3, k in 1usize..=4, log_c in -6.0..6.0f64, by in 0.0..2.0f64) {
-        let (plant, claim, w) = random_plant(seed, n, nu, ny, k);
+    fn check_is_invariant_under_scaling_the_claim(seed in any::<u64>(), n in 1usize..=6, nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=4, log_c in -6.0..6.0f64, by in 0.0..2.0f64) {
+        let (plant, claim, w) = user_plant(seed, n, nu, ny, k);
         let claim = false_claim(&claim, by);
         let c = 10f64.powf(log_c);
         let base = check(&plant, &claim, &w, &CheckerSettings::default()).unwrap();
@@ -286,8 +269,8 @@ proptest! {
     /// The scale of λ_min(J_k) dominates ‖J_k‖₂: every relative λ_min lies in [−1, 1], and a
     /// false claim's witness is a unit vector z at the worst horizon with λ_min < 0.
     #[test]
-    fn relative_eigenvalues_are_normalized_and_false_claims_have_witnesses(seed in any::<u64>(), n in 1usize..=3, nu in 1usize..=3, ny in 1usize..=3, k in 1usize..=4, by in 0.05..2.0f64) {
-        let (plant, claim, w) = random_plant(seed, n, nu, ny, k);
+    fn relative_eigenvalues_are_normalized_and_false_claims_have_witnesses(seed in any::<u64>(), n in 1usize..=6, nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=4, by in 0.05..2.0f64) {
+        let (plant, claim, w) = user_plant(seed, n, nu, ny, k);
         // Lowering R by b makes the claim false for b large enough ($J_k(0, u) \le
         // (C - b\,\min_j h_j)\|u\|^2$): double b until it is.
         let mut b = by;
@@ -318,8 +301,8 @@ proptest! {
     /// The Monte Carlo's relative minimum is invariant under scaling the supply and the storage
     /// weights by c > 0.
     #[test]
-    fn monte_carlo_is_invariant_under_scaling_the_claim(seed in any::<u64>(), n in 1usize..=2, nu in 1usize..=2, ny in 1usize..=2, k in 1usize..=3, log_c in -4.0..4.0f64) {
-        let (plant, claim, w) = random_plant(seed, n, nu, ny, k);
+    fn monte_carlo_is_invariant_under_scaling_the_claim(seed in any::<u64>(), n in 1usize..=6, nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=3, log_c in -4.0..4.0f64) {
+        let (plant, claim, w) = user_plant(seed, n, nu, ny, k);
         let c = 10f64.powf(log_c);
         let set = CheckerSettings::default();
         let base = monte_carlo(&plant, &claim, &w, 4, seed, &set).unwrap();
@@ -333,7 +316,7 @@ proptest! {
     /// \varepsilon\|\Psi_k\|_2^2)$ over *every* interval, attained at the interval returned; a
     /// violation at one interval, wherever it is, makes it fail.
     #[test]
-    fn lemma2_pointwise_examines_every_interval(seed in any::<u64>(), ny in 1usize..=3, big_n in 1usize..=3, k in 1usize..=8, eps in 0.1..2.0f64) {
+    fn lemma2_pointwise_examines_every_interval(seed in any::<u64>(), ny in 1usize..=4, big_n in 1usize..=6, k in 1usize..=8, eps in 0.1..2.0f64) {
         use qsr_sched::checker::pointwise::lemma2_pointwise;
         let mut g = rng(seed);
         let times = grid(&mut g, k);
@@ -374,7 +357,7 @@ proptest! {
     /// Lemma 3 and pseudo-commutation pointwise fail when one interval, wherever it is, violates
     /// them, and report that interval; schedules on different grids are an error.
     #[test]
-    fn lemma3_and_pseudo_commutation_examine_every_interval(seed in any::<u64>(), nu in 1usize..=3, ny in 1usize..=3, k in 1usize..=8) {
+    fn lemma3_and_pseudo_commutation_examine_every_interval(seed in any::<u64>(), nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=8) {
         use qsr_sched::checker::pointwise::{lemma3_pointwise, pseudo_commute_pointwise};
         let mut g = rng(seed);
         let times = grid(&mut g, k);
@@ -430,19 +413,4 @@ fn witness_attains_lambda_min() {
         assert!(wit.confirmed, "b = {b}");
     }
     assert!(refuted > 0, "no lowered claim was refuted");
-}
-
-/// `monte_carlo_never_contradicts_exact_check` on the cases that `PROPTEST_CASES=1000` found:
-/// simulation and exact values agree to 1e-6 of the scale. **Fails** by a little: after the
-/// halved-step Van Loan forms (which fixed [`theorem2_conclusion_holds_with_twelve_states`]) the
-/// disagreement on the first seed is 1.54e-6, unchanged with 64 replay sub-steps; not yet
-/// explained (the claim holds there with a margin of 0.094, far from the tolerance).
-#[test]
-#[ignore = "Monte Carlo and exact values differ by 1.5e-6 of the scale on a stiff instance (see the doc)"]
-fn monte_carlo_agrees_on_a_stiff_instance() {
-    for (seed, n) in [(15446619962657693985, 1), (16729392289155444283, 2)] {
-        let (plant, claim, w) = random_plant(seed, n, if n == 1 { 3 } else { 2 }, 3, 1);
-        let mc = monte_carlo(&plant, &claim, &w, 8, seed, &CheckerSettings::default()).unwrap();
-        assert!(mc.max_disagreement <= 1e-6, "seed {seed}: {mc:?}");
-    }
 }

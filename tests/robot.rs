@@ -69,6 +69,8 @@ fn kinetic_energy_from_kinematics(
 proptest! {
     #![proptest_config(proptest_config())]
 
+    /// The mass matrix $M(q)$ is symmetric positive definite at every configuration $q$, for
+    /// random, true and measured parameters.
     #[test]
     fn mass_matrix_symmetric_positive_definite(p in params(), q in angles()) {
         for params in [p, ManipulatorParams::true_params(), ManipulatorParams::measured_params()] {
@@ -80,6 +82,8 @@ proptest! {
         }
     }
 
+    /// $\tfrac12\dot q^\top M(q)\dot q$ equals the kinetic energy summed link by link from the
+    /// forward kinematics (translational plus rotational).
     #[test]
     fn mass_matrix_matches_forward_kinematics(p in params(), q in angles(), qd in rates()) {
         let direct = kinetic_energy_from_kinematics(&p, &q, &qd);
@@ -87,6 +91,8 @@ proptest! {
         prop_assert!(relative_eq!(from_m, direct, epsilon = 1e-12, max_relative = 1e-10), "{from_m} vs {direct}");
     }
 
+    /// The velocity forces do no work beyond the energy's rate: $\dot q^\top(f_{\rm non} +
+    /// \tfrac12\dot M\dot q) = 0$ (skew-symmetry of $\dot M - 2C$).
     #[test]
     fn coriolis_forces_do_no_work(p in params(), q in angles(), qd in rates()) {
         // q̇ᵀ(f_non + ½ Ṁ q̇) = 0, relative to the size of the two terms that cancel.
@@ -98,6 +104,7 @@ proptest! {
         prop_assert!((a + b).abs() <= 1e-10 * scale, "a = {a}, b = {b}");
     }
 
+    /// The analytic partials $\partial M/\partial q_k$ equal central differences of $M$.
     #[test]
     fn mass_matrix_partials_match_central_differences(p in params(), q in angles()) {
         let dm = p.mass_matrix_partials(&q);
@@ -111,6 +118,8 @@ proptest! {
         }
     }
 
+    /// $f_{\rm non}(q, \dot q) = -\dot M\dot q + \tfrac12\nabla_q(\dot q^\top M\dot q)$ (Lagrange's
+    /// equations), both terms by central differences of $M$.
     #[test]
     fn coriolis_forces_match_lagrangian_by_finite_differences(p in params(), q in angles(), qd in rates()) {
         // f_non = −Ṁq̇ + ½∇_q(q̇ᵀMq̇), both terms by central differences of M only.

@@ -29,7 +29,7 @@ pub mod pointwise;
 mod replay;
 mod van_loan;
 
-pub use replay::{exact_values, monte_carlo, replay, MonteCarloReport};
+pub use replay::{exact_values, monte_carlo, replay, MonteCarloReport, REPLAY_JUMP_FRACTION};
 
 use nalgebra::{DMatrix, DVector};
 use replay::split_z;

@@ -112,9 +112,15 @@ fn stack_x0(
     Ok(out)
 }
 
+/// Length, relative to its interval, of the extra sub-step that [`replay`] places just before
+/// every grid time: the piecewise-linear interpolation of $(u, y)$ then smears the input's jump
+/// over this sub-step only, an error of at most `REPLAY_JUMP_FRACTION`$\cdot h$ times twice the
+/// largest $|w(u, y)|$ on it (which Richardson extrapolation does not remove).
+pub const REPLAY_JUMP_FRACTION: f64 = 1e-9;
+
 /// $J_k$ for $k = 1..$`inputs.len()` by plain simulation: each subsystem through
 /// [`StateSpace::simulate_piecewise_constant`](crate::lti::StateSpace::simulate_piecewise_constant) on a refined grid (`substeps` per interval, plus a
-/// sub-step of relative length $10^{-9}$ before every grid time so that the linear
+/// sub-step of relative length [`REPLAY_JUMP_FRACTION`] before every grid time so that the linear
 /// interpolation of [`SupplyRate::supply_integral`] does not smear the input's jumps), the
 /// supply by [`SupplyRate::supply_integral`] (trapezoid-exact for linear pieces), and
 /// Richardson extrapolation between `substeps` and `2·substeps`.
@@ -162,7 +168,7 @@ fn replay_once(
             times.push(a + h * p as f64 / m as f64);
             owner.push(j);
         }
-        times.push(b - 1e-9 * h);
+        times.push(b - REPLAY_JUMP_FRACTION * h);
         owner.push(j);
         marks.push(times.len());
     }
