@@ -93,6 +93,96 @@ fn sampled(s: &Schedule) -> &qsr_sched::scheduling::SampledSchedule {
     }
 }
 
+/// Eigenbases of the subsystems: $(\Lambda_i, V_i)$, $V_i^{-1}$, and $\max_i\kappa_F(V_i)$.
+struct Bases {
+    eigs: Vec<(Vec<C>, Vec<Vec<C>>)>,
+    vinv: Vec<DMatrix<C>>,
+    kappa: f64,
+}
+
+fn bases(plant: &ScheduledLti) -> Bases {
+    let eigs: Vec<_> = plant
+        .subsystems()
+        .iter()
+        .map(|p| eig(p.system.a()))
+        .collect();
+    let vmat = |v: &Vec<Vec<C>>| DMatrix::from_fn(v.len(), v.len(), |i, j| v[j][i]);
+    let vinv: Vec<DMatrix<C>> = eigs
+        .iter()
+        .map(|(_, v)| vmat(v).try_inverse().expect("diagonalizable"))
+        .collect();
+    let kappa = eigs
+        .iter()
+        .zip(&vinv)
+        .map(|((_, v), vi)| vmat(v).norm() * vi.norm())
+        .fold(1.0, f64::max);
+    Bases { eigs, vinv, kappa }
+}
+
+/// On interval $k$ (length $h$, input $u$, states $x$ at its start): the modes $(\lambda, g)$
+/// and $y_{\rm eq}$ with $y(t) = \sum g\,e^{\lambda t} + y_{\rm eq}$, and the states at its end.
+fn interval_modes(
+    inst: &Instance,
+    b: &Bases,
+    x: &[DVector<f64>],
+    u: &DVector<f64>,
+    k: usize,
+    h: f64,
+) -> (Vec<(C, DVector<C>)>, DVector<C>, Vec<DVector<f64>>) {
+    let plant = &inst.plant;
+    let mut modes = vec![];
+    let mut y_eq = DVector::<C>::zeros(plant.n_y());
+    let mut next = vec![];
+    for (i, sub) in plant.subsystems().iter().enumerate() {
+        let ScheduledSubsystem { phi_u, phi_y, .. } = &inst.subs[i];
+        let (pu, py) = (&sampled(phi_u).values()[k], &sampled(phi_y).values()[k]);
+        let sys = &sub.system;
+        let v = pu * u;
+        let lu = sys.a().clone().lu();
+        let x_eq = -lu.solve(&(sys.b() * &v)).expect("Hurwitz");
+        let c0 = &b.vinv[i] * (&x[i] - &x_eq).map(|v| C::new(v, 0.0));
+        let (lam, vecs) = &b.eigs[i];
+        let pyc = cmat(&(py * sys.c()));
+        let mut xe = x_eq.map(|v| C::new(v, 0.0));
+        for (j, (l, vj)) in lam.iter().zip(vecs).enumerate() {
+            let vj = DVector::from_column_slice(vj) * c0[j];
+            modes.push((*l, &pyc * &vj));
+            xe += vj * (*l * h).exp();
+        }
+        y_eq += (py * (sys.c() * &x_eq + sys.d() * &v)).map(|v| C::new(v, 0.0));
+        next.push(xe.map(|z| z.re));
+    }
+    (modes, y_eq, next)
+}
+
+/// $\int_0^h w(u, y)\,dt$ for $y = \sum g\,e^{\lambda t} + y_{\rm eq}$, term by term, and the sum
+/// of the magnitudes of the terms.
+fn interval_supply(
+    (modes, y_eq): (&[(C, DVector<C>)], &DVector<C>),
+    supply: &SupplyRate,
+    u: &DVector<f64>,
+    h: f64,
+) -> (f64, f64) {
+    let (q, s) = (cmat(supply.q()), cmat(supply.s()));
+    let uc = u.map(|v| C::new(v, 0.0));
+    let (mut sup, mut mag) = (0.0, 0.0);
+    let mut add = |z: C| {
+        sup += z.re;
+        mag += z.norm();
+    };
+    for (lm, gm) in modes {
+        for (ll, gl) in modes {
+            add((gm.transpose() * &q * gl)[0] * e_int(*lm + *ll, h));
+        }
+        add((gm.transpose() * &q * y_eq)[0] * e_int(*lm, h) * 2.0);
+        add((gm.transpose() * &s * &uc)[0] * e_int(*lm, h) * 2.0);
+    }
+    add((y_eq.transpose() * &q * y_eq)[0] * h);
+    add((y_eq.transpose() * &s * &uc)[0] * h * 2.0);
+    add(C::new(u.dot(&(supply.r() * u)) * h, 0.0));
+    (sup, mag)
+}
+
 /// $J_k$ along one trajectory in closed form (see the module doc).
 fn modal_reference(
     inst: &Instance,
@@ -103,29 +193,7 @@ fn modal_reference(
 ) -> Reference {
     let plant = &inst.plant;
     let times = plant.times();
-    let (q, s, r) = (cmat(supply.q()), cmat(supply.s()), supply.r());
-    let eigs: Vec<_> = plant
-        .subsystems()
-        .iter()
-        .map(|p| eig(p.system.a()))
-        .collect();
-    let vinv: Vec<DMatrix<C>> = eigs
-        .iter()
-        .map(|(_, v)| {
-            let n = v.len();
-            DMatrix::from_fn(n, n, |i, j| v[j][i])
-                .try_inverse()
-                .expect("diagonalizable")
-        })
-        .collect();
-    let kappa: f64 = eigs
-        .iter()
-        .zip(&vinv)
-        .map(|((_, v), vi)| {
-            let n = v.len();
-            DMatrix::from_fn(n, n, |i, j| v[j][i]).norm() * vi.norm()
-        })
-        .fold(1.0, f64::max);
+    let b = bases(plant);
     let storage = |x: &[DVector<f64>]| -> f64 {
         plant
             .subsystems()
@@ -139,56 +207,18 @@ fn modal_reference(
     let mut x: Vec<DVector<f64>> = x0.to_vec();
     let (mut sup, mut mag) = (0.0, 0.0);
     let (mut values, mut rounding, mut scale) = (vec![], vec![], vec![]);
+    let dims = (plant.n_x() + plant.n_y() + plant.n_u()) as f64;
     for (k, u) in inputs.iter().enumerate() {
         let h = times[k + 1] - times[k];
-        let uc = u.map(|v| C::new(v, 0.0));
-        // Modes (λ, g): y(t) = Σ g e^{λt} + y_eq on this interval.
-        let mut modes: Vec<(C, DVector<C>)> = vec![];
-        let mut y_eq = DVector::<C>::zeros(plant.n_y());
-        let mut next = vec![];
-        for (i, sub) in plant.subsystems().iter().enumerate() {
-            let ScheduledSubsystem { phi_u, phi_y, .. } = &inst.subs[i];
-            let (pu, py) = (&sampled(phi_u).values()[k], &sampled(phi_y).values()[k]);
-            let sys = &sub.system;
-            let v = pu * u;
-            let x_eq = -sys
-                .a()
-                .clone()
-                .lu()
-                .solve(&(sys.b() * &v))
-                .expect("Hurwitz");
-            let c0 = &vinv[i] * (&x[i] - &x_eq).map(|v| C::new(v, 0.0));
-            let (lam, vecs) = &eigs[i];
-            let pyc = cmat(&(py * sys.c()));
-            let mut xe = x_eq.map(|v| C::new(v, 0.0));
-            for (j, (l, vj)) in lam.iter().zip(vecs).enumerate() {
-                let vj = DVector::from_column_slice(vj) * c0[j];
-                modes.push((*l, &pyc * &vj));
-                xe += vj * (*l * h).exp();
-            }
-            y_eq += (py * (sys.c() * &x_eq + sys.d() * &v)).map(|v| C::new(v, 0.0));
-            next.push(xe.map(|z| z.re));
-        }
-        let mut add = |z: C| {
-            sup += z.re;
-            mag += z.norm();
-        };
-        for (lm, gm) in &modes {
-            for (ll, gl) in &modes {
-                add((gm.transpose() * &q * gl)[0] * e_int(*lm + *ll, h));
-            }
-            add((gm.transpose() * &q * &y_eq)[0] * e_int(*lm, h) * 2.0);
-            add((gm.transpose() * &s * &uc)[0] * e_int(*lm, h) * 2.0);
-        }
-        add((y_eq.transpose() * &q * &y_eq)[0] * h);
-        add((y_eq.transpose() * &s * &uc)[0] * h * 2.0);
-        add(C::new(u.dot(&(r * u)) * h, 0.0));
+        let (modes, y_eq, next) = interval_modes(inst, &b, &x, u, k, h);
+        let (s_k, m_k) = interval_supply((&modes, &y_eq), supply, u, h);
+        sup += s_k;
+        mag += m_k;
         x = next;
         let v1 = storage(&x);
         values.push(sup - (v1 - v0));
-        let dims = (plant.n_x() + plant.n_y() + plant.n_u()) as f64;
         let size = mag + v1.abs() + v0.abs();
-        rounding.push(kappa * f64::EPSILON * dims * size);
+        rounding.push(b.kappa * f64::EPSILON * dims * size);
         scale.push(size);
     }
     Reference {
@@ -196,10 +226,6 @@ fn modal_reference(
         rounding,
         scale,
     }
-}
-
-fn cfg(cases: u32) -> Config {
-    qsr_sched::generators::proptest_config(cases, "proptest-regressions/checker_reference.txt")
 }
 
 /// The same random plants as `tests/checker.rs` (N subsystems of 1..=`nx_max` states, Theorem

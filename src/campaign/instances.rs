@@ -17,6 +17,23 @@ use crate::supply::SupplyRate;
 /// Relative margin range of the constructed subsystem certificates (strictly inside).
 const MARGIN_RANGE: (f64, f64) = (0.02, 0.3);
 
+/// Number of subsystems $N$ of a case (inclusive range).
+pub(super) const SUBSYSTEMS: (usize, usize) = (2, 6);
+
+/// Largest total state dimension $n_x = \sum_i n_{x,i}$ of a case: subsystem $i$ has
+/// $n_{x,i}$ uniform in $1..=\min($[`MAX_SUBSYSTEM_STATES`]$, $`MAX_STATES`$/N)$.
+pub(super) const MAX_STATES: usize = 12;
+
+/// Largest state dimension of one subsystem.
+pub(super) const MAX_SUBSYSTEM_STATES: usize = 6;
+
+/// Input and output dimensions $n_u$, $n_y$ (inclusive range; equal for the OSP and ISP
+/// families).
+pub(super) const SIGNALS: (usize, usize) = (1, 4);
+
+/// Intervals of a time-varying case (inclusive range; frozen cases have one).
+pub(super) const INTERVALS: (usize, usize) = (2, 4);
+
 /// Probability that an entry of a base-case signal is zero (a switched-off subsystem).
 const BASE_CASE_ZERO_PROBABILITY: f64 = 0.25;
 
@@ -168,16 +185,22 @@ pub(super) fn draw_case(g: &mut ChaCha8Rng, frozen: bool) -> Result<Case, String
         2 => Family::Isp,
         _ => Family::L2,
     };
-    let n = g.gen_range(2..=3);
-    let k = if frozen { 1 } else { g.gen_range(2..=4) };
+    let n = g.gen_range(SUBSYSTEMS.0..=SUBSYSTEMS.1);
+    let k = if frozen {
+        1
+    } else {
+        g.gen_range(INTERVALS.0..=INTERVALS.1)
+    };
     let t = grid(g, k);
+    let signals = SIGNALS.0..=SIGNALS.1;
     let (nu, ny) = match family {
-        Family::General | Family::L2 => (g.gen_range(1..=2), g.gen_range(1..=2)),
+        Family::General | Family::L2 => (g.gen_range(signals.clone()), g.gen_range(signals)),
         _ => {
-            let m = g.gen_range(1..=2);
+            let m = g.gen_range(signals);
             (m, m)
         }
     };
+    let nx_max = (MAX_STATES / n).clamp(1, MAX_SUBSYSTEM_STATES);
     let base_case = family != Family::General && g.gen_bool(0.5);
     let signals = base_case.then(|| base_signals(g, n, k));
     let mut parts = Vec::with_capacity(n);
@@ -191,7 +214,7 @@ pub(super) fn draw_case(g: &mut ChaCha8Rng, frozen: bool) -> Result<Case, String
         Family::L2 => DMatrix::zeros(ny, nu),
     };
     for i in 0..n {
-        let nx = g.gen_range(1..=3);
+        let nx = g.gen_range(1..=nx_max);
         let (sys, p, supply) = draw_subsystem(g, family, nx, (nu, ny), &s_common, &mut params)?;
         let cert = check_certificate(&sys, &supply, &p).map_err(|e| e.to_string())?;
         if !cert.accepted {

@@ -2,6 +2,7 @@
 
 use serde_json::{json, Value};
 
+use super::instances::{INTERVALS, MAX_STATES, MAX_SUBSYSTEM_STATES, SIGNALS, SUBSYSTEMS};
 use super::{CampaignReport, MetricSummary, CHECKER_EVERY, QUANTILES};
 
 fn num(x: f64) -> Value {
@@ -19,7 +20,13 @@ impl CampaignReport {
             "cases": self.cases,
             "seed": self.seed,
             "wall_time_s": self.wall_time_s,
-            "instance_sizes": {"N": [2, 3], "n_x": [1, 3], "n_u": [1, 2], "n_y": [1, 2], "intervals_frozen": 1, "intervals_time_varying": [2, 4]},
+            "instance_sizes": {
+                "N": [SUBSYSTEMS.0, SUBSYSTEMS.1],
+                "n_x_per_subsystem": [1, format!("min({MAX_SUBSYSTEM_STATES}, {MAX_STATES}/N)")],
+                "n_x_total_max": MAX_STATES,
+                "n_u": [SIGNALS.0, SIGNALS.1], "n_y": [SIGNALS.0, SIGNALS.1],
+                "intervals_frozen": 1, "intervals_time_varying": [INTERVALS.0, INTERVALS.1],
+            },
             "checks": {
                 "frozen": "KYP index SDPs of the frozen LTI system (certified brackets)",
                 "time_varying": format!("exact-checker bisection on time-varying cases with index divisible by {CHECKER_EVERY} ({} cases)", self.checker_cases),
