@@ -228,6 +228,10 @@ fn modal_reference(
     }
 }
 
+fn cfg(cases: u32) -> Config {
+    qsr_sched::generators::proptest_config(cases, "proptest-regressions/checker_reference.txt")
+}
+
 /// The same random plants as `tests/checker.rs` (N subsystems of 1..=`nx_max` states, Theorem
 /// 2's conclusion and weights), keeping the schedules; `stiffness` multiplies every $A_i$
 /// (Hurwitz, and $P_iA_i + A_i^\top P_i \prec 0$, stay true; only the exact values are compared
