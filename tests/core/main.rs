@@ -9,6 +9,7 @@
 mod common;
 
 mod checker;
+mod checker_reference;
 mod kyp;
 mod kyp_pencil;
 mod kyp_riccati;

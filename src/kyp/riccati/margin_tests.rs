@@ -97,7 +97,7 @@ fn cases() -> Vec<(StateSpace, SupplyRate, Vec<f64>)> {
 fn margin_estimate_is_the_grid_minimum_of_the_definition() {
     for (sys, supply, d) in cases() {
         let dat = data(&sys, &supply, &d);
-        let mu = margin_estimate(&sys, &supply, &dat, &d).expect("no solver failure");
+        let mu = margin_estimate(&sys, &supply, &dat, &d, &[]).expect("no solver failure");
         let mut want = crate::linalg::lambda_min(&dat.rh);
         for w in crate::kyp::popov::frequency_grid(&sys, ETA_GRID_POINTS) {
             if w.is_finite() {
