@@ -334,3 +334,36 @@ fn corollary_2_1_fails_on_an_infinite_horizon() {
     }
     assert!(last < 1e-16);
 }
+
+/// Corollary 1, case 2.1 (every R_i ≺ 0, strongly active): with schedules whose activity is not
+/// decided sample by sample (closures), the case is decided by the certified ν̄_u > 0 of Lemma 3:
+/// Φ_u,i = (1 + sin(t)/10)I on [0, 2] gives ν̄ = inf Σν² = 2 > 0, so δ < 0 (`Negative`); with
+/// Φ_u,2 = 0 it is ν̄ = 1, still `Negative`.
+#[test]
+fn corollary1_negative_from_a_certified_nu_bar() {
+    // Varying (Lipschitz 0.1), so that activity is decided on a grid, not exactly.
+    let wave = |t: f64| DMatrix::identity(1, 1) * (1.0 + 0.1 * t.sin());
+    let zero = |_: f64| DMatrix::zeros(1, 1);
+    let sub = |r: f64, on: bool| ScheduledSubsystem {
+        supply: SupplyRate::isp(1, r).unwrap(),
+        phi_u: if on {
+            Schedule::closure(1, 0.0, 2.0, 0.1, wave).unwrap()
+        } else {
+            Schedule::closure(1, 0.0, 2.0, 0.1, zero).unwrap()
+        },
+        phi_y: Schedule::closure(1, 0.0, 2.0, 0.1, wave).unwrap(),
+    };
+    for second_on in [true, false] {
+        let subs = vec![sub(1.0, true), sub(2.0, second_on)];
+        let c = corollary1(&subs, &st()).unwrap();
+        assert_eq!(
+            c.case,
+            CorollaryCase::Negative,
+            "second active: {second_on}"
+        );
+        assert!(
+            c.lemma3.nu_bar_u.value > 0.0 && c.lemma3.delta < 0.0,
+            "{c:?}"
+        );
+    }
+}

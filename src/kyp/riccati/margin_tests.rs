@@ -144,3 +144,26 @@ fn dense_minimum(sys: &StateSpace, supply: &SupplyRate, d: &[f64]) -> f64 {
     }
     f(0.5 * (lo + hi)).min(f(pts[k]))
 }
+
+/// With extra frequencies (the hints of an index's peak), the estimate is the minimum of the
+/// grid estimate and the definition $\eta(\omega)$ at those frequencies (negative or infinite
+/// hints are ignored): a hint can only lower it, and only to its own value.
+#[test]
+fn extra_frequencies_enter_the_minimum_exactly() {
+    for (sys, supply, d) in cases() {
+        let dat = data(&sys, &supply, &d);
+        let grid_mu = margin_estimate(&sys, &supply, &dat, &d, &[]).expect("no solver failure");
+        let extra = [0.37, 1.9, 12.0];
+        let mut want = grid_mu;
+        for &w in &extra {
+            want = want.min(eta_at(&sys, &supply, &d, w));
+        }
+        let ignored = [-1.0, f64::INFINITY, f64::NAN];
+        let all: Vec<f64> = extra.iter().chain(&ignored).copied().collect();
+        let mu = margin_estimate(&sys, &supply, &dat, &d, &all).expect("no solver failure");
+        assert!(
+            (mu - want).abs() <= 1e-9 * want.abs().max(1.0),
+            "{mu:e} vs {want:e} (grid {grid_mu:e})"
+        );
+    }
+}

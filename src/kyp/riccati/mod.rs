@@ -459,6 +459,21 @@ mod tests {
         }
     }
 
+    /// The QZ of the compressed pencil has an eigenvalue on the imaginary axis exactly when γ is
+    /// below the L2 gain: for $1/(s+1)$ (gain 1), $\gamma^2 - |G(j\omega)|^2 = 0$ at
+    /// $\omega = \sqrt{3}$ for $\gamma = 1/2$, and never for $\gamma = 2$.
+    #[test]
+    fn axis_eigenvalue_iff_gamma_below_the_gain() {
+        let sys = lag(-1.0);
+        for (gamma, axis) in [(0.5, true), (2.0, false)] {
+            let supply = SupplyRate::l2_gain(1, 1, gamma).expect("valid");
+            let (hc, ec) = compressed_pencil(&data_of(&sys, &supply), 0.0);
+            let scale = max_abs(&hc).max(max_abs(&ec));
+            let qz = qz(hc, ec).expect("QZ converges");
+            assert_eq!(qz.has_axis_eigenvalue(scale), axis, "γ = {gamma}");
+        }
+    }
+
     /// Both solutions of the untightened equation.
     fn both(
         sys: &StateSpace,
