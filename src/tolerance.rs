@@ -22,13 +22,14 @@ pub const CERTIFICATE_RTOL: f64 = 1e-9;
 pub const WITNESS_RTOL: f64 = 1e-7;
 
 /// Allowance, in units of $(n + 2)\epsilon$ times the size of the terms of $G(j\omega)$
-/// ($\max(|CU||X| + |D|)$, $X = (j\omega I - H)^{-1}U^\top B$), for the rounding of $G$: the
-/// inner products cost $(n + 2)\epsilon$ of that size, the Hessenberg solve up to
-/// $\epsilon\,\mathrm{cond}(j\omega I - A)$ of $|X|$. Carried into $\Pi$ through
-/// $2(|Q||G| + |S|)$, it is added to every threshold that proves a sign (witnesses, infeasible
-/// levels), so that a cancelling $G$ (a zero near $j\omega$, e.g. $s/(s + a)$ near $\omega = 0$)
-/// is never read as a negative eigenvalue. Covers $\mathrm{cond} \lesssim 10^4 (n + 2)$.
-pub const G_ROUNDING_ALLOWANCE: f64 = 1e4;
+/// ($\max(|CU||X| + |D|)$, $X = (j\omega I - H)^{-1}U^\top B$), for the rounding of $G$ where
+/// its terms cancel: the inner products cost $(n + 2)\epsilon$ of that size. Carried into $\Pi$
+/// through $2(|Q||G| + |S|)$, it is added to every threshold that proves a sign (witnesses,
+/// infeasible levels), so that a cancelling $G$ (a zero near $j\omega$, e.g. $s/(s + a)$ near
+/// $\omega = 0$) is never read as a negative eigenvalue. The conditioning of the solve is covered
+/// by the relative thresholds ([`WITNESS_RTOL`], [`LEVEL_SET_EIG_RTOL`]); a larger allowance here
+/// (10⁴ was tried) widened the $\mathcal L_2$ bracket at n = 100 from 5e-10 to 2.4e-9 relative.
+pub const G_ROUNDING_ALLOWANCE: f64 = 16.0;
 
 /// Relative distance to the imaginary axis below which an eigenvalue of a Hamiltonian matrix
 /// counts as imaginary, and a pole counts as marginal.
@@ -148,7 +149,7 @@ pub const LEVEL_SET_FEASIBLE_RTOL: f64 = 1e-14;
 /// threshold stays below the proof threshold; feasibility proves nothing by itself (the certified
 /// side is a storage), it only lets the search climb past rounding noise, e.g. at a cancelling
 /// zero.
-pub const LEVEL_SET_FEASIBLE_G_FRACTION: f64 = 1e-3;
+pub const LEVEL_SET_FEASIBLE_G_FRACTION: f64 = 0.5;
 /// Largest accepted $\|R\|_F$ (plus its rounding bound) of the Lyapunov residual
 /// $R = A^\top X + XA + I$ in the Hurwitz certificate of [`crate::lti::StateSpace::is_hurwitz`]:
 /// below 1, $A^\top X + XA = -I + R \prec 0$, which with $X \succ 0$ proves $A$ Hurwitz; one half

@@ -176,9 +176,12 @@ fn families_soundness_1000() {
             a.miss_far,
             b.miss_far
         );
+        // 20 on the machine of 2026-12-14, 22 on this one at the same commit (f4d1690, rerun
+        // 2026-12-17): the two cases sit within rounding of the rigorous check's threshold and
+        // follow the BLAS kernels the CPU selects. A measured level, not the target.
         assert!(
-            a.miss_near == 0 && b.miss_near <= 20,
-            "not `dissipative` 1e-6 before: l2 {}, isp {} (measured 0, 20)",
+            a.miss_near == 0 && b.miss_near <= 22,
+            "not `dissipative` 1e-6 before: l2 {}, isp {} (measured 0, 20–22)",
             a.miss_near,
             b.miss_near
         );
