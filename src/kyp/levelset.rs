@@ -491,7 +491,7 @@ fn no_theta_dependence(f: &Family) -> Result<LevelSet, KypError> {
     })
 }
 
-/// Wrappers for the integration tests (`tests/kyp_pencil.rs`); not part of the API.
+/// Wrappers for the integration tests (`tests/core/kyp_pencil.rs`); not part of the API.
 #[doc(hidden)]
 pub mod testing {
     pub use super::LevelSet;

@@ -285,8 +285,11 @@ fn certificate_from(
 
 /// Decide QSR-dissipativity of `sys` with `supply` (Lemma `eqn:QSR_LMI_Lemma`).
 ///
-/// A frequency witness is looked for first (exactly, by the even pencil); then candidate storages (the margin SDP) are
-/// checked by [`check_certificate`]'s rigorous test; then a dual (Farkas) witness.
+/// Riccati storages at a first tightening are checked first by [`check_certificate`]'s
+/// rigorous test; then a frequency witness is looked for (exactly: the crossings of the Popov
+/// function from the even pencil or the Hamiltonian); then further Riccati tightenings, the
+/// regularised storages of the singular case $\hat R = 0$ and the margin SDP (each candidate
+/// through the same test); then a dual (Farkas) witness.
 ///
 /// # Errors
 ///

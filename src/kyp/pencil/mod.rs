@@ -448,7 +448,7 @@ pub(crate) fn exact_frequency_witness(
     }))
 }
 
-/// Wrappers for the integration tests (`tests/kyp_pencil.rs`); not part of the API.
+/// Wrappers for the integration tests (`tests/core/kyp_pencil.rs`); not part of the API.
 #[doc(hidden)]
 pub mod testing;
 

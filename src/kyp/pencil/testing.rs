@@ -1,4 +1,4 @@
-//! Wrappers for the integration tests (`tests/kyp_pencil.rs`); not part of the API.
+//! Wrappers for the integration tests (`tests/core/kyp_pencil.rs`); not part of the API.
 
 use super::*;
 

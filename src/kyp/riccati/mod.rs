@@ -44,6 +44,12 @@
 //!    Lyapunov equation for the closed loop $A + BK$ solved by Bartels–Stewart (`dgees`,
 //!    `dtrsyl`), kept while the relative residual decreases.
 //!
+//! The margin of step 4 is also evaluated at frequencies the caller knows to matter (the peak
+//! of an index: [`RiccatiSearch::start`]'s `hints`), and the other tightenings hand each
+//! candidate to the caller's check as soon as it is computed ([`RiccatiSearch::rest_until`]).
+//! For $\hat R = 0$ ($D = 0$, $R = 0$), where no Riccati equation exists, [`singular`] solves
+//! the one of regularised data and corrects towards $PB = \hat S$.
+//!
 //! Acceptance is not decided here: the caller checks every candidate independently.
 //!
 //! **References.** J. C. Willems, "Least squares stationary optimal control and the algebraic
