@@ -42,7 +42,11 @@ impl<'a> Evaluator<'a> {
     /// $G(j\omega)$; `omega = ∞` gives $D$; [`LtiError::PoleOnAxis`] when $j\omega I - H$ is
     /// singular in floating point.
     pub(crate) fn response(&self, omega: f64) -> Result<CMatrix, LtiError> {
-        self.response_with_size(omega).map(|(g, _)| g)
+        if !omega.is_finite() {
+            return self.sys.freq_response(omega);
+        }
+        let x = self.solve(omega)?;
+        Ok(to_complex(&self.cu) * x + to_complex(self.sys.d()))
     }
 
     /// $G(j\omega)$ and the size of the terms it is summed from,
@@ -55,6 +59,15 @@ impl<'a> Evaluator<'a> {
             let g = self.sys.freq_response(omega)?;
             return Ok((g, crate::linalg::max_abs(self.sys.d())));
         }
+        let x = self.solve(omega)?;
+        let x_abs = x.map(|z| z.norm());
+        let size = crate::linalg::max_abs(&(&self.cu_abs * x_abs + self.sys.d().abs()));
+        Ok((to_complex(&self.cu) * x + to_complex(self.sys.d()), size))
+    }
+
+    /// $X = (j\omega I - H)^{-1}U^\top B$ for finite `omega` ([`LtiError::PoleOnAxis`] when the
+    /// Hessenberg system is singular in floating point).
+    fn solve(&self, omega: f64) -> Result<CMatrix, LtiError> {
         let n = self.h.nrows();
         let mut m: CMatrix = self.h.map(|v| Complex::new(-v, 0.0));
         for i in 0..n {
@@ -91,8 +104,6 @@ impl<'a> Evaluator<'a> {
         if !x.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
             return Err(LtiError::PoleOnAxis { omega });
         }
-        let x_abs = x.map(|z| z.norm());
-        let size = crate::linalg::max_abs(&(&self.cu_abs * x_abs + self.sys.d().abs()));
-        Ok((to_complex(&self.cu) * x + to_complex(self.sys.d()), size))
+        Ok(x)
     }
 }

@@ -35,8 +35,9 @@ const Q_TIGHTENINGS: [f64; 4] = [1e-2, 1e-4, 1e-6, 1e-8];
 /// like $\sqrt{\rho}$).
 const REGULARISATIONS: [f64; 2] = [1e-6, 1e-10];
 
-/// The candidates of the module documentation, each corrected towards $PB = \hat S$; `[]`
-/// outside the singular case or when $B$ is not of full column rank.
+/// Hands the candidates of the module documentation, each corrected towards $PB = \hat S$, to
+/// `accept` (the caller's rigorous check) until it takes one; none outside the singular case or
+/// when $B$ is not of full column rank.
 pub(crate) fn singular_storages(
     sys: &StateSpace,
     supply: &SupplyRate,
