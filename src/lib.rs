@@ -58,7 +58,7 @@ pub use kyp::levelset::testing as __kyp_levelset_testing;
 #[doc(hidden)]
 pub use kyp::pencil::testing as __kyp_pencil_testing;
 #[doc(hidden)]
-pub use kyp::riccati::{riccati_storages_hidden, RiccatiCandidate};
+pub use kyp::riccati::{riccati_search_hidden, riccati_storages_hidden, RiccatiCandidate};
 pub use kyp::{verify, Verdict};
 pub use lti::StateSpace;
 pub use supply::SupplyRate;

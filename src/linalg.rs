@@ -7,6 +7,9 @@
 
 use nalgebra::{Complex, DMatrix};
 
+mod schur;
+pub(crate) use schur::{eigenvalues_dgeev, lyapunov, LyapunovSolver};
+
 pub(crate) type CMatrix = DMatrix<Complex<f64>>;
 
 /// Largest absolute entry (0 for an empty matrix).
@@ -484,11 +487,17 @@ fn max_col_norm(m: &DMatrix<f64>) -> f64 {
 /// `complex_eigenvalues()` iterates without a cap and can loop forever on some matrices.
 pub(crate) const SCHUR_MAX_ITER: usize = 10_000;
 
-/// Eigenvalues of a square matrix by a Schur decomposition with an iteration cap (`None` when
-/// it does not converge, also after retrying on the transpose, whose spectrum is the same).
+/// Eigenvalues of a square matrix: LAPACK `dgeev` ([`eigenvalues_dgeev`]); should it fail,
+/// nalgebra's Schur decomposition with an iteration cap, retried on the transpose (same
+/// spectrum); `None` when neither converges.
 pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     if m.is_empty() || !all_finite(m) {
         return None;
+    }
+    if let Ok(e) = eigenvalues_dgeev(m) {
+        if e.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+            return Some(e);
+        }
     }
     let attempt = |x: DMatrix<f64>| {
         nalgebra::linalg::Schur::try_new(x, f64::EPSILON, SCHUR_MAX_ITER)

@@ -483,48 +483,13 @@ fn lyapunov_certificate(a: &DMatrix<f64>) -> bool {
     total.is_finite() && total < LYAPUNOV_RESIDUAL_MAX
 }
 
-/// $X$ with $A^\top X + XA = -I$ by Bartels–Stewart on the complex Schur form
-/// $A = QTQ^*$: $T^*Y + YT = -I$ ($Y = Q^*XQ$) by substitution; `None` when the Schur
-/// decomposition does not converge or $\bar t_{ii} + t_{jj}$ vanishes (eigenvalues $\lambda_i,
-/// \lambda_j$ with $\bar\lambda_i + \lambda_j = 0$: no unique solution).
+/// $X$ with $A^\top X + XA = -I$ by Bartels–Stewart on the real Schur form
+/// ([`crate::linalg::lyapunov`]; an upper-triangular $A$ is used as its own Schur form, which
+/// keeps the solution of a stiff triangular system exact to rounding); `None` when LAPACK fails
+/// or reports (nearly) common eigenvalues of $A$ and $-A$. The caller judges the result.
 fn solve_lyapunov(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let n = a.nrows();
-    // An upper-triangular A is its own Schur form: skipping the rotations keeps the solution of
-    // a stiff triangular system (entries of X spanning 1e16) exact to rounding.
-    let triangular = (0..n).all(|j| (j + 1..n).all(|i| a[(i, j)] == 0.0));
-    let (q, t) = if triangular {
-        (DMatrix::identity(n, n), crate::linalg::to_complex(a))
-    } else {
-        nalgebra::linalg::Schur::try_new(
-            crate::linalg::to_complex(a),
-            f64::EPSILON,
-            crate::linalg::SCHUR_MAX_ITER,
-        )?
-        .unpack()
-    };
-    let mut y: DMatrix<Complex<f64>> = DMatrix::zeros(n, n);
-    for j in 0..n {
-        for i in 0..n {
-            let mut rhs = if i == j {
-                Complex::new(-1.0, 0.0)
-            } else {
-                Complex::new(0.0, 0.0)
-            };
-            for k in 0..i {
-                rhs -= t[(k, i)].conj() * y[(k, j)];
-            }
-            for k in 0..j {
-                rhs -= y[(i, k)] * t[(k, j)];
-            }
-            let d = t[(i, i)].conj() + t[(j, j)];
-            // Only an exact zero stops the solve: a tiny divisor gives a huge X, which the
-            // residual and definiteness checks of the caller then judge.
-            if d.norm() == 0.0 || !d.norm().is_finite() {
-                return None;
-            }
-            y[(i, j)] = rhs / d;
-        }
-    }
-    let x = &q * y * q.adjoint();
-    Some(x.map(|z| z.re))
+    crate::linalg::lyapunov(a, &-DMatrix::identity(n, n))
+        .ok()
+        .flatten()
 }

@@ -37,7 +37,7 @@
 
 use nalgebra::DMatrix;
 
-use super::pencil::{sample, scan, Evaluator, Sample};
+use super::pencil::{sample, scan_until, Evaluator, Sample};
 use super::{lmi, popov, KypError};
 use crate::linalg::{hermitian_embedding, lambda_max, max_abs, sym_eig};
 use crate::lti::{LtiError, StateSpace};
@@ -161,7 +161,11 @@ struct LevelScan {
 }
 
 fn scan_level(f: &Family, t: f64) -> Result<LevelScan, KypError> {
-    let (samples, exact) = scan(&f.ev, &f.supply(t)?)?;
+    // A negative sample at the crossings' frequencies already decides the step (the next
+    // level comes from the crossing intervals); the safety-net grid is for levels that pass.
+    let (samples, exact) = scan_until(&f.ev, &f.supply(t)?, |s| {
+        s.eigenvalue < -f.feasible_threshold(s)
+    })?;
     let mut worst: Option<Sample> = None;
     let mut negative = Vec::new();
     for s in samples {

@@ -24,6 +24,7 @@
 //! the other from the frequency response (or the Hamiltonian $\mathcal{H}_\infty$ norm, [`hinf`]).
 
 mod exact;
+mod hessenberg;
 pub mod hinf;
 pub mod indices;
 pub(crate) mod levelset;
@@ -103,9 +104,6 @@ pub struct KypSettings {
 
 /// Default of [`KypSettings::sdp_max_states`] (a 40-state SDP takes tens of seconds).
 pub const SDP_MAX_STATES: usize = 40;
-
-/// Riccati candidates checked at most (best first).
-const RICCATI_CANDIDATES: usize = 4;
 
 /// Gap and feasibility tolerance of [`verify`]'s SDPs (see [`KypSettings::verify_lmi`]).
 pub const VERIFY_GAP_TOL: f64 = 1e-7;
@@ -324,15 +322,15 @@ pub fn verify(
     // search is then not needed.
     let search = if settings.riccati {
         // A failure of the Riccati route (a LAPACK failure) leaves the SDP to decide.
-        riccati::RiccatiSearch::start(sys, supply, &[]).unwrap_or(None)
+        riccati::RiccatiSearch::start(sys, supply, &[], |c| {
+            attempt.offer_candidate(sys, supply, c)
+        })
+        .unwrap_or(None)
     } else {
         None
     };
-    if let Some(s) = &search {
-        attempt.offer_all(sys, supply, s.first().iter().cloned());
-        if let Some(c) = attempt.certificate.take() {
-            return Ok(Verdict::Dissipative(c));
-        }
+    if let Some(c) = attempt.certificate.take() {
+        return Ok(Verdict::Dissipative(c));
     }
     // Exact frequency search: the imaginary-axis eigenvalues of the even pencil are where an
     // eigenvalue of Π(jω) crosses zero; Π is tested between them ([`pencil`]).

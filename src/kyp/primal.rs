@@ -6,7 +6,7 @@ use nalgebra::DMatrix;
 
 use super::{
     assess, certificate_from, kyp_matrix, lmi, riccati, Certificate, CertificateCheck, KypError,
-    KypSettings, RICCATI_CANDIDATES,
+    KypSettings,
 };
 use crate::linalg::max_abs;
 use crate::lmi::{LmiSettings, Problem};
@@ -37,22 +37,14 @@ impl PrimalAttempt {
         }
     }
 
-    /// Offer the best [`RICCATI_CANDIDATES`] of `cands` (finite ones); true at the first exact
-    /// certificate.
-    pub(super) fn offer_all(
+    /// Offer a Riccati candidate (a finite one); true when it is an exact certificate.
+    pub(super) fn offer_candidate(
         &mut self,
         sys: &StateSpace,
         supply: &SupplyRate,
-        cands: impl Iterator<Item = riccati::RiccatiCandidate>,
+        c: &riccati::RiccatiCandidate,
     ) -> bool {
-        for c in cands.take(RICCATI_CANDIDATES) {
-            if crate::linalg::all_finite(&c.p)
-                && self.offer(sys, supply, crate::linalg::symmetrize(&c.p))
-            {
-                return true;
-            }
-        }
-        false
+        crate::linalg::all_finite(&c.p) && self.offer(sys, supply, crate::linalg::symmetrize(&c.p))
     }
 
     /// Record the check of candidate `p`; true when it is an exact certificate.
@@ -87,14 +79,13 @@ pub(crate) fn primal_certificate(
     let mut out = PrimalAttempt::new();
     // A failure of the Riccati route (no definite R̂, a LAPACK failure) leaves the SDP to decide.
     let search = if settings.riccati {
-        riccati::RiccatiSearch::start(sys, supply, hints).unwrap_or(None)
+        riccati::RiccatiSearch::start(sys, supply, hints, |c| out.offer_candidate(sys, supply, c))
+            .unwrap_or(None)
     } else {
         None
     };
-    if let Some(s) = &search {
-        if out.offer_all(sys, supply, s.first().iter().cloned()) {
-            return Ok(out);
-        }
+    if out.certificate.is_some() {
+        return Ok(out);
     }
     primal_rest(sys, supply, settings, out, search.as_ref(), hints)
 }
@@ -112,10 +103,7 @@ pub(super) fn primal_rest(
 ) -> Result<PrimalAttempt, KypError> {
     if let Some(s) = search {
         // A LAPACK failure in a later tightening leaves the SDP to decide.
-        let _ = s.rest_until(hints, |c| {
-            crate::linalg::all_finite(&c.p)
-                && out.offer(sys, supply, crate::linalg::symmetrize(&c.p))
-        });
+        let _ = s.rest_until(hints, |c| out.offer_candidate(sys, supply, c));
         if out.certificate.is_some() {
             return Ok(out);
         }

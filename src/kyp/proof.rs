@@ -97,15 +97,13 @@ fn cholesky_error_bound(y: &DMatrix<f64>, err: f64) -> f64 {
 }
 
 /// An estimate of $\lambda_{\min}$ used only to place the shift (never trusted): a capped
-/// symmetric eigenvalue computation, or Gershgorin's bound when it does not converge.
+/// symmetric eigenvalue computation (LAPACK `dsyev`, no eigenvectors), or Gershgorin's bound
+/// when it does not converge.
 fn lambda_min_estimate(x: &DMatrix<f64>) -> f64 {
     let sym = crate::linalg::symmetrize(x);
-    match sym
-        .clone()
-        .try_symmetric_eigen(f64::EPSILON, crate::linalg::SCHUR_MAX_ITER)
-    {
-        Some(e) => e.eigenvalues.iter().copied().fold(f64::INFINITY, f64::min),
-        None => (0..sym.nrows())
+    match crate::linalg::sym_eigenvalues(&sym).first() {
+        Some(v) if v.is_finite() => *v,
+        _ => (0..sym.nrows())
             .map(|i| {
                 sym[(i, i)]
                     - (0..sym.ncols())

@@ -540,3 +540,42 @@ fn check_symmetric(name: &str, e: &AffExpr) -> Result<(), LmiError> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod status_tests {
+    use super::*;
+
+    /// Every Clarabel status is read as the variant of the same meaning (an "almost" status is
+    /// never promoted or dropped: `has_solution` and `is_infeasible` depend on the variant).
+    #[test]
+    fn clarabel_statuses_map_by_name() {
+        let pairs = [
+            (SolverStatus::Solved, SolveStatus::Solved),
+            (SolverStatus::AlmostSolved, SolveStatus::AlmostSolved),
+            (
+                SolverStatus::PrimalInfeasible,
+                SolveStatus::PrimalInfeasible,
+            ),
+            (
+                SolverStatus::AlmostPrimalInfeasible,
+                SolveStatus::AlmostPrimalInfeasible,
+            ),
+            (SolverStatus::DualInfeasible, SolveStatus::DualInfeasible),
+            (
+                SolverStatus::AlmostDualInfeasible,
+                SolveStatus::AlmostDualInfeasible,
+            ),
+            (SolverStatus::MaxIterations, SolveStatus::MaxIterations),
+            (SolverStatus::MaxTime, SolveStatus::MaxTime),
+            (SolverStatus::NumericalError, SolveStatus::NumericalError),
+            (
+                SolverStatus::InsufficientProgress,
+                SolveStatus::InsufficientProgress,
+            ),
+            (SolverStatus::Unsolved, SolveStatus::Other),
+        ];
+        for (clarabel, ours) in pairs {
+            assert_eq!(SolveStatus::from_clarabel(clarabel), ours, "{clarabel:?}");
+        }
+    }
+}

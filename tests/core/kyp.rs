@@ -386,3 +386,34 @@ proptest! {
         prop_assert!(b.value >= bound * (1.0 - 1e-6), "certified {} below the constructive bound {bound}", b.value);
     }
 }
+
+/// A strict certificate's proved bound on $\lambda_{\max}(M(P))$ is strictly negative and
+/// above the computed $\lambda_{\max}$ (it is an upper bound): the exact evaluation of a small
+/// system sets only exactly zero rows aside, so a nonzero-everywhere $M(P)$ keeps its margin.
+#[test]
+fn a_strict_certificate_keeps_its_negative_bound() {
+    for (sys, supply) in [
+        (first_order_lag(), SupplyRate::l2_gain(1, 1, 2.0).unwrap()),
+        (
+            mass_spring_damper(),
+            SupplyRate::l2_gain(1, 1, 2.0 * hinf_norm(&mass_spring_damper()).unwrap().upper)
+                .unwrap(),
+        ),
+    ] {
+        let Verdict::Dissipative(c) = verify(&sys, &supply, &KypSettings::default()).unwrap()
+        else {
+            panic!("strictly dissipative supply not certified");
+        };
+        assert!(
+            c.lmi_upper_bound < 0.0,
+            "bound {} of a strict certificate",
+            c.lmi_upper_bound
+        );
+        assert!(
+            c.lmi_upper_bound >= c.lmi_max_eig,
+            "bound {} below λ_max {}",
+            c.lmi_upper_bound,
+            c.lmi_max_eig
+        );
+    }
+}

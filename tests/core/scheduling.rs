@@ -518,3 +518,44 @@ fn horizon_is_the_first_and_last_time() {
     assert!(poly.sample_midpoints(&[-2.0, 0.0, 3.0]).is_ok());
     assert!(poly.sample_midpoints(&[-3.0, 0.0, 3.0]).is_err());
 }
+
+proptest! {
+    #![proptest_config(cfg(32))]
+
+    /// Off a common grid (a closure schedule against a piecewise-constant one, horizon away
+    /// from 0): the worst pair is the largest residual/tolerance ratio over the
+    /// `resolution` + 1 equally spaced points of each cell of the union grid, found at one of
+    /// those points (inside the horizon), and `holds` iff every point's pair pseudo-commutes.
+    #[test]
+    fn gridded_pseudo_commutation_samples_each_cell(seed in any::<u64>(), nu in 1usize..=3, ny in 1usize..=3, resolution in 2usize..=8) {
+        let mut g = rng(seed);
+        let rank = g.gen_range(1..=nu.min(ny));
+        let s = rank_matrix(&mut g, ny, nu, rank);
+        let (a, b) = construct(&s, &free_blocks(&mut g, nu, ny, rank, 1.0), None).unwrap();
+        let e = randn(&mut g, nu, nu) * g.gen_range(1e-9..1.0);
+        let (t0, len) = (g.gen_range(0.5..3.0), g.gen_range(0.5..4.0));
+        let t1 = t0 + len;
+        let phi = {
+            let (a, e) = (a.clone(), e.clone());
+            move |t: f64| &a + &e * ((t - t0) / len).powi(2)
+        };
+        let su = Schedule::closure(nu, t0, t1, 2.0 * e.norm() / len, phi.clone()).unwrap();
+        let inner = t0 + len * g.gen_range(0.2..0.8);
+        let sy = Schedule::Polynomial(PolySchedule::new(vec![t0, inner, t1], vec![vec![b.clone()], vec![b.clone()]]).unwrap());
+        let mut want = 0.0f64;
+        let mut all = true;
+        for w in [t0, inner, t1].windows(2) {
+            for p in 0..=resolution {
+                let t = w[0] + (w[1] - w[0]) * p as f64 / resolution as f64;
+                let pc = pseudo_commutes(&phi(t), &b, &s).unwrap();
+                all &= pc.holds;
+                want = want.max(if pc.tolerance > 0.0 { pc.residual / pc.tolerance } else { 0.0 });
+            }
+        }
+        let r = qsr_sched::scheduling::pseudo_commute::schedules_pseudo_commute(&su, &sy, &s, resolution).unwrap();
+        prop_assert!(!r.exact);
+        prop_assert_eq!(r.holds, all);
+        prop_assert!((t0..=t1).contains(&r.worst_time), "worst time {} outside [{t0}, {t1}]", r.worst_time);
+        prop_assert!(relative_eq!(r.worst.residual / r.worst.tolerance, want, epsilon = 1e-12, max_relative = 1e-9));
+    }
+}

@@ -1,8 +1,9 @@
 //! Frequency responses $G(j\omega)$ of one system in $O(n^2m)$ per frequency (for the exact
 //! frequency search of [`super`]).
 
-use nalgebra::{Complex, DMatrix};
+use nalgebra::DMatrix;
 
+use super::super::hessenberg::ShiftedHessenberg;
 use super::super::popov;
 use super::SAFETY_GRID_POINTS;
 use crate::linalg::{to_complex, CMatrix};
@@ -14,9 +15,10 @@ use crate::lti::{LtiError, StateSpace};
 /// (which needs the poles, an $O(n^3)$ computation done once).
 pub(crate) struct Evaluator<'a> {
     pub sys: &'a StateSpace,
-    h: DMatrix<f64>,
-    ub: DMatrix<f64>,
-    cu: DMatrix<f64>,
+    h: ShiftedHessenberg,
+    ub: CMatrix,
+    cu: CMatrix,
+    d: CMatrix,
     /// $|CU|$ entrywise, for the size of the terms of $G$ ([`Self::response_with_size`]).
     cu_abs: DMatrix<f64>,
     pub grid: Vec<f64>,
@@ -25,15 +27,17 @@ pub(crate) struct Evaluator<'a> {
 impl<'a> Evaluator<'a> {
     pub(crate) fn new(sys: &'a StateSpace) -> Self {
         let (u, h) = sys.a().clone().hessenberg().unpack();
-        let ub = u.transpose() * sys.b();
+        let ub = to_complex(&(u.transpose() * sys.b()));
         let cu = sys.c() * &u;
         let grid = popov::frequency_grid(sys, SAFETY_GRID_POINTS);
         let cu_abs = cu.abs();
+        let (cu, d) = (to_complex(&cu), to_complex(sys.d()));
         Self {
             sys,
-            h,
+            h: ShiftedHessenberg::new(&h),
             ub,
             cu,
+            d,
             cu_abs,
             grid,
         }
@@ -46,7 +50,7 @@ impl<'a> Evaluator<'a> {
             return self.sys.freq_response(omega);
         }
         let x = self.solve(omega)?;
-        Ok(to_complex(&self.cu) * x + to_complex(self.sys.d()))
+        Ok(&self.cu * x + &self.d)
     }
 
     /// $G(j\omega)$ and the size of the terms it is summed from,
@@ -62,48 +66,14 @@ impl<'a> Evaluator<'a> {
         let x = self.solve(omega)?;
         let x_abs = x.map(|z| z.norm());
         let size = crate::linalg::max_abs(&(&self.cu_abs * x_abs + self.sys.d().abs()));
-        Ok((to_complex(&self.cu) * x + to_complex(self.sys.d()), size))
+        Ok((&self.cu * x + &self.d, size))
     }
 
     /// $X = (j\omega I - H)^{-1}U^\top B$ for finite `omega` ([`LtiError::PoleOnAxis`] when the
     /// Hessenberg system is singular in floating point).
     fn solve(&self, omega: f64) -> Result<CMatrix, LtiError> {
-        let n = self.h.nrows();
-        let mut m: CMatrix = self.h.map(|v| Complex::new(-v, 0.0));
-        for i in 0..n {
-            m[(i, i)] += Complex::new(0.0, omega);
-        }
-        let mut x = to_complex(&self.ub);
-        for k in 0..n.saturating_sub(1) {
-            if m[(k + 1, k)].norm() > m[(k, k)].norm() {
-                m.swap_rows(k, k + 1);
-                x.swap_rows(k, k + 1);
-            }
-            if m[(k, k)].norm() == 0.0 {
-                return Err(LtiError::PoleOnAxis { omega });
-            }
-            let l = m[(k + 1, k)] / m[(k, k)];
-            for j in k..n {
-                let v = m[(k, j)];
-                m[(k + 1, j)] -= l * v;
-            }
-            for j in 0..x.ncols() {
-                let v = x[(k, j)];
-                x[(k + 1, j)] -= l * v;
-            }
-        }
-        for j in 0..x.ncols() {
-            for i in (0..n).rev() {
-                let mut acc = x[(i, j)];
-                for k in i + 1..n {
-                    acc -= m[(i, k)] * x[(k, j)];
-                }
-                x[(i, j)] = acc / m[(i, i)];
-            }
-        }
-        if !x.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
-            return Err(LtiError::PoleOnAxis { omega });
-        }
-        Ok(x)
+        self.h
+            .solve(omega, &self.ub)
+            .ok_or(LtiError::PoleOnAxis { omega })
     }
 }

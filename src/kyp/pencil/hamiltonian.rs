@@ -21,7 +21,6 @@
 
 use nalgebra::DMatrix;
 
-use crate::kyp::riccati::schur::with_workspace;
 use crate::kyp::KypError;
 use crate::linalg::{all_finite, sym_eigenvalues, symmetrize};
 use crate::tolerance::HAMILTONIAN_MAX_COND;
@@ -64,40 +63,13 @@ pub(super) fn hamiltonian(
 
 /// Eigenvalues $(\operatorname{Re}, \operatorname{Im})$ of a square matrix by LAPACK `dgeev`
 /// (balancing included, no eigenvectors).
-pub(super) fn eigenvalues(mut h: DMatrix<f64>) -> Result<Vec<(f64, f64)>, KypError> {
-    let k = h.nrows();
-    let ki = i32::try_from(k).map_err(|_| KypError::Numerical {
-        step: "Hamiltonian eigenvalues (dgeev)",
-        reason: format!("dimension {k} too large"),
-    })?;
-    let (mut wr, mut wi) = (vec![0.0; k], vec![0.0; k]);
-    let (mut vl, mut vr) = ([0.0; 1], [0.0; 1]);
-    let mut dgeev = |work: &mut [f64], lwork: i32| -> i32 {
-        let mut info = 0;
-        // SAFETY: N = LDA = k with `h` k×k column-major, WR/WI of length k, LDVL = LDVR = 1
-        // with JOBVL = JOBVR = 'N', and `work` has `lwork` entries (one for the query).
-        unsafe {
-            lapack::dgeev(
-                b'N',
-                b'N',
-                ki,
-                h.as_mut_slice(),
-                ki,
-                &mut wr,
-                &mut wi,
-                &mut vl,
-                1,
-                &mut vr,
-                1,
-                work,
-                lwork,
-                &mut info,
-            );
-        }
-        info
-    };
-    with_workspace(&mut dgeev, 3 * k.max(1), "Hamiltonian eigenvalues (dgeev)")?;
-    Ok(wr.into_iter().zip(wi).collect())
+pub(super) fn eigenvalues(h: DMatrix<f64>) -> Result<Vec<(f64, f64)>, KypError> {
+    crate::linalg::eigenvalues_dgeev(&h)
+        .map(|e| e.into_iter().map(|z| (z.re, z.im)).collect())
+        .map_err(|f| KypError::Numerical {
+            step: "Hamiltonian eigenvalues (dgeev)",
+            reason: format!("LAPACK info = {}", f.info),
+        })
 }
 
 #[cfg(test)]

@@ -341,25 +341,6 @@ pub(crate) fn frequencies_from_crossings(crossings: &[Crossing]) -> Vec<f64> {
     w
 }
 
-/// All test frequencies for a supply $(\hat Q, \hat S, \hat R)$, and whether they are exact
-/// (false only for a singular pencil, where the safety-net grid is all there is).
-pub(crate) fn test_frequencies(
-    sys: &StateSpace,
-    qh: &DMatrix<f64>,
-    sh: &DMatrix<f64>,
-    rh: &DMatrix<f64>,
-    grid: &[f64],
-) -> Result<(Vec<f64>, bool), KypError> {
-    let crossings = crossings_detailed(sys, qh, sh, rh)?;
-    let exact = crossings.is_some();
-    let mut w = frequencies_from_crossings(&crossings.unwrap_or_default());
-    w.extend_from_slice(grid);
-    w.retain(|x| !x.is_nan());
-    w.sort_by(f64::total_cmp);
-    w.dedup();
-    Ok((w, exact))
-}
-
 /// $\lambda_{\min}(\Pi(j\omega))$ for the supply $(Q, S, R)$; `None` at a pole on the axis.
 pub(crate) fn sample(
     ev: &Evaluator,
@@ -402,14 +383,39 @@ pub(crate) fn sample(
 
 /// $\lambda_{\min}(\Pi(j\omega))$ at every test frequency of the supply, and exactness.
 pub(crate) fn scan(ev: &Evaluator, supply: &SupplyRate) -> Result<(Vec<Sample>, bool), KypError> {
+    scan_until(ev, supply, |_| false)
+}
+
+/// [`scan`] in two stages: the frequencies from the crossings first and, unless one of their
+/// samples satisfies `enough` (the caller has what it needs, a negative sample), then the
+/// safety-net grid.
+pub(crate) fn scan_until(
+    ev: &Evaluator,
+    supply: &SupplyRate,
+    enough: impl Fn(&Sample) -> bool,
+) -> Result<(Vec<Sample>, bool), KypError> {
     let sys = ev.sys;
     super::check_dims(sys, supply)?;
     let (qh, sh, rh) = lmi::hats(sys, supply.q(), supply.s(), supply.r());
-    let (freqs, exact) = test_frequencies(sys, &qh, &sh, &rh, &ev.grid)?;
-    let mut out = Vec::with_capacity(freqs.len());
-    for w in freqs {
-        if let Some(s) = sample(ev, supply.q(), supply.s(), supply.r(), supply.scale(), w)? {
+    let crossings = crossings_detailed(sys, &qh, &sh, &rh)?;
+    let exact = crossings.is_some();
+    let mut first = frequencies_from_crossings(&crossings.unwrap_or_default());
+    first.retain(|x| !x.is_nan());
+    let mut out = Vec::with_capacity(first.len() + ev.grid.len());
+    let at = |w: f64| sample(ev, supply.q(), supply.s(), supply.r(), supply.scale(), w);
+    for &w in &first {
+        if let Some(s) = at(w)? {
             out.push(s);
+        }
+    }
+    if out.iter().any(&enough) {
+        return Ok((out, exact));
+    }
+    for &w in &ev.grid {
+        if !w.is_nan() && !first.contains(&w) {
+            if let Some(s) = at(w)? {
+                out.push(s);
+            }
         }
     }
     Ok((out, exact))

@@ -3,6 +3,7 @@
 
 use nalgebra::{Complex, DMatrix};
 
+use super::super::hessenberg::ShiftedHessenberg;
 use super::super::{popov, KypError};
 use super::{Data, ETA_GRID_POINTS};
 use crate::linalg::{lambda_min, to_complex, CMatrix};
@@ -31,6 +32,7 @@ pub(super) fn margin_estimate(
     let (n, m) = (sys.n_x(), sys.n_u());
     let (t, v) = d.split_at(n);
     let (u, h) = data.a.clone().hessenberg().unpack();
+    let h = ShiftedHessenberg::new(&h);
     let rhs = to_complex(&(u.transpose() * &data.b));
     let ct = DMatrix::from_fn(sys.n_y(), n, |i, j| sys.c()[(i, j)] * t[j]);
     let ctu = to_complex(&(ct * &u));
@@ -47,7 +49,7 @@ pub(super) fn margin_estimate(
         if !(omega.is_finite() && omega >= 0.0) {
             continue;
         }
-        let Some(y) = hessenberg_solve(&h, omega, &rhs) else {
+        let Some(y) = h.solve(omega, &rhs) else {
             continue;
         };
         let g: CMatrix = &ctu * &y * &vinv + &dc;
@@ -73,64 +75,6 @@ fn weighted_min_eig(pi: &CMatrix, weight: CMatrix) -> Option<f64> {
     let half = l.solve_lower_triangular(pi)?;
     let w = l.solve_lower_triangular(&half.adjoint())?;
     Some(crate::linalg::hermitian_min_eig(&((&w + w.adjoint()) * Complex::new(0.5, 0.0))).0)
-}
-
-/// Solve $(j\omega I - H)Y = R$ for upper Hessenberg $H$ by Gaussian elimination with
-/// adjacent-row pivoting, $O(n^2)$ per column; `None` on an exactly zero pivot.
-pub(super) fn hessenberg_solve(h: &DMatrix<f64>, omega: f64, rhs: &CMatrix) -> Option<CMatrix> {
-    let n = h.nrows();
-    let mut k: CMatrix = DMatrix::from_fn(n, n, |i, j| {
-        let v = if i <= j + 1 { -h[(i, j)] } else { 0.0 };
-        Complex::new(v, if i == j { omega } else { 0.0 })
-    });
-    let mut y = rhs.clone();
-    for c in 0..n.saturating_sub(1) {
-        if l1(k[(c + 1, c)]) > l1(k[(c, c)]) {
-            k.swap_rows(c, c + 1);
-            y.swap_rows(c, c + 1);
-        }
-        let piv = k[(c, c)];
-        if l1(piv) == 0.0 {
-            return None;
-        }
-        let l = k[(c + 1, c)] / piv;
-        if l1(l) != 0.0 {
-            for j in c..n {
-                let v = k[(c, j)];
-                k[(c + 1, j)] -= l * v;
-            }
-            for j in 0..y.ncols() {
-                let v = y[(c, j)];
-                y[(c + 1, j)] -= l * v;
-            }
-        }
-    }
-    back_substitute(&k, &mut y).then_some(y)
-}
-
-/// In-place solve of an upper triangular system; false on a zero pivot.
-pub(super) fn back_substitute(k: &CMatrix, y: &mut CMatrix) -> bool {
-    let n = k.nrows();
-    for col in 0..y.ncols() {
-        for i in (0..n).rev() {
-            let mut acc = y[(i, col)];
-            for j in i + 1..n {
-                acc -= k[(i, j)] * y[(j, col)];
-            }
-            let piv = k[(i, i)];
-            if l1(piv) == 0.0 {
-                return false;
-            }
-            y[(i, col)] = acc / piv;
-        }
-    }
-    true
-}
-
-/// $|\operatorname{Re} z| + |\operatorname{Im} z|$: a pivot size without `hypot` (no overflow or
-/// underflow of a square).
-fn l1(z: Complex<f64>) -> f64 {
-    z.re.abs() + z.im.abs()
 }
 
 #[cfg(test)]

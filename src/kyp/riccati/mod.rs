@@ -142,7 +142,7 @@ pub(crate) fn riccati_storages(
     sys: &StateSpace,
     supply: &SupplyRate,
 ) -> Result<Vec<RiccatiCandidate>, KypError> {
-    let Some(search) = RiccatiSearch::start(sys, supply, &[])? else {
+    let Some(search) = RiccatiSearch::start(sys, supply, &[], |_| false)? else {
         return Ok(Vec::new());
     };
     let mut out = search.first().to_vec();
@@ -163,16 +163,21 @@ pub(crate) struct RiccatiSearch<'a> {
     eta0: f64,
     cap: f64,
     first: Vec<RiccatiCandidate>,
+    /// A candidate of the first tightening was taken by the caller's check.
+    accepted: bool,
 }
 
 impl<'a> RiccatiSearch<'a> {
     /// Balancing, the margin estimate (on the grid and at the frequencies `hints`, see
-    /// [`margin_estimate`]) and the candidates at the first tightening; `None` when this route
-    /// does not apply ($\hat R$ not definite, no positive margin).
+    /// [`margin_estimate`]) and the candidates at the first tightening, each handed to `accept`
+    /// (the caller's rigorous check) as soon as it is computed: the anti-stabilizing one is
+    /// computed only when the stabilizing one is neither taken nor [`works`](RiccatiCandidate::works).
+    /// `None` when this route does not apply ($\hat R$ not definite, no positive margin).
     pub(crate) fn start(
         sys: &'a StateSpace,
         supply: &'a SupplyRate,
         hints: &[f64],
+        mut accept: impl FnMut(&RiccatiCandidate) -> bool,
     ) -> Result<Option<Self>, KypError> {
         check_dims(sys, supply)?;
         let (qh, sh, rh) = lmi::hats(sys, supply.q(), supply.s(), supply.r());
@@ -194,7 +199,7 @@ impl<'a> RiccatiSearch<'a> {
         }
         let cap = ETA_CAP_FRACTION * lambda_min(&bal.rh);
         let eta0 = (RICCATI_ETA_FRACTION * mu).min(cap);
-        let mut first = solve_tightened(sys, supply, &bal, &d, eta0)?;
+        let (mut first, accepted) = solve_tightened(sys, supply, &bal, &d, eta0, &mut accept)?;
         sort_best_first(&mut first);
         Ok(Some(RiccatiSearch {
             sys,
@@ -204,6 +209,7 @@ impl<'a> RiccatiSearch<'a> {
             eta0,
             cap,
             first,
+            accepted,
         }))
     }
 
@@ -212,15 +218,15 @@ impl<'a> RiccatiSearch<'a> {
         &self.first
     }
 
-    /// The candidates at the other tightenings, best first (`[]` when one at the first works):
-    /// see [`rest_until`](Self::rest_until).
+    /// The candidates at the other tightenings, in the order computed (`[]` when one at the
+    /// first works): see [`rest_until`](Self::rest_until).
     pub(crate) fn rest(&self) -> Result<Vec<RiccatiCandidate>, KypError> {
         self.rest_until(&[], |_| false)
     }
 
     /// The other tightenings, each candidate handed to `accept` as soon as it is computed; the
     /// search stops at the first one `accept` takes (the caller's rigorous check), and returns
-    /// the candidates computed, best first. When the candidates at the first tightening satisfy
+    /// the candidates in the order computed. When the candidates at the first tightening satisfy
     /// the LMI margin but $P$ is not definite enough: larger tightenings (up to the cap;
     /// $\lambda_{\min}(P)$ grows with $\eta$); otherwise smaller ones, starting from a fraction of
     /// the margin re-estimated at the frequencies `hints` when that is below the first one
@@ -234,7 +240,7 @@ impl<'a> RiccatiSearch<'a> {
             c.p_min_eig > 0.0 && c.balanced_lmi_max_eig <= -RICCATI_MARGIN_FRACTION * c.eta
         };
         let mut out = Vec::new();
-        if self.first.iter().any(RiccatiCandidate::works) {
+        if self.accepted || self.first.iter().any(RiccatiCandidate::works) {
             return Ok(out);
         }
         let up = self.first.iter().any(lmi_ok);
@@ -252,24 +258,17 @@ impl<'a> RiccatiSearch<'a> {
             if eta >= self.cap {
                 break;
             }
-            let cands = solve_tightened(self.sys, self.supply, &self.bal, &self.d, eta)?;
+            let (cands, taken) =
+                solve_tightened(self.sys, self.supply, &self.bal, &self.d, eta, &mut accept)?;
             let (works, clean) = (
                 cands.iter().any(RiccatiCandidate::works),
                 cands.iter().any(lmi_ok),
             );
-            for c in cands {
-                let taken = accept(&c);
-                out.push(c);
-                if taken {
-                    sort_best_first(&mut out);
-                    return Ok(out);
-                }
-            }
-            if works || (up && !clean) {
+            out.extend(cands);
+            if taken || works || (up && !clean) {
                 break;
             }
         }
-        sort_best_first(&mut out);
         Ok(out)
     }
 }
@@ -301,6 +300,23 @@ fn r_hat_definite(rh: &DMatrix<f64>) -> bool {
     let unit = DMatrix::from_fn(m, m, |i, j| rh[(i, j)] / (diag[i] * diag[j]).sqrt());
     let r_min = lambda_min(&unit);
     !r_min.is_nan() && r_min > scaled(RANK_RTOL, 1.0, m)
+}
+
+/// The search of [`RiccatiSearch`] for the integration tests (not a stable API): the
+/// candidates at the first tightening and, in the order computed, those of the others
+/// (nothing accepted, the frequencies `hints` as in [`RiccatiSearch::rest_until`]); `None` when
+/// the route does not apply.
+#[doc(hidden)]
+pub fn riccati_search_hidden(
+    sys: &StateSpace,
+    supply: &SupplyRate,
+    hints: &[f64],
+) -> Result<Option<(Vec<RiccatiCandidate>, Vec<RiccatiCandidate>)>, KypError> {
+    let Some(search) = RiccatiSearch::start(sys, supply, hints, |_| false)? else {
+        return Ok(None);
+    };
+    let rest = search.rest_until(hints, |_| false)?;
+    Ok(Some((search.first().to_vec(), rest)))
 }
 
 /// Public wrapper of [`riccati_storages`] for the integration tests (not a stable API).
@@ -337,23 +353,26 @@ impl Data {
     }
 }
 
-/// The stabilizing candidate at one tightening and, unless it works, the anti-stabilizing one
-/// (`[]` without a clean split).
+/// The stabilizing candidate at one tightening and, unless it works or is taken by `accept`,
+/// the anti-stabilizing one (`[]` without a clean split); whether one was taken.
 fn solve_tightened(
     sys: &StateSpace,
     supply: &SupplyRate,
     bal: &Data,
     d: &[f64],
     eta: f64,
-) -> Result<Vec<RiccatiCandidate>, KypError> {
+    accept: &mut dyn FnMut(&RiccatiCandidate) -> bool,
+) -> Result<(Vec<RiccatiCandidate>, bool), KypError> {
     // The Hamiltonian matrix when R̂ − ηI is well conditioned (about half the cost of the QZ);
     // the pencil when it is not, or when the matrix gives no clean split.
     if let Some(h) = hamiltonian::hamiltonian(bal, eta) {
         let scale = max_abs(&h).max(f64::MIN_POSITIVE);
         let schur = hamiltonian::schur(h)?;
         if !schur.has_axis_eigenvalue(scale) {
-            let out = candidates(sys, supply, bal, d, eta, |stab| schur.ordered_basis(stab))?;
-            if !out.is_empty() {
+            let out = candidates(sys, supply, bal, d, eta, accept, |stab| {
+                schur.ordered_basis(stab)
+            })?;
+            if !out.0.is_empty() {
                 return Ok(out);
             }
         }
@@ -362,21 +381,25 @@ fn solve_tightened(
     let scale = max_abs(&hc).max(max_abs(&ec)).max(f64::MIN_POSITIVE);
     let qz = qz(hc, ec)?;
     if qz.has_axis_eigenvalue(scale) {
-        return Ok(Vec::new());
+        return Ok((Vec::new(), false));
     }
-    candidates(sys, supply, bal, d, eta, |stab| qz.ordered_basis(stab))
+    candidates(sys, supply, bal, d, eta, accept, |stab| {
+        qz.ordered_basis(stab)
+    })
 }
 
-/// The stabilizing candidate from the invariant subspaces `basis(stable)` and, unless it works,
-/// the anti-stabilizing one, each refined by Newton steps.
+/// The stabilizing candidate from the invariant subspaces `basis(stable)` and, unless it works
+/// or `accept` takes it, the anti-stabilizing one, each refined by Newton steps and handed to
+/// `accept` as soon as it is computed; whether one was taken.
 fn candidates(
     sys: &StateSpace,
     supply: &SupplyRate,
     bal: &Data,
     d: &[f64],
     eta: f64,
+    accept: &mut dyn FnMut(&RiccatiCandidate) -> bool,
     basis: impl Fn(bool) -> Result<Option<DMatrix<f64>>, KypError>,
-) -> Result<Vec<RiccatiCandidate>, KypError> {
+) -> Result<(Vec<RiccatiCandidate>, bool), KypError> {
     let mut out = Vec::new();
     for stabilizing in [true, false] {
         let Some(basis) = basis(stabilizing)? else {
@@ -387,14 +410,18 @@ fn candidates(
         };
         let (pt, residual) = refine(bal, eta, pt)?;
         let cand = evaluate(sys, supply, d, pt, eta, stabilizing, residual);
+        let taken = accept(&cand);
         let done = cand.works();
         out.push(cand);
+        if taken {
+            return Ok((out, true));
+        }
         // P₊ ⪰ P₋ and is usually far worse conditioned: only wanted when P₋ fails.
         if done {
             break;
         }
     }
-    Ok(out)
+    Ok((out, false))
 }
 
 /// Back to the original coordinates ($P = T^{-1}\tilde PT^{-1}$) and the diagnostics.

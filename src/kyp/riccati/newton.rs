@@ -1,12 +1,14 @@
 //! Newton (defect-correction) refinement of a Riccati solution (step 5 of [`super`]): each step a
-//! Lyapunov equation for the closed loop, solved by Bartels–Stewart (`dgees`, `dtrsyl`).
+//! Lyapunov equation for the closed loop, solved by Bartels–Stewart (`dgees`, `dtrsyl`). (A
+//! chord variant keeping the first closed loop's Schur form was tried: on a lightly damped
+//! 100-state system it stalled at a residual the rigorous check rejects.)
 
 use nalgebra::DMatrix;
 
 use super::super::KypError;
 use super::schur::lapack_err;
 use super::{Data, NEWTON_STEPS};
-use crate::linalg::symmetrize;
+use crate::linalg::{symmetrize, LyapunovSolver};
 use crate::tolerance::RICCATI_NEWTON_RTOL;
 
 /// The tightened Riccati residual $\mathcal R_\eta(P)$, the gain
@@ -45,8 +47,8 @@ pub(super) fn refine(
         if rel <= RICCATI_NEWTON_RTOL {
             break;
         }
-        let acl = &data.a + &data.b * &k;
-        let Some(delta) = lyapunov(&acl, &(-&res))? else {
+        let solver = schur_of(&(&data.a + &data.b * &k))?;
+        let Some(delta) = solve(&solver, &(-&res))? else {
             break;
         };
         let next = symmetrize(&(&p + delta));
@@ -58,72 +60,15 @@ pub(super) fn refine(
     Ok((p, rel))
 }
 
-/// Solve $A^\top X + XA = C$ (Bartels–Stewart: `dgees`, then `dtrsyl` on the Schur factor);
-/// `None` when $A$ and $-A$ have (nearly) common eigenvalues.
-pub(super) fn lyapunov(
-    a: &DMatrix<f64>,
-    c: &DMatrix<f64>,
-) -> Result<Option<DMatrix<f64>>, KypError> {
-    let n = a.nrows();
-    let ni = n as i32;
-    let mut t = a.clone();
-    let mut u = DMatrix::zeros(n, n);
-    let (mut wr, mut wi, mut bwork) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
-    let (mut sdim, mut info) = (0, 0);
-    let mut work = vec![0.0; 1];
-    for pass in 0..2 {
-        let lwork = if pass == 0 { -1 } else { work.len() as i32 };
-        // SAFETY: N = LDA = LDVS = n, WR/WI/BWORK of length n, SORT = 'N' (no selection
-        // function); the first pass is the workspace query.
-        unsafe {
-            lapack::dgees(
-                b'V',
-                b'N',
-                None,
-                ni,
-                t.as_mut_slice(),
-                ni,
-                &mut sdim,
-                &mut wr,
-                &mut wi,
-                u.as_mut_slice(),
-                ni,
-                &mut work,
-                lwork,
-                &mut bwork,
-                &mut info,
-            );
-        }
-        if info != 0 {
-            return Err(lapack_err("Newton step: Schur form (dgees)", info));
-        }
-        if pass == 0 {
-            work = vec![0.0; (work[0] as usize).max(3 * n + 8)];
-        }
-    }
-    let mut x = u.transpose() * c * &u;
-    let mut scale = [1.0];
-    // SAFETY: T is n×n quasi-triangular from dgees, X is n×n, all leading dimensions n.
-    unsafe {
-        lapack::dtrsyl(
-            b'T',
-            b'N',
-            &[1],
-            ni,
-            ni,
-            t.as_slice(),
-            ni,
-            t.as_slice(),
-            ni,
-            x.as_mut_slice(),
-            ni,
-            &mut scale,
-            &mut info,
-        );
-    }
-    match info {
-        0 if scale[0] > 0.0 => Ok(Some(&u * (x / scale[0]) * u.transpose())),
-        0 | 1 => Ok(None),
-        _ => Err(lapack_err("Newton step: Sylvester solve (dtrsyl)", info)),
-    }
+/// The Lyapunov operator of the closed loop, factored (`dgees`).
+fn schur_of(acl: &DMatrix<f64>) -> Result<LyapunovSolver, KypError> {
+    LyapunovSolver::new(acl).map_err(|f| lapack_err("Newton step: Schur form (dgees)", f.info))
+}
+
+/// $\Delta$ with $A_{cl}^\top\Delta + \Delta A_{cl} = C$; `None` when $A_{cl}$ and $-A_{cl}$
+/// have (nearly) common eigenvalues.
+fn solve(solver: &LyapunovSolver, c: &DMatrix<f64>) -> Result<Option<DMatrix<f64>>, KypError> {
+    solver
+        .solve(c)
+        .map_err(|f| lapack_err("Newton step: Sylvester solve (dtrsyl)", f.info))
 }

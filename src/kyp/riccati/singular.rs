@@ -21,7 +21,7 @@
 
 use nalgebra::DMatrix;
 
-use super::{balancing, solve_tightened, Data};
+use super::{balancing, solve_tightened, Data, RiccatiCandidate};
 use crate::kyp::{lmi, KypError};
 use crate::linalg::{all_finite, max_abs, symmetrize};
 use crate::lti::StateSpace;
@@ -69,11 +69,12 @@ pub(crate) fn singular_storages(
             };
             let d = balancing(&data)?;
             let bal = data.scaled(&d);
-            for c in solve_tightened(sys, supply, &bal, &d, 0.0)? {
+            let mut take = |c: &RiccatiCandidate| {
                 let p = corrected(&c.p, b, &sh, &pinv);
-                if all_finite(&p) && accept(p) {
-                    return Ok(());
-                }
+                all_finite(&p) && accept(p)
+            };
+            if solve_tightened(sys, supply, &bal, &d, 0.0, &mut take)?.1 {
+                return Ok(());
             }
         }
     }
