@@ -282,3 +282,33 @@ fn constructed_storages_are_proved() {
 
 #[path = "proof_singular_tests.rs"]
 mod singular;
+
+/// The constants of the module statement as stated: $u = 2^{-53}$, and the bound of a completed
+/// factorization $(e + \tfrac{\gamma}{1-\gamma}\sum_i|y_{ii}| + 2u\max_i|y_{ii}|)(1 + 2(d+4)u)$
+/// plus the underflow term $(d+2)^3\cdot 10^{-290}$, $\gamma = \gamma_{d+1}$, written out here
+/// independently. (A smaller bound is unsound; a larger one only loses completeness, which no
+/// acceptance test can see.)
+#[test]
+fn the_cholesky_bound_is_the_stated_formula() {
+    assert_eq!(U, 2f64.powi(-53));
+    let u = 2f64.powi(-53);
+    let cases: [(Vec<f64>, f64); 2] = [
+        (vec![3.0, -1.5, 0.25], 0.0),
+        (vec![1e-3, 2.0, 7.0, 4.5, 1.0], 1e-9),
+    ];
+    for (diag, err) in cases {
+        let d = diag.len();
+        let y = DMatrix::from_fn(d, d, |i, j| if i == j { diag[i] } else { 0.1 });
+        let k = (d + 1) as f64 * u;
+        let g = k / (1.0 - k);
+        let sum: f64 = diag.iter().map(|v| v.abs()).sum();
+        let top = diag.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        let want = (err + g / (1.0 - g) * sum + 2.0 * u * top) * (1.0 + 2.0 * (d as f64 + 4.0) * u)
+            + (d as f64 + 2.0).powi(3) * 1e-290;
+        let got = cholesky_error_bound(&y, err);
+        assert!(
+            approx::relative_eq!(got, want, epsilon = 0.0, max_relative = 1e-13),
+            "d = {d}: {got:e} against {want:e}"
+        );
+    }
+}

@@ -413,3 +413,29 @@ fn witness_attains_lambda_min() {
     }
     assert!(refuted > 0, "no lowered claim was refuted");
 }
+
+/// The exact values $J_k$ are asked for $1 \le$ `inputs.len()` $\le K$ intervals: no input, or
+/// more inputs than intervals ($K = 3$ here), is a `Count` error naming the inputs, while
+/// one to three inputs give one value each.
+#[test]
+fn exact_values_take_one_to_k_inputs() {
+    let plant = first_order(0.5);
+    let supply = SupplyRate::passive(1).unwrap();
+    let x0 = [nalgebra::DVector::from_element(1, 0.3)];
+    let u = |k: usize| vec![nalgebra::DVector::from_element(1, 1.0); k];
+    for k in [0, 4] {
+        let e = exact_values(&plant, &supply, &[0.5], &x0, &u(k)).unwrap_err();
+        assert!(
+            matches!(e, CheckerError::Count { name, .. } if name.starts_with("inputs")),
+            "{k} inputs: {e}"
+        );
+    }
+    for k in 1..=3 {
+        assert_eq!(
+            exact_values(&plant, &supply, &[0.5], &x0, &u(k))
+                .unwrap()
+                .len(),
+            k
+        );
+    }
+}
