@@ -110,3 +110,17 @@ fn deserialization_validates_like_the_constructor() {
     v["e"] = serde_json::json!(1.0);
     assert!(serde_json::from_value::<StateSpace>(v).is_err());
 }
+
+/// The zero-order hold needs a step h > 0: h = 0 (and negative or non-finite steps) is an
+/// error naming `h`, the smallest positive step is accepted.
+#[test]
+fn zoh_refuses_a_zero_step() {
+    let sys = StateSpace::new(dmatrix![-1.0], dmatrix![1.0], dmatrix![1.0], dmatrix![0.0]).unwrap();
+    for h in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(
+            matches!(sys.zoh(h), Err(LtiError::Signal { name: "h", .. })),
+            "h = {h}"
+        );
+    }
+    assert!(sys.zoh(f64::MIN_POSITIVE).is_ok());
+}

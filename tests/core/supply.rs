@@ -183,3 +183,21 @@ fn deserialization_validates_like_the_constructor() {
         .to_string();
     assert!(err.starts_with("R must be symmetric"), "{err}");
 }
+
+/// The zero supply (Q, S, R all zero) is no special case of the passivity family: S = sI needs
+/// s beyond the (positive) tolerance, and s = 0 is not.
+#[test]
+fn the_zero_supply_is_not_passive() {
+    let z = DMatrix::zeros(2, 2);
+    let cases = SupplyRate::new(z.clone(), z.clone(), z).unwrap().classify();
+    assert!(
+        !cases.iter().any(|c| matches!(
+            c,
+            SpecialCase::Passive
+                | SpecialCase::InputStrictlyPassive { .. }
+                | SpecialCase::OutputStrictlyPassive { .. }
+                | SpecialCase::VeryStrictlyPassive { .. }
+        )),
+        "{cases:?}"
+    );
+}

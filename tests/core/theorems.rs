@@ -335,3 +335,41 @@ proptest! {
         prop_assert!(rep.holds, "Theorem 2: min relative eigenvalue {} (tol {})", rep.min_relative, rep.tolerance);
     }
 }
+
+/// Lemma 2 needs the output schedules active (Σ Φ_yᵀΦ_y ≻ 0 everywhere) once some Q_i ≺ 0
+/// (ε_min > 0): with every Φ_y zero on the middle interval it does not apply, and the failed
+/// hypothesis is the activity one; with Q_i = 0 for one subsystem (ε_min = 0) the activity
+/// hypothesis is vacuous and the lemma applies with ε = 0.
+#[test]
+fn lemma2_needs_active_outputs_unless_some_q_is_zero() {
+    let times = vec![0.0, 1.0, 2.0, 3.0];
+    let one = || {
+        Schedule::Sampled(
+            SampledSchedule::constant(times.clone(), DMatrix::identity(1, 1)).unwrap(),
+        )
+    };
+    let gap = || {
+        let v = [1.0, 0.0, 1.0].map(|x| DMatrix::from_element(1, 1, x));
+        Schedule::Sampled(SampledSchedule::new(times.clone(), v.to_vec()).unwrap())
+    };
+    let sub = |supply: SupplyRate| ScheduledSubsystem {
+        supply,
+        phi_u: one(),
+        phi_y: gap(),
+    };
+    let osp = || SupplyRate::osp(1, 0.5).unwrap();
+    let l = lemma2(&[sub(osp()), sub(osp())], &st()).unwrap();
+    assert!(l.epsilon_min > 0.0);
+    assert!(
+        !l.applies,
+        "Lemma 2 applied with inactive outputs on [1, 2]"
+    );
+    assert!(
+        matches!(l.failed[..], [Hypothesis::OutputSchedulesActive { .. }]),
+        "{:?}",
+        l.failed
+    );
+    let l = lemma2(&[sub(osp()), sub(SupplyRate::passive(1).unwrap())], &st()).unwrap();
+    assert_eq!(l.epsilon_min, 0.0);
+    assert!(l.applies && l.epsilon == 0.0, "{:?}", l.failed);
+}
