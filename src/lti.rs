@@ -456,9 +456,15 @@ fn balance(a: &DMatrix<f64>) -> DMatrix<f64> {
 /// Whether the Lyapunov equation $A^\top X + XA = -I$ has a solution $X \succ 0$ shown in
 /// floating point (see [`StateSpace::is_hurwitz`]).
 fn lyapunov_certificate(a: &DMatrix<f64>) -> bool {
-    let Some(x) = solve_lyapunov(a) else {
-        return false;
-    };
+    // LAPACK's real Schur form first; nalgebra's complex one (substitution without `dtrsyl`'s
+    // floor on t_ii + t_jj) when that solution does not make a certificate.
+    solve_lyapunov(a).is_some_and(|x| lyapunov_certifies(a, x))
+        || solve_lyapunov_complex(a).is_some_and(|x| lyapunov_certifies(a, x))
+}
+
+/// Whether $X$ (symmetrized) is positive definite and $A^\top X + XA + I$ below
+/// [`LYAPUNOV_RESIDUAL_MAX`] with its rounding bound.
+fn lyapunov_certifies(a: &DMatrix<f64>, x: DMatrix<f64>) -> bool {
     let n = a.nrows();
     let x = crate::linalg::symmetrize(&x);
     if !crate::linalg::all_finite(&x) {
@@ -492,6 +498,53 @@ fn solve_lyapunov(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     crate::linalg::lyapunov(a, &-DMatrix::identity(n, n))
         .ok()
         .flatten()
+}
+
+/// The fallback of [`solve_lyapunov`]: $X$ with $A^\top X + XA = -I$ by Bartels–Stewart on the
+/// complex Schur form
+/// $A = QTQ^*$: $T^*Y + YT = -I$ ($Y = Q^*XQ$) by substitution; `None` when the Schur
+/// decomposition does not converge or $\bar t_{ii} + t_{jj}$ vanishes (eigenvalues $\lambda_i,
+/// \lambda_j$ with $\bar\lambda_i + \lambda_j = 0$: no unique solution).
+fn solve_lyapunov_complex(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let n = a.nrows();
+    // An upper-triangular A is its own Schur form: skipping the rotations keeps the solution of
+    // a stiff triangular system (entries of X spanning 1e16) exact to rounding.
+    let triangular = (0..n).all(|j| (j + 1..n).all(|i| a[(i, j)] == 0.0));
+    let (q, t) = if triangular {
+        (DMatrix::identity(n, n), crate::linalg::to_complex(a))
+    } else {
+        nalgebra::linalg::Schur::try_new(
+            crate::linalg::to_complex(a),
+            f64::EPSILON,
+            crate::linalg::SCHUR_MAX_ITER,
+        )?
+        .unpack()
+    };
+    let mut y: DMatrix<Complex<f64>> = DMatrix::zeros(n, n);
+    for j in 0..n {
+        for i in 0..n {
+            let mut rhs = if i == j {
+                Complex::new(-1.0, 0.0)
+            } else {
+                Complex::new(0.0, 0.0)
+            };
+            for k in 0..i {
+                rhs -= t[(k, i)].conj() * y[(k, j)];
+            }
+            for k in 0..j {
+                rhs -= y[(i, k)] * t[(k, j)];
+            }
+            let d = t[(i, i)].conj() + t[(j, j)];
+            // Only an exact zero stops the solve: a tiny divisor gives a huge X, which the
+            // residual and definiteness checks of the caller then judge.
+            if d.norm() == 0.0 || !d.norm().is_finite() {
+                return None;
+            }
+            y[(i, j)] = rhs / d;
+        }
+    }
+    let x = &q * y * q.adjoint();
+    Some(x.map(|z| z.re))
 }
 
 #[cfg(test)]

@@ -6,7 +6,31 @@ use clap::Parser;
 /// reports for a conventional Unix tool whose reader went away.
 const EXIT_BROKEN_PIPE: i32 = 141;
 
+/// OpenBLAS with one thread unless the user chose (`OPENBLAS_NUM_THREADS`, `OMP_NUM_THREADS`):
+/// the LAPACK calls here are on matrices of at most a few hundred rows, where a second BLAS
+/// thread spins in `sched_yield` beside the main one (about 45 % of the samples of an `index`
+/// profile at n = 100 on 2 cores) and made `index --kind l2` slower, not faster; the campaign
+/// parallelises over instances instead. A process-wide setting, so it lives in the binary,
+/// never in the library.
+#[cfg(not(target_os = "macos"))]
+fn blas_threads() {
+    extern "C" {
+        fn openblas_set_num_threads(n: std::os::raw::c_int);
+    }
+    let chosen = ["OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some());
+    if !chosen {
+        // SAFETY: OpenBLAS's documented setter, called before any other thread exists.
+        unsafe { openblas_set_num_threads(1) }
+    }
+}
+
+#[cfg(target_os = "macos")]
+fn blas_threads() {}
+
 fn main() {
+    blas_threads();
     qsr_sched::cli::quiet_caught_panics();
     let cli = qsr_sched::cli::Cli::parse();
     match qsr_sched::cli::run(cli) {

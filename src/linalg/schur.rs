@@ -85,8 +85,17 @@ pub(crate) fn eigenvalues_dgeev(m: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, L
         .collect())
 }
 
-/// The real Schur form $A = UTU^\top$ by `dgees` (no ordering): $(T, U)$.
-fn real_schur(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>), LapackFailure> {
+/// The real Schur form $A = UTU^\top$ by `dgees` (no ordering), with the eigenvalues.
+pub(crate) struct RealSchur {
+    pub t: DMatrix<f64>,
+    pub u: DMatrix<f64>,
+    /// Real and imaginary parts of the eigenvalues, in the order of $T$'s diagonal.
+    pub wr: Vec<f64>,
+    pub wi: Vec<f64>,
+}
+
+/// [`RealSchur`] of `a`.
+pub(crate) fn real_schur(a: &DMatrix<f64>) -> Result<RealSchur, LapackFailure> {
     const ROUTINE: &str = "dgees";
     let n = a.nrows();
     let ni = dim(n, ROUTINE)?;
@@ -119,8 +128,8 @@ fn real_schur(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>), LapackFa
         }
         info
     };
-    with_workspace(&mut call, 3 * n + 8, ROUTINE)?;
-    Ok((t, u))
+    with_workspace(&mut call, 3 * n + 16, ROUTINE)?;
+    Ok(RealSchur { t, u, wr, wi })
 }
 
 /// The Lyapunov operator $X \mapsto A^\top X + XA$ of one $A$, factored once
@@ -142,20 +151,24 @@ impl LyapunovSolver {
                 u: None,
             });
         }
-        let (t, u) = real_schur(a)?;
+        let RealSchur { t, u, .. } = real_schur(a)?;
         Ok(Self { t, u: Some(u) })
     }
 
-    /// $X$ with $A^\top X + XA = C$ (module statement): `Ok(None)` when `dtrsyl` reports
-    /// nearly common eigenvalues of $A$ and $-A$ or scales the solution to zero.
+    /// $X$ with $A^\top X + XA = C$ (module statement); `Ok(None)` when it has no unique
+    /// solution in floating point. A triangular $A$ is solved by plain substitution, which
+    /// stops only at an exactly zero $t_{ii} + t_{jj}$; otherwise `dtrsyl`, which replaces a
+    /// $t_{ii} + t_{jj}$ below $\epsilon\|T\|$ by that floor (`INFO = 1`: a stiff
+    /// $\mathrm{diag}(-10^{-8}, -10^{8})$ is such a case) — its solution is returned all the
+    /// same, for the caller to judge by its residual.
     pub(crate) fn solve(&self, c: &DMatrix<f64>) -> Result<Option<DMatrix<f64>>, LapackFailure> {
         const ROUTINE: &str = "dtrsyl";
         let n = self.t.nrows();
         let ni = dim(n, ROUTINE)?;
-        let mut x = match &self.u {
-            Some(u) => u.transpose() * c * u,
-            None => c.clone(),
+        let Some(u) = &self.u else {
+            return Ok(triangular_lyapunov(&self.t, c));
         };
+        let mut x = u.transpose() * c * u;
         let (mut scale, mut info) = ([1.0], 0);
         // SAFETY: T is n×n quasi-triangular (dgees, or triangular), X is n×n, all leading
         // dimensions n.
@@ -177,13 +190,7 @@ impl LyapunovSolver {
             );
         }
         match info {
-            0 if scale[0] > 0.0 => {
-                let y = x / scale[0];
-                Ok(Some(match &self.u {
-                    Some(u) => u * y * u.transpose(),
-                    None => y,
-                }))
-            }
+            0 | 1 if scale[0] > 0.0 => Ok(Some(u * (x / scale[0]) * u.transpose())),
             0 | 1 => Ok(None),
             _ => Err(LapackFailure {
                 routine: ROUTINE,
@@ -191,6 +198,31 @@ impl LyapunovSolver {
             }),
         }
     }
+}
+
+/// $T^\top Y + YT = C$ for an upper-triangular $T$ by substitution in the order of the entries
+/// (column by column, rows upwards from the first): `None` at an exactly zero or non-finite
+/// $t_{ii} + t_{jj}$ — a tiny one gives a huge $Y$, which the caller's residual check judges.
+fn triangular_lyapunov(t: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let n = t.nrows();
+    let mut y = DMatrix::<f64>::zeros(n, n);
+    for j in 0..n {
+        for i in 0..n {
+            let mut rhs = c[(i, j)];
+            for k in 0..i {
+                rhs -= t[(k, i)] * y[(k, j)];
+            }
+            for k in 0..j {
+                rhs -= y[(i, k)] * t[(k, j)];
+            }
+            let d = t[(i, i)] + t[(j, j)];
+            if d == 0.0 || !d.is_finite() {
+                return None;
+            }
+            y[(i, j)] = rhs / d;
+        }
+    }
+    Some(y)
 }
 
 /// $X$ with $A^\top X + XA = C$ ([`LyapunovSolver`], one right-hand side).

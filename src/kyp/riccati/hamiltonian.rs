@@ -14,7 +14,7 @@
 use nalgebra::DMatrix;
 
 use super::super::KypError;
-use super::schur::{lapack_err, with_workspace};
+use super::schur::lapack_err;
 use super::Data;
 use crate::tolerance::{scaled, HAMILTONIAN_MAX_COND, RICCATI_AXIS_RTOL};
 
@@ -56,42 +56,16 @@ pub(super) struct Schur {
     wi: Vec<f64>,
 }
 
-/// Real Schur form of `h` by `dgees` (no ordering).
-pub(super) fn schur(mut h: DMatrix<f64>) -> Result<Schur, KypError> {
-    let k = h.nrows();
-    let ki = k as i32;
-    let (mut wr, mut wi) = (vec![0.0; k], vec![0.0; k]);
-    let mut z = DMatrix::zeros(k, k);
-    let mut sdim = 0;
-    let mut bwork = vec![0; k];
-    // One call of dgees with the workspace `work` (a query when `lwork` is −1); its `info`.
-    let mut dgees = |work: &mut [f64], lwork: i32| -> i32 {
-        let mut info = 0;
-        // SAFETY: N = LDA = LDVS = k with arrays of those sizes, `work` has `lwork` entries
-        // (one for the query); SORT = 'N' so the null selection function is never called.
-        unsafe {
-            lapack::dgees(
-                b'V',
-                b'N',
-                None,
-                ki,
-                h.as_mut_slice(),
-                ki,
-                &mut sdim,
-                &mut wr,
-                &mut wi,
-                z.as_mut_slice(),
-                ki,
-                work,
-                lwork,
-                &mut bwork,
-                &mut info,
-            );
-        }
-        info
-    };
-    with_workspace(&mut dgees, 3 * k + 16, "Riccati Schur form (dgees)")?;
-    Ok(Schur { t: h, z, wr, wi })
+/// Real Schur form of `h` by `dgees` (no ordering; [`crate::linalg::real_schur`]).
+pub(super) fn schur(h: DMatrix<f64>) -> Result<Schur, KypError> {
+    let rs = crate::linalg::real_schur(&h)
+        .map_err(|f| lapack_err("Riccati Schur form (dgees)", f.info))?;
+    Ok(Schur {
+        t: rs.t,
+        z: rs.u,
+        wr: rs.wr,
+        wi: rs.wi,
+    })
 }
 
 impl Schur {

@@ -45,8 +45,10 @@
 //!    `dtrsyl`), kept while the relative residual decreases.
 //!
 //! The margin of step 4 is also evaluated at frequencies the caller knows to matter (the peak
-//! of an index: [`RiccatiSearch::start`]'s `hints`), and the other tightenings hand each
-//! candidate to the caller's check as soon as it is computed ([`RiccatiSearch::rest_until`]).
+//! of an index: [`RiccatiSearch::start`]'s `hints`), and every candidate goes to the caller's
+//! check as soon as it is computed, the search stopping at the first one taken
+//! ([`RiccatiSearch::start`], [`RiccatiSearch::rest_until`]): the anti-stabilizing solution of
+//! a tightening is solved only when the stabilizing one is rejected.
 //! For $\hat R = 0$ ($D = 0$, $R = 0$), where no Riccati equation exists, [`singular`] solves
 //! the one of regularised data and corrects towards $PB = \hat S$.
 //!
@@ -63,8 +65,10 @@ mod margin;
 mod newton;
 pub(in crate::kyp) mod schur;
 mod singular;
+mod testing;
 
 pub(crate) use singular::singular_storages;
+pub use testing::{riccati_search_hidden, riccati_storages_hidden};
 
 use margin::margin_estimate;
 use newton::refine;
@@ -300,32 +304,6 @@ fn r_hat_definite(rh: &DMatrix<f64>) -> bool {
     let unit = DMatrix::from_fn(m, m, |i, j| rh[(i, j)] / (diag[i] * diag[j]).sqrt());
     let r_min = lambda_min(&unit);
     !r_min.is_nan() && r_min > scaled(RANK_RTOL, 1.0, m)
-}
-
-/// The search of [`RiccatiSearch`] for the integration tests (not a stable API): the
-/// candidates at the first tightening and, in the order computed, those of the others
-/// (nothing accepted, the frequencies `hints` as in [`RiccatiSearch::rest_until`]); `None` when
-/// the route does not apply.
-#[doc(hidden)]
-pub fn riccati_search_hidden(
-    sys: &StateSpace,
-    supply: &SupplyRate,
-    hints: &[f64],
-) -> Result<Option<(Vec<RiccatiCandidate>, Vec<RiccatiCandidate>)>, KypError> {
-    let Some(search) = RiccatiSearch::start(sys, supply, hints, |_| false)? else {
-        return Ok(None);
-    };
-    let rest = search.rest_until(hints, |_| false)?;
-    Ok(Some((search.first().to_vec(), rest)))
-}
-
-/// Public wrapper of [`riccati_storages`] for the integration tests (not a stable API).
-#[doc(hidden)]
-pub fn riccati_storages_hidden(
-    sys: &StateSpace,
-    supply: &SupplyRate,
-) -> Result<Vec<RiccatiCandidate>, KypError> {
-    riccati_storages(sys, supply)
 }
 
 /// State-space and supply data in the form the KYP matrix uses.
