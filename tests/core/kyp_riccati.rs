@@ -440,3 +440,27 @@ fn tightenings_step_tenfold_in_the_direction_of_the_first_ones() {
     // 600 such instances: the first candidate either works or fails the margin.
     assert!(downs > 0, "directions seen: {ups} up, {downs} down");
 }
+
+/// [`RiccatiCandidate::works`] demands the balanced LMI margin *below* $-$
+/// [`RICCATI_MARGIN_FRACTION`]$\cdot\eta$ (on top of a definite $P$ and a negative computed
+/// $\lambda_{\max}(M(P))$): a candidate at $0$ or at $-\eta/4$ does not work, one at $-\eta$ does.
+#[test]
+fn a_working_candidate_meets_the_balanced_margin() {
+    use qsr_sched::tolerance::RICCATI_MARGIN_FRACTION;
+    let eta = 1e-6;
+    let cand = |balanced: f64| RiccatiCandidate {
+        p: DMatrix::identity(2, 2),
+        eta,
+        stabilizing: true,
+        residual: 1e-16,
+        p_min_eig: 1.0,
+        p_unit_min_eig: 1.0,
+        lmi_max_eig: -1.0,
+        scaling: vec![1.0; 3],
+        balanced_lmi_max_eig: balanced,
+    };
+    const { assert!(RICCATI_MARGIN_FRACTION > 0.25 && RICCATI_MARGIN_FRACTION < 1.0) };
+    assert!(!cand(0.0).works());
+    assert!(!cand(-0.25 * eta).works());
+    assert!(cand(-eta).works());
+}
