@@ -8,7 +8,7 @@
 use nalgebra::{Complex, DMatrix};
 
 mod schur;
-pub(crate) use schur::{eigenvalues_dgeev, lyapunov, real_schur, LyapunovSolver};
+pub(crate) use schur::{eigenvalues_dgeev, lyapunov, real_schur, with_workspace, LyapunovSolver};
 
 pub(crate) type CMatrix = DMatrix<Complex<f64>>;
 

@@ -27,7 +27,7 @@ fn dim(n: usize, routine: &'static str) -> Result<i32, LapackFailure> {
 
 /// Run `call` once as a workspace query (`lwork = −1`) and once with the workspace it asks
 /// for (at least `min` entries).
-fn with_workspace(
+pub(crate) fn with_workspace(
     call: &mut impl FnMut(&mut [f64], i32) -> i32,
     min: usize,
     routine: &'static str,

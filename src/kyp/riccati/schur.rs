@@ -110,26 +110,6 @@ pub(super) struct Qz {
     beta: Vec<f64>,
 }
 
-/// Run a LAPACK call `call(work, lwork) -> info` twice: the workspace query (`lwork = -1`), then
-/// the call with the queried size (at least `min`); a nonzero `info` is an error of `step`.
-pub(in crate::kyp) fn with_workspace(
-    call: &mut impl FnMut(&mut [f64], i32) -> i32,
-    min: usize,
-    step: &'static str,
-) -> Result<(), KypError> {
-    let mut query = [0.0; 1];
-    let info = call(&mut query, -1);
-    if info != 0 {
-        return Err(lapack_err(step, info));
-    }
-    let lwork = (query[0] as usize).max(min);
-    let mut work = vec![0.0; lwork];
-    match call(&mut work, lwork as i32) {
-        0 => Ok(()),
-        info => Err(lapack_err(step, info)),
-    }
-}
-
 pub(super) fn lapack_err(step: &'static str, info: i32) -> KypError {
     KypError::Numerical {
         step,
@@ -179,7 +159,8 @@ pub(super) fn qz(mut s: DMatrix<f64>, mut t: DMatrix<f64>) -> Result<Qz, KypErro
         }
         info
     };
-    with_workspace(&mut dgges, 8 * k + 16, "Riccati QZ (dgges)")?;
+    crate::linalg::with_workspace(&mut dgges, 8 * k + 16, "dgges")
+        .map_err(|f| lapack_err("Riccati QZ (dgges)", f.info))?;
     Ok(Qz {
         s,
         t,
