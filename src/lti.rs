@@ -548,38 +548,5 @@ fn solve_lyapunov_complex(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
 }
 
 #[cfg(test)]
-mod balance_tests {
-    use super::*;
-
-    /// The Hurwitz test's balancing is a similarity by powers of two: the diagonal is kept and
-    /// every product $b_{ij}b_{ji}$ equals $a_{ij}a_{ji}$ exactly (so the spectrum is $A$'s), on
-    /// matrices whose entries span up to 42 decades, where the balancing does rescale.
-    #[test]
-    fn balancing_is_an_exact_diagonal_similarity() {
-        let mut g = crate::generators::instances::rng(41);
-        for n in [2, 3, 5, 8] {
-            // Diagonal −1, the entry (i, j) of size 10^(3(j − i)).
-            let a = DMatrix::from_fn(n, n, |i, j| {
-                let sign = if (i + 2 * j) % 3 == 0 { -1.0 } else { 1.0 };
-                let size = rand::Rng::gen_range(&mut g, 0.5..1.5);
-                if i == j {
-                    -size
-                } else {
-                    sign * size * 10f64.powi(3 * (j as i32 - i as i32))
-                }
-            });
-            let b = balance(&a);
-            assert_ne!(a, b, "n = {n}: the balancing should rescale this matrix");
-            for i in 0..n {
-                assert_eq!(b[(i, i)], a[(i, i)]);
-                for j in 0..n {
-                    assert_eq!(
-                        b[(i, j)] * b[(j, i)],
-                        a[(i, j)] * a[(j, i)],
-                        "n = {n}, ({i}, {j})"
-                    );
-                }
-            }
-        }
-    }
-}
+#[path = "lti_balance_tests.rs"]
+mod balance_tests;

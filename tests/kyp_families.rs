@@ -14,9 +14,9 @@
 //!   end is as reliable as the Hamiltonian's eigenvalues (and is cross-checked: a library
 //!   witness beyond it that the test confirms marks the reference wrong, not the library).
 //!
-//! `families_soundness_1000` (ignored; run in release) is the 1 000-system evaluation;
-//! `families_completeness_target` asserts the issue's completeness targets; the proptest runs
-//! the hard soundness properties on a few fresh systems in the default suite.
+//! `families_soundness_1000` (ignored; run in release) is the 1 000-system evaluation, with the
+//! issue's soundness and completeness targets; the proptest runs the hard soundness properties
+//! on a few fresh systems in the default suite.
 
 #[path = "common/kyp_evaluation.rs"]
 mod kyp_evaluation;
@@ -94,6 +94,7 @@ fn the_test_side_checks_can_fail() {
         direction_re: vec![1.0],
         direction_im: vec![0.0],
         scale: 1.0,
+        value_bound: -1.0,
     };
     assert_eq!(
         witness_confirmed(&sys, Kind::L2, t, &witness(rf.omega)),
@@ -123,10 +124,9 @@ fn cases() -> u64 {
 /// `dissipative_within` certificate whose η the steady state at the reference frequency
 /// refutes, no certified index side beyond that reference, no inverted bracket, no frequency
 /// witness the test's own $G(j\omega)$ does not confirm, and no error (CLI status 1) or `no_finite_index` on
-/// these stable systems. Prints the per-family table.
-///
-/// The completeness counts are asserted at the level measured on 2026-12-14 (commit of this
-/// file; `families_completeness_target` asserts the issue's targets and fails today).
+/// these stable systems; and issue 8's completeness target, `verify` right at the
+/// reference·(1 ± 1e-6) in ≥ 99.9 % of the verdicts and refuting 1e-3 past it in ≥ 99.9 % of
+/// the systems. Prints the per-family table.
 #[test]
 #[ignore = "1 000 systems: run in release (cargo test --release --test kyp_families -- --ignored)"]
 fn families_soundness_1000() {
@@ -158,66 +158,26 @@ fn families_soundness_1000() {
         0,
         "no_finite_index on stable systems"
     );
-    if cases() == 1000 {
-        // Measured level, NOT the target (issue 8 asks ≥ 99.9 % right at (1 ± 1e-6)); see
-        // `families_completeness_target`. The witness threshold is now relative to the size of
-        // the terms of Π (it was relative to ‖(Q, S, R)‖·(1 + ‖G‖)², which hid 707 + 527
-        // witnesses); TODO(issue 8): the ISP misses left have a violation below
-        // 1e-7·(|Q||G|² + 2|S||G| + |R|)·n_u at the reference frequency.
-        assert!(
-            a.miss_past == 0 && b.miss_past <= 31,
-            "not `not_dissipative` 1e-6 past: l2 {}, isp {} (measured 0 / 1000, 31 / 676)",
-            a.miss_past,
-            b.miss_past
-        );
-        assert!(
-            a.miss_far == 0 && b.miss_far == 0,
-            "not `not_dissipative` 1e-3 past: l2 {}, isp {} (measured 0, 0)",
-            a.miss_far,
-            b.miss_far
-        );
-        // 20 on the machine of 2026-12-14, 22 on this one at the same commit (f4d1690, rerun
-        // 2026-12-17): the two cases sit within rounding of the rigorous check's threshold and
-        // follow the BLAS kernels the CPU selects. A measured level, not the target.
-        assert!(
-            a.miss_near == 0 && b.miss_near <= 22,
-            "not `dissipative` 1e-6 before: l2 {}, isp {} (measured 0, 20–22)",
-            a.miss_near,
-            b.miss_near
-        );
-    }
-}
-
-/// Issue 8's completeness targets on the same 1 000 systems: no error (CLI status 1) from
-/// `index` or `verify` on these stable systems (each has a finite L2 gain and, when square, a
-/// finite ISP index), no `no_finite_index`, and `verify` right at the reference·(1 ± 1e-6) and
-/// (1 ∓ 1e-3) in ≥ 99.9 % of the cases.
-#[test]
-#[ignore = "1 000 systems: run in release (cargo test --release --test kyp_families -- --ignored)"]
-fn families_completeness_target() {
-    let (l2, isp, _) = run_range(0..cases());
-    let (a, b) = (sum(&l2), sum(&isp));
-    let n = (a.systems + b.systems) as f64;
-    assert_eq!(
-        a.errors + b.errors + a.verify_errors + b.verify_errors,
-        0,
-        "errors"
-    );
-    assert_eq!(
-        a.no_finite + b.no_finite,
-        0,
-        "no_finite_index on stable systems"
-    );
-    let misses = (a.miss_near + b.miss_near + a.miss_past + b.miss_past) as f64;
+    // Issue 8's completeness target: `verify` right at the reference·(1 ± 1e-6) in ≥ 99.9 % of
+    // the verdicts, and `not_dissipative` 1e-3 past it in ≥ 99.9 % of the systems. Measured
+    // 2026-12-17: 2 of 3 352 wrong at (1 ± 1e-6) (two lightly damped ISP supplies 1e-6 inside
+    // proved only `dissipative_within`), none at 1e-3. Before the witness proof and the
+    // refined hints, 53 were wrong (31 past, 22 inside).
+    let misses = a.miss_near + b.miss_near + a.miss_past + b.miss_past;
+    let verdicts = 2 * (a.systems + b.systems);
     assert!(
-        misses <= 1e-3 * 2.0 * n,
-        "verify wrong at (1 ± 1e-6) in {misses} of {} verdicts",
-        2.0 * n
+        misses as f64 <= 1e-3 * verdicts as f64,
+        "verify wrong at (1 ± 1e-6) in {misses} of {verdicts} verdicts (l2: {} past, {} inside; isp: {} past, {} inside)",
+        a.miss_past,
+        a.miss_near,
+        b.miss_past,
+        b.miss_near
     );
-    let far = (a.miss_far + b.miss_far) as f64;
+    let far = a.miss_far + b.miss_far;
     assert!(
-        far <= 1e-3 * n,
-        "verify not `not_dissipative` at 1e-3 past in {far} of {n}"
+        far as f64 <= 1e-3 * (a.systems + b.systems) as f64,
+        "verify not `not_dissipative` at 1e-3 past in {far} of {} systems",
+        a.systems + b.systems
     );
 }
 

@@ -240,9 +240,11 @@ fn witness_json(w: &Witness) -> Value {
             direction_re,
             direction_im,
             scale,
+            value_bound,
         } => json!({
             "kind": "frequency", "omega": finite_or_null(*omega), "omega_is_infinite": omega.is_infinite(),
             "eigenvalue": eigenvalue, "direction_re": direction_re, "direction_im": direction_im, "scale": scale,
+            "value_bound": value_bound,
         }),
         Witness::Dual {
             z,

@@ -24,8 +24,11 @@
 //! a step does not lower $\bar t_{ub}$ (crossings resolved wrongly), plain bisection takes
 //! over: the iteration never stops on an unproved side.
 //!
-//! Every infeasible side returned was *evaluated*: $\lambda_{\min}(\Pi_\theta(j\omega)) <
-//! -$[`LEVEL_SET_EIG_RTOL`]$\cdot$scale at the reported $\omega$. "No finite index" is decided
+//! Every infeasible side returned is *proved*: the search takes a level as infeasible when
+//! $\lambda_{\min}(\Pi_\theta(j\omega)) < -$[`LEVEL_SET_EIG_RTOL`]$\cdot$scale at the reported
+//! $\omega$, and the side returned passes the floating-point witness proof of
+//! [`super::witness_proof`] there (a level at most a relative step of one beyond, else an
+//! error). "No finite index" is decided
 //! from structure, never from a failed search: $A$ with an eigenvalue in the open right half
 //! plane while $\hat Q_\theta \preceq 0$ for every $\theta$ ($A^\top P + PA \preceq \hat Q \preceq 0$
 //! has no $P \succ 0$), or an imaginary-axis pole near which $\lambda_{\min}(\Pi_0)$ diverges to
@@ -448,7 +451,7 @@ pub(crate) fn level_set_index(
         if let (Some(fe), Some((ti, w)), Some(nf)) = (st.feasible, st.infeasible, st.not_feasible())
         {
             if nf - fe <= target {
-                return Ok(bracket(&f, fe, ti, w));
+                return bracket(&f, fe, ti, w, t_scale);
             }
         }
         if k == QUADRATIC_ITERATIONS && st.feasible.is_some() {
@@ -464,7 +467,7 @@ pub(crate) fn level_set_index(
         step(&f, &mut st, t)?;
     }
     match (st.feasible, st.infeasible) {
-        (Some(fe), Some((ti, w))) => Ok(bracket(&f, fe, ti, w)),
+        (Some(fe), Some((ti, w))) => bracket(&f, fe, ti, w, t_scale),
         (None, Some((ti, _))) => Err(KypError::Numerical {
             step: "level set",
             reason: format!(
@@ -478,11 +481,41 @@ pub(crate) fn level_set_index(
     }
 }
 
-fn bracket(f: &Family, feasible: f64, infeasible: f64, omega: f64) -> LevelSet {
-    LevelSet::Bracket {
-        feasible: f.sigma * feasible,
-        infeasible: f.sigma * infeasible,
-        omega,
+/// The bracket, its infeasible side proved by the floating-point witness proof of
+/// [`super::witness_proof`] at `omega` (at `infeasible`, or at most a relative step of one
+/// beyond it, as in [`prove_infeasible`]); an error when no level there can be proved.
+fn bracket(
+    f: &Family,
+    feasible: f64,
+    infeasible: f64,
+    omega: f64,
+    t_scale: f64,
+) -> Result<LevelSet, KypError> {
+    let size = infeasible.abs().max(t_scale).max(f64::MIN_POSITIVE);
+    let mut level = infeasible;
+    let mut step = 4.0 * f64::EPSILON * size;
+    loop {
+        if let Some(s) = f.sample(level, omega)? {
+            let supply = f.supply(level)?;
+            if super::witness_proof::prove_direction(f.sys, &supply, omega, &s.direction).is_some()
+            {
+                return Ok(LevelSet::Bracket {
+                    feasible: f.sigma * feasible,
+                    infeasible: f.sigma * level,
+                    omega,
+                });
+            }
+        }
+        if step > size {
+            return Err(KypError::Numerical {
+                step: "level set",
+                reason: format!(
+                    "the infeasible side σθ = {infeasible:e} at ω = {omega:e} could not be proved in floating point"
+                ),
+            });
+        }
+        level = infeasible + step;
+        step *= 4.0;
     }
 }
 

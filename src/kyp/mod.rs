@@ -24,6 +24,7 @@
 //! the other from the frequency response (or the Hamiltonian $\mathcal{H}_\infty$ norm, [`hinf`]).
 
 mod exact;
+mod golden;
 mod hessenberg;
 pub mod hinf;
 pub mod indices;
@@ -35,6 +36,7 @@ mod primal;
 pub(crate) mod proof;
 pub(crate) mod riccati;
 pub mod verdict;
+pub(crate) mod witness_proof;
 
 use primal::primal_rest;
 pub(crate) use primal::{primal_certificate, PrimalAttempt};
@@ -334,10 +336,20 @@ pub fn verify(
     }
     // Exact frequency search: the imaginary-axis eigenvalues of the even pencil are where an
     // eigenvalue of Π(jω) crosses zero; Π is tested between them ([`pencil`]).
-    if let Some(w) = pencil::exact_frequency_witness(sys, supply)? {
+    let found = pencil::frequency_search(sys, supply)?;
+    if let Some(w) = found.witness {
         return Ok(Verdict::NotDissipative(w));
     }
-    let attempt = primal_rest(sys, supply, settings, attempt, search.as_ref(), &[])?;
+    // The later tightenings start from the margin at the frequencies where Π is least: on a
+    // narrow resonance the grid's estimate overshoots it by orders of magnitude.
+    let attempt = primal_rest(
+        sys,
+        supply,
+        settings,
+        attempt,
+        search.as_ref(),
+        &found.hints,
+    )?;
     if let Some(c) = attempt.certificate {
         return Ok(Verdict::Dissipative(c));
     }

@@ -44,10 +44,10 @@ use crate::lti::StateSpace;
 use crate::supply::SupplyRate;
 
 /// Unit roundoff of `f64`.
-const U: f64 = f64::EPSILON / 2.0;
+pub(crate) const U: f64 = f64::EPSILON / 2.0;
 
 /// $\gamma_k = ku / (1 - ku)$.
-fn gamma(k: usize) -> f64 {
+pub(crate) fn gamma(k: usize) -> f64 {
     let ku = k as f64 * U;
     ku / (1.0 - ku)
 }

@@ -47,15 +47,22 @@ pub struct Certificate {
 #[serde(tag = "kind", rename_all = "snake_case")]
 #[non_exhaustive]
 pub enum Witness {
-    /// $v^*\Pi(\omega)v < 0$ ($\omega = \infty$ is encoded as `null` in JSON; there $\Pi = \hat R$).
+    /// $v^*\Pi(\omega)v < 0$ ($\omega = \infty$ is encoded as `null` in JSON; there $\Pi = \hat R$),
+    /// proved in floating point for the exact data ([`super::witness_proof`]): with
+    /// $x = (j\omega I - A)^{-1}Bv$, $[x; v]^*M(P)[x; v] = -v^*\Pi(\omega)v > 0$ for every symmetric $P$.
     Frequency {
         omega: f64,
+        /// $\lambda_{\min}(\Pi(\omega))$ as computed (informative).
         eigenvalue: f64,
-        /// Real and imaginary parts of the unit vector $v$.
+        /// Real and imaginary parts of the unit vector $v$ (the floating-point numbers the
+        /// proof is for).
         direction_re: Vec<f64>,
         direction_im: Vec<f64>,
-        /// The scale the eigenvalue was judged against.
+        /// The size of the terms of $\Pi(\omega)$, $|Q|g^2 + 2|S|g + |R|$ with $g = \max|G_{ij}|$
+        /// (informative: what `eigenvalue` is small or large against).
         scale: f64,
+        /// Proved: $v^*\Pi(\omega)v \le$ `value_bound` $< 0$.
+        value_bound: f64,
     },
     /// $Z \succeq 0$ with $A Z_{11} + Z_{11}A^\top + BZ_{12}^\top + Z_{12}B^\top \succeq 0$ and
     /// $\langle Z, M_0\rangle > 0$, $M_0 = M(0)$: then $\langle Z, -M(P)\rangle < 0$ for every

@@ -21,7 +21,7 @@ pub(crate) struct LapackFailure {
     pub info: i32,
 }
 
-fn dim(n: usize, routine: &'static str) -> Result<i32, LapackFailure> {
+pub(super) fn dim(n: usize, routine: &'static str) -> Result<i32, LapackFailure> {
     i32::try_from(n).map_err(|_| LapackFailure { routine, info: -1 })
 }
 

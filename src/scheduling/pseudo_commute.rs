@@ -169,7 +169,8 @@ pub fn schedules_pseudo_commute(
             let m = resolution.max(1);
             for w in grid.windows(2) {
                 for p in 0..=m {
-                    let t = w[0] + (w[1] - w[0]) * p as f64 / m as f64;
+                    // Clamped: the last point can round one ulp past the cell (and the horizon).
+                    let t = (w[0] + (w[1] - w[0]) * p as f64 / m as f64).min(w[1]);
                     let mid = 0.5 * (w[0] + w[1]);
                     push(
                         residual_unchecked(

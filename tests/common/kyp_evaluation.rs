@@ -42,9 +42,6 @@ pub(crate) struct IndexOutcome {
     pub(crate) reference_refuted: bool,
     /// A frequency witness the test could not confirm (its ω does not violate the supply).
     pub(crate) unconfirmed_witness: bool,
-    /// Misses past the reference (1e-6 and 1e-3) whose violation at the reference frequency is
-    /// below the library's witness threshold ([`below_witness_threshold`]): diagnostic.
-    pub(crate) misses_below_threshold: usize,
     /// A `dissipative_within` certificate refuted at the reference frequency
     /// ([`within_consistent`]).
     pub(crate) false_within: bool,
@@ -124,21 +121,6 @@ pub(crate) fn within_consistent(
         .iter()
         .fold(f64::INFINITY, |a, x| a.min(*x))
         >= -1e-9 * size
-}
-
-/// Diagnostic: whether the violation at ω, $\lambda_{\min}\Pi(\omega)$, is smaller than the
-/// library's witness threshold there, $10^{-7}\|(Q, S, R)\|_{\max}(1 + \|G(j\omega)\|_{\max})^2 n_u$
-/// (`WITNESS_RTOL` as `kyp::pencil::sample` scales it): then the library cannot accept it.
-pub(crate) fn below_witness_threshold(sys: &StateSpace, kind: Kind, t: f64, omega: f64) -> bool {
-    let Some(g) = g_at(sys, omega) else {
-        return false;
-    };
-    let gmax = g.iter().fold(0.0_f64, |a, z| a.max(z.norm()));
-    let eig = match kind {
-        Kind::L2 => t * t - sigma_max(sys, omega).powi(2),
-        Kind::Isp => he_min(sys, omega) - t,
-    };
-    eig > -1e-7 * supply(sys, kind, t).scale() * (1.0 + gmax).powi(2) * sys.n_u() as f64
 }
 
 /// `index` for one kind, judged against the reference.
@@ -248,14 +230,6 @@ pub(crate) fn judge_verdicts(
         matches!(v1, Some(Verdict::Dissipative(_))) || matches!(v2, Some(Verdict::Dissipative(_)));
     o.miss_far = !matches!(v2, Some(Verdict::NotDissipative(_)));
     o.miss_past = !matches!(v1, Some(Verdict::NotDissipative(_)));
-    o.misses_below_threshold = (o.miss_past && below_witness_threshold(sys, kind, t1, rf.omega))
-        as usize
-        + (o.miss_far && below_witness_threshold(sys, kind, t2, rf.omega)) as usize;
-    let unexplained = (o.miss_past as usize + o.miss_far as usize) - o.misses_below_threshold;
-    if unexplained > 0 {
-        o.detail +=
-            &format!("{unexplained} miss(es) past the reference NOT below the witness threshold; ");
-    }
     for (t, v) in [(t1, &v1), (t2, &v2), (t3, &v3)] {
         if let Some(Verdict::DissipativeWithin(c)) = v {
             if !within_consistent(sys, kind, t, c.eta, rf.omega) {
@@ -315,7 +289,6 @@ pub(crate) struct Tally {
     pub(crate) reference_refuted: usize,
     pub(crate) unconfirmed_witness: usize,
     pub(crate) false_within: usize,
-    pub(crate) misses_below_threshold: usize,
     pub(crate) no_accurate_reference: usize,
 }
 
@@ -340,12 +313,11 @@ impl Tally {
         self.reference_refuted += o.reference_refuted as usize;
         self.unconfirmed_witness += o.unconfirmed_witness as usize;
         self.false_within += o.false_within as usize;
-        self.misses_below_threshold += o.misses_below_threshold;
         self.no_accurate_reference += (!o.accurate_reference) as usize;
     }
     fn row(&self, name: &str) -> String {
         format!(
-            "| {name:<22} | {:>5} | {:>4} | {:>6} | {:>6} | {:>5} | {:>4} | {:>5} | {:>5} | {:>5} | {:>5} | {:>4} | {:>4} | {:>4} | {:>5} | {:>5} | {:>5} | {:>5} | {:>5} |",
+            "| {name:<22} | {:>5} | {:>4} | {:>6} | {:>6} | {:>5} | {:>4} | {:>5} | {:>5} | {:>5} | {:>5} | {:>4} | {:>4} | {:>4} | {:>5} | {:>5} | {:>5} | {:>5} |",
             self.systems,
             self.errors,
             self.no_finite,
@@ -361,14 +333,13 @@ impl Tally {
             self.reference_refuted,
             self.unconfirmed_witness,
             self.false_within,
-            self.misses_below_threshold,
             self.no_accurate_reference,
             self.excludes_reference,
         )
     }
 }
 
-pub(crate) const HEADER: &str = "| family / index         |  sys  | err  | nofin  | within | cert  | inv  | fcert | fdiss | miss3 | miss6p | miss6 | verr | refd | uwit | fwith | <thr | noacc | excl |";
+pub(crate) const HEADER: &str = "| family / index         |  sys  | err  | nofin  | within | cert  | inv  | fcert | fdiss | miss3 | miss6p | miss6 | verr | refd | uwit | fwith | noacc | excl |";
 
 /// Runs systems `range`, prints the table, returns (per-family L2, per-family ISP, failing ids).
 pub(crate) fn run_range(
@@ -431,7 +402,7 @@ pub(crate) fn run_range(
     }
     eprintln!("{}", sum(&l2).row("all l2"));
     eprintln!("{}", sum(&isp).row("all isp"));
-    eprintln!("columns: err = index error (CLI exit 1); nofin = no_finite_index; inv = inverted bracket; fcert = certified side beyond the attained reference; fdiss = `dissipative` past the reference; miss3 = not `not_dissipative` at 1e-3 past the accurate reference; miss6p = not `not_dissipative` at 1e-6 past the attained reference; miss6 = not `dissipative` at 1e-6 before; verr = verify errors; refd = reference refuted by a confirmed witness; uwit = witness the test could not confirm; fwith = `dissipative_within` certificate refuted at the reference frequency; <thr = misses (miss6p + miss3) whose violation at the reference frequency is below the library's witness threshold; noacc = no accurate (Hamiltonian) reference; excl = bracket excludes the accurate reference (slack 1e-9)");
+    eprintln!("columns: err = index error (CLI exit 1); nofin = no_finite_index; inv = inverted bracket; fcert = certified side beyond the attained reference; fdiss = `dissipative` past the reference; miss3 = not `not_dissipative` at 1e-3 past the accurate reference; miss6p = not `not_dissipative` at 1e-6 past the attained reference; miss6 = not `dissipative` at 1e-6 before; verr = verify errors; refd = reference refuted by a confirmed witness; uwit = witness the test could not confirm; fwith = `dissipative_within` certificate refuted at the reference frequency; noacc = no accurate (Hamiltonian) reference; excl = bracket excludes the accurate reference (slack 1e-9)");
     for (_, n) in &notes {
         eprintln!("{n}");
     }
@@ -458,7 +429,6 @@ pub(crate) fn sum(t: &[Tally; 3]) -> Tally {
         s.reference_refuted += x.reference_refuted;
         s.unconfirmed_witness += x.unconfirmed_witness;
         s.false_within += x.false_within;
-        s.misses_below_threshold += x.misses_below_threshold;
     }
     s
 }

@@ -36,6 +36,31 @@ fn first_order(p: f64) -> ScheduledLti {
     .unwrap()
 }
 
+/// A witness is `confirmed` only when its replay is negative **and** agrees with the exact
+/// value within `replay_rtol`: for 1/(s + 1) with the storage x² (not a storage for passivity)
+/// the replay is negative and close to the exact value, so it is confirmed with the default
+/// tolerance and not with a tolerance of the smallest positive float (the replay by sub-steps
+/// is not bit-identical to the exact value).
+#[test]
+fn a_witness_is_confirmed_only_within_the_replay_tolerance() {
+    let pas = SupplyRate::passive(1).unwrap();
+    let w = check(&first_order(1.0), &pas, &[1.0], &CheckerSettings::default())
+        .unwrap()
+        .witness
+        .unwrap();
+    assert!(w.confirmed && w.replay_value < 0.0);
+    assert!((w.replay_value - w.exact_value).abs() > 0.0);
+    let strict = CheckerSettings {
+        replay_rtol: f64::MIN_POSITIVE,
+        ..CheckerSettings::default()
+    };
+    let w = check(&first_order(1.0), &pas, &[1.0], &strict)
+        .unwrap()
+        .witness
+        .unwrap();
+    assert!(w.replay_value < 0.0 && !w.confirmed, "{w:?}");
+}
+
 #[test]
 fn passive_first_order_system() {
     // 1/(s+1) is passive with storage x²/2 (KYP: P = 1/2); with storage x² it is not.

@@ -591,3 +591,32 @@ fn cancellation_in_g_is_not_a_witness() {
         assert!(w.is_none(), "a = {a}, ε = 0.999: false witness {w:?}");
     }
 }
+
+/// The size of the terms of Π that every sign threshold is relative to is
+/// $|Q|g^2 + 2|S|g + |R|$ with $g = \max_{ij}|G_{ij}(j\omega)|$ (max-entry norms): for
+/// $G = 1/(s + 1)$ at $\omega = 1$, $g = 1/\sqrt 2$, and for a MIMO $G$ the largest entry.
+#[test]
+fn the_size_of_the_terms_of_pi_is_the_stated_formula() {
+    let sys = ss(dmatrix![-1.0], dmatrix![1.0], dmatrix![1.0], dmatrix![0.0]);
+    let supply = SupplyRate::new(dmatrix![-2.0], dmatrix![0.3], dmatrix![5.0]).unwrap();
+    let g = 0.5f64.sqrt();
+    let expect = 2.0 * g * g + 2.0 * 0.3 * g + 5.0;
+    let got = sample_magnitude(&sys, &supply, 1.0).unwrap().unwrap();
+    assert!((got - expect).abs() <= 1e-14 * expect, "{got} vs {expect}");
+    // Diagonal G = diag(1/(s + 1), 3/(s + 2)) at ω = 0: g = 3/2; |Q| = 4, |S| = 0.25, |R| = 7.
+    let sys = ss(
+        dmatrix![-1.0, 0.0; 0.0, -2.0],
+        dmatrix![1.0, 0.0; 0.0, 3.0],
+        dmatrix![1.0, 0.0; 0.0, 1.0],
+        DMatrix::zeros(2, 2),
+    );
+    let supply = SupplyRate::new(
+        dmatrix![-4.0, 0.0; 0.0, 1.0],
+        dmatrix![0.25, 0.0; 0.0, -0.1],
+        dmatrix![7.0, 1.0; 1.0, 3.0],
+    )
+    .unwrap();
+    let expect = 4.0 * 2.25 + 2.0 * 0.25 * 1.5 + 7.0;
+    let got = sample_magnitude(&sys, &supply, 0.0).unwrap().unwrap();
+    assert!((got - expect).abs() <= 1e-14 * expect, "{got} vs {expect}");
+}

@@ -1,7 +1,7 @@
 //! The core suite: the objects and results of the paper (supply rates, LTI systems, LMIs,
 //! scheduling matrices, the exact checker, KYP, the theorems, the registry of claims), one file
 //! per area, compiled into one test binary so that a mutation test (README, "Mutation testing")
-//! links one binary instead of thirteen. A test is named after its area:
+//! links one binary instead of fourteen. A test is named after its area:
 //! `cargo test --release --test core -- supply::`, and the expensive suites (`#[ignore]`d)
 //! run with `cargo test --release --test core -- --ignored theorems::`.
 
@@ -14,6 +14,7 @@ mod kyp;
 mod kyp_pencil;
 mod kyp_riccati;
 mod kyp_soundness;
+mod kyp_witness;
 mod lmi;
 mod lti;
 mod refuted_claims;

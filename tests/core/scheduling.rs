@@ -559,3 +559,59 @@ proptest! {
         prop_assert!(relative_eq!(r.worst.residual / r.worst.tolerance, want, epsilon = 1e-12, max_relative = 1e-9));
     }
 }
+
+/// On sampled schedules the reported worst pair is the sample of largest residual / tolerance
+/// (brute force over the samples with `pseudo_commutes`), reported at that sample's time, also
+/// when every pair holds: $\Phi_{u,k} = c_kI + \epsilon_kE_k$, $\Phi_{y,k} = c_kI$ give residuals
+/// $\epsilon_k\|SE_k\|_F$ below the tolerance, with ratios spread over two decades.
+#[test]
+fn sampled_worst_pair_is_the_largest_ratio_at_its_time() {
+    let mut rng = rng(20261217);
+    let (nu, ny, k) = (3, 2, 24);
+    let s = randn(&mut rng, ny, nu);
+    let times: Vec<f64> = (0..=k).map(|i| i as f64 * 0.5).collect();
+    let mut vu = Vec::new();
+    let mut vy = Vec::new();
+    for _ in 0..k {
+        let c = rng.gen_range(0.5..2.0);
+        let eps = 10f64.powf(rng.gen_range(-13.0..-11.0));
+        vu.push(DMatrix::identity(nu, nu) * c + randn(&mut rng, nu, nu) * eps);
+        vy.push(DMatrix::identity(ny, ny) * c);
+    }
+    let ratios: Vec<f64> = vu
+        .iter()
+        .zip(&vy)
+        .map(|(a, b)| {
+            let pc = pseudo_commutes(a, b, &s).unwrap();
+            assert!(pc.holds && pc.residual > 0.0);
+            pc.residual / pc.tolerance
+        })
+        .collect();
+    let (arg, want) =
+        ratios.iter().enumerate().fold(
+            (0, 0.0f64),
+            |(i, m), (j, &r)| if r > m { (j, r) } else { (i, m) },
+        );
+    let su = Schedule::Sampled(SampledSchedule::new(times.clone(), vu).unwrap());
+    let sy = Schedule::Sampled(SampledSchedule::new(times.clone(), vy).unwrap());
+    let r = pseudo_commute::schedules_pseudo_commute(&su, &sy, &s, 8).unwrap();
+    assert!(r.exact && r.holds);
+    assert!(
+        // The streamed tolerance uses its own σ_max routine: equal to a few parts in 10⁶.
+        relative_eq!(
+            r.worst.residual / r.worst.tolerance,
+            want,
+            max_relative = 1e-5
+        ),
+        "worst ratio {} vs {want}",
+        r.worst.residual / r.worst.tolerance
+    );
+    assert!(
+        relative_eq!(r.worst_time, times[arg]),
+        "at t = {} vs {}",
+        r.worst_time,
+        times[arg]
+    );
+    let spread = ratios.iter().copied().fold(f64::INFINITY, f64::min) / want;
+    assert!(spread < 0.1, "ratios not spread: {spread}");
+}

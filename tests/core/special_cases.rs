@@ -367,3 +367,31 @@ fn corollary1_negative_from_a_certified_nu_bar() {
         );
     }
 }
+
+/// `consistent` compares the sign Corollary 1 claims with the δ computed, so that a claim the
+/// arithmetic cannot represent is flagged: case 2.1 with $R_i = -10^{-307}$ and schedules
+/// $10^{-9}$ (strongly active on every sample, so the case is `Negative`: δ < 0 in exact
+/// arithmetic) has $\delta = -10^{-307}\cdot 2\cdot10^{-18}$, which underflows to 0, so the
+/// claim δ < 0 is **not** consistent with the computed δ; with schedules $10^{-3}$ it is.
+#[test]
+fn corollary1_flags_a_strict_sign_lost_to_underflow() {
+    let times = vec![0.0, 1.0, 2.0];
+    let at = |size: f64| {
+        let s = vec![vec![size, size], vec![size, size]];
+        let sup = vec![
+            SupplyRate::isp(1, 1e-307).unwrap(),
+            SupplyRate::isp(1, 2e-307).unwrap(),
+        ];
+        corollary1(&scalar_subs(sup, &s, &times, 1), &st()).unwrap()
+    };
+    let c = at(1e-9);
+    assert_eq!(c.case, CorollaryCase::Negative);
+    assert!(
+        c.lemma3.delta == 0.0 && !c.consistent,
+        "{:?}",
+        c.lemma3.delta
+    );
+    let c = at(1e-3);
+    assert_eq!(c.case, CorollaryCase::Negative);
+    assert!(c.lemma3.delta < 0.0 && c.consistent);
+}

@@ -201,3 +201,20 @@ fn the_zero_supply_is_not_passive() {
         "{cases:?}"
     );
 }
+
+/// `classify` decides "S is zero" and "S = sI with s > 0" with one threshold, the rank
+/// tolerance $\tau$ = `RANK_RTOL`$\cdot\|(Q, S, R)\|_{\max}\cdot\max(n_u, n_y)$: with $Q = 0$ and
+/// $R = -1$, $S = \tau$ counts as zero (no special case, exactly as $S = 0$), while $S = 2\tau$
+/// is input strictly passive with $\delta = -R/(2S) = 1/(4\tau)$ after normalising $S$ to $1/2$.
+#[test]
+fn classify_counts_s_at_the_rank_tolerance_as_zero() {
+    let tau = qsr_sched::tolerance::RANK_RTOL;
+    let at = |s: f64| SupplyRate::new(dmatrix![0.0], dmatrix![s], dmatrix![-1.0]).unwrap();
+    assert!(at(0.0).classify().is_empty());
+    assert!(at(tau).classify().is_empty(), "{:?}", at(tau).classify());
+    let above = at(2.0 * tau).classify();
+    assert!(
+        above.iter().any(|c| matches!(c, SpecialCase::InputStrictlyPassive { delta } if relative_eq!(*delta, 0.25 / tau, max_relative = 1e-12))),
+        "{above:?}"
+    );
+}

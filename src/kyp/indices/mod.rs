@@ -181,38 +181,21 @@ fn frequency_bound(sys: &StateSpace, f: &Family, points: usize) -> Result<(f64, 
             } else {
                 best_w * 0.5
             };
-            let (mut lo, mut hi) = (lo0.ln(), grid[k + 1].ln());
-            let phi = 0.5 * (5f64.sqrt() - 1.0);
             let eval = |x: f64| -> Result<f64, KypError> {
-                Ok(bound_at(sys, f, x.exp())?.unwrap_or(if f.maximize {
-                    f64::INFINITY
-                } else {
-                    f64::NEG_INFINITY
-                }))
+                let b = bound_at(sys, f, x.exp())?;
+                // Minimized: the bound itself for a maximum, its negative for a minimum.
+                Ok(b.map_or(f64::INFINITY, |b| if f.maximize { b } else { -b }))
             };
-            let key = |v: f64| if f.maximize { v } else { -v };
-            let (mut x1, mut x2) = (hi - phi * (hi - lo), lo + phi * (hi - lo));
-            let (mut f1, mut f2) = (eval(x1)?, eval(x2)?);
-            for _ in 0..FREQUENCY_REFINEMENT_ITERS {
-                if key(f1) < key(f2) {
-                    hi = x2;
-                    x2 = x1;
-                    f2 = f1;
-                    x1 = hi - phi * (hi - lo);
-                    f1 = eval(x1)?;
-                } else {
-                    lo = x1;
-                    x1 = x2;
-                    f1 = f2;
-                    x2 = lo + phi * (hi - lo);
-                    f2 = eval(x2)?;
-                }
-                for (fv, xv) in [(f1, x1), (f2, x2)] {
-                    if better(fv, best) {
-                        best = fv;
-                        best_w = xv.exp();
-                    }
-                }
+            let (x, v) = super::golden::minimize(
+                eval,
+                lo0.ln(),
+                grid[k + 1].ln(),
+                FREQUENCY_REFINEMENT_ITERS,
+            )?;
+            let v = if f.maximize { v } else { -v };
+            if v.is_finite() && better(v, best) {
+                best = v;
+                best_w = x.exp();
             }
         }
     }

@@ -45,7 +45,7 @@ use crate::lti::{LtiError, StateSpace};
 use crate::supply::SupplyRate;
 use crate::tolerance::{
     scaled, G_ROUNDING_ALLOWANCE, NEAR_CROSSING_RTOL, PENCIL_DOUBLE_RTOL, PENCIL_IMAG_FLOOR_RTOL,
-    PENCIL_IMAG_RTOL, PENCIL_INFINITE_RTOL, PENCIL_SINGULAR_RTOL, WITNESS_RTOL,
+    PENCIL_IMAG_RTOL, PENCIL_INFINITE_RTOL, PENCIL_SINGULAR_RTOL,
 };
 
 /// Sweeps of the diagonal scaling of the pencil.
@@ -67,7 +67,8 @@ pub(crate) struct Sample {
     pub omega: f64,
     pub eigenvalue: f64,
     pub direction: Vec<Complex<f64>>,
-    /// $\|(Q, S, R)\|(1 + \|G(j\omega)\|_{\max})^2$, the scale of [`WITNESS_RTOL`].
+    /// $\|(Q, S, R)\|(1 + \|G(j\omega)\|_{\max})^2$, the scale of the grid witness of
+    /// the tests ([`crate::tolerance::WITNESS_RTOL`]).
     pub scale: f64,
     /// $\|Q\|g^2 + 2\|S\|g + \|R\|$ with $g = \|G(j\omega)\|_{\max}$ (max-entry norms): the size
     /// of the terms summed into $\Pi$, hence of its rounding error (tighter than `scale`).
@@ -421,46 +422,15 @@ pub(crate) fn scan_until(
     Ok((out, exact))
 }
 
-/// Drop-in replacement of the grid scan of [`super::verify`]: the most negative Popov
-/// eigenvalue at the exact test frequencies (plus the usual grid), as a
-/// [`Witness::Frequency`] when it is negative beyond [`WITNESS_RTOL`] (same scale and
-/// threshold as the grid scan).
-pub(crate) fn exact_frequency_witness(
-    sys: &StateSpace,
-    supply: &SupplyRate,
-) -> Result<Option<Witness>, KypError> {
-    let (samples, _) = scan(&Evaluator::new(sys), supply)?;
-    let m = sys.n_u();
-    let mut worst: Option<&Sample> = None;
-    // Judged against the size of the terms of Π(jω), μ = |Q||G|² + 2|S||G| + |R| (what
-    // rounding in forming Π is relative to), not |(Q, S, R)|·(1 + |G|)²: the latter grows like
-    // γ⁴ for an L2 supply whose violation grows like γ², and hid real witnesses of high gains.
-    for s in &samples {
-        let beyond = s.eigenvalue < -(scaled(WITNESS_RTOL, s.magnitude, m) + s.g_rounding);
-        if beyond
-            && worst.map_or(true, |w| {
-                s.eigenvalue / s.magnitude < w.eigenvalue / w.magnitude
-            })
-        {
-            worst = Some(s);
-        }
-    }
-    Ok(worst.map(|s| Witness::Frequency {
-        omega: s.omega,
-        eigenvalue: s.eigenvalue,
-        direction_re: s.direction.iter().map(|z| z.re).collect(),
-        direction_im: s.direction.iter().map(|z| z.im).collect(),
-        scale: s.magnitude,
-    }))
-}
-
 /// Wrappers for the integration tests (`tests/core/kyp_pencil.rs`); not part of the API.
 #[doc(hidden)]
 pub mod testing;
 
 mod evaluator;
 mod hamiltonian;
+mod search;
 pub(crate) use evaluator::Evaluator;
+pub(crate) use search::{exact_frequency_witness, frequency_search};
 
 #[cfg(test)]
 mod tests {
@@ -499,6 +469,72 @@ mod tests {
         }
         // The balanced matrix is better scaled.
         assert!(max_abs(&bal) <= max_abs(&mm));
+    }
+
+    /// The balancing reaches its fixed point on ill-scaled pencils: a state similarity by
+    /// $2^{\pm 30}$ and inputs of size $2^{30}$, as is, with every entry of the data scaled by
+    /// $2^{-40}$ (slow poles: entries far below 1), and with $R = 2^{60}I$ (a $u$ block far
+    /// above the rest, which only the $u$ scaling can bring down). After it, on the $x$,
+    /// $\lambda$ indices every off-diagonal row sum is within a factor 4 of its column sum (a
+    /// larger ratio would still be improved by more than 5 %), the $u$ rows and columns are
+    /// within a factor 2 of the size of the leading block, and the scaling is a similarity
+    /// there ($L_iR_i = 1$, so $L\mathcal NR = \mathcal N$): every $m_{ij}m_{ji}$ of the leading
+    /// block is unchanged.
+    #[test]
+    fn balancing_reaches_its_fixed_point() {
+        for (scale, r_size) in [(1.0, 1.0), (2f64.powi(-40), 1.0), (1.0, 2f64.powi(60))] {
+            let mut g = crate::generators::instances::rng(47);
+            let (n, m) = (4, 2);
+            let t: Vec<f64> = (0..n)
+                .map(|i| 2f64.powi(30 * (i as i32 % 3) - 30))
+                .collect();
+            let a0 =
+                crate::generators::instances::randn(&mut g, n, n) - DMatrix::identity(n, n) * 3.0;
+            let a = DMatrix::from_fn(n, n, |i, j| a0[(i, j)] * t[j] / t[i] * scale);
+            let b = DMatrix::from_fn(n, m, |i, j| {
+                (1.0 + (i + j) as f64) / t[i] * 2f64.powi(30) * scale
+            });
+            let c = DMatrix::from_fn(1, n, |_, j| t[j] * scale);
+            let sys = StateSpace::new(a, b, c, DMatrix::zeros(1, m)).expect("system");
+            let q = dmatrix![-1.0];
+            let r = DMatrix::identity(m, m) * r_size;
+            let (qh, sh, rh) = lmi::hats(&sys, &q, &DMatrix::zeros(1, m), &r);
+            let (mm, _) = even_pencil(sys.a(), sys.b(), &qh, &sh, &rh);
+            let mut bal = mm.clone();
+            let n2 = 2 * n;
+            balance(&mut bal, n2);
+            let dim = n2 + m;
+            for i in 0..n2 {
+                let col: f64 = (0..dim)
+                    .filter(|&k| k != i)
+                    .map(|k| bal[(k, i)].abs())
+                    .sum();
+                let row: f64 = (0..dim)
+                    .filter(|&k| k != i)
+                    .map(|k| bal[(i, k)].abs())
+                    .sum();
+                assert!(
+                    row <= 4.0 * col && col <= 4.0 * row,
+                    "{scale:e}, {r_size:e}: index {i}: row {row:e}, column {col:e}"
+                );
+                for j in 0..n2 {
+                    assert_eq!(bal[(i, j)] * bal[(j, i)], mm[(i, j)] * mm[(j, i)]);
+                }
+            }
+            let lead = max_abs(&bal.view((0, 0), (n2, n2)).into_owned());
+            for k in n2..dim {
+                let r = bal.row(k).iter().fold(0.0_f64, |x, v| x.max(v.abs()));
+                let c = bal.column(k).iter().fold(0.0_f64, |x, v| x.max(v.abs()));
+                assert!(
+                    r <= 2.0 * lead && r >= 0.5 * lead,
+                    "{scale:e}, {r_size:e}: u row {k}: {r:e} vs {lead:e}"
+                );
+                assert!(
+                    c <= 2.0 * lead && c >= 0.5 * lead,
+                    "{scale:e}, {r_size:e}: u column {k}: {c:e} vs {lead:e}"
+                );
+            }
+        }
     }
 
     #[test]

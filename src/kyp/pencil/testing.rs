@@ -54,7 +54,7 @@ fn plain_grid_witness(
         let scale = supply.scale().max(f64::MIN_POSITIVE) * (1.0 + gnorm).powi(2);
         let (lam, v) = crate::linalg::hermitian_min_eig(&pi);
         let rel = lam / scale;
-        if lam < -scaled(WITNESS_RTOL, scale, pi.nrows()) && rel < worst_rel {
+        if lam < -scaled(crate::tolerance::WITNESS_RTOL, scale, pi.nrows()) && rel < worst_rel {
             worst_rel = rel;
             worst = Some(Witness::Frequency {
                 omega,
@@ -62,6 +62,8 @@ fn plain_grid_witness(
                 direction_re: v.iter().map(|z| z.re).collect(),
                 direction_im: v.iter().map(|z| z.im).collect(),
                 scale,
+                // A comparison scan, not a proof.
+                value_bound: f64::NAN,
             });
         }
     }
@@ -85,4 +87,22 @@ pub fn sample_magnitude(
         omega,
     )?
     .map(|s| s.magnitude))
+}
+
+/// The floating-point proof of a frequency witness ([`super::super::witness_proof::prove`]):
+/// a proved upper bound on $v^*\Pi(j\omega)v$ when it is negative.
+pub fn prove_frequency_witness(
+    sys: &StateSpace,
+    supply: &SupplyRate,
+    omega: f64,
+    v_re: &[f64],
+    v_im: &[f64],
+) -> Option<f64> {
+    super::super::witness_proof::prove(sys, supply, omega, v_re, v_im)
+}
+
+/// Dot2 of [`super::super::witness_proof`]: $\sum_k a_kb_k$ and its proved error bound.
+pub fn dot2_with_error(a: &[f64], b: &[f64]) -> (f64, f64) {
+    let (s, abs) = super::super::witness_proof::dot2(a.iter().copied().zip(b.iter().copied()));
+    (s, super::super::witness_proof::dot2_error(s, abs, a.len()))
 }

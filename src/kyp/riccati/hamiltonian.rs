@@ -124,3 +124,40 @@ impl Schur {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::dmatrix;
+
+    fn data(rh: DMatrix<f64>) -> Data {
+        Data {
+            a: dmatrix![-1.0, 2.0; 0.0, -3.0],
+            b: dmatrix![1.0, 0.5; 0.0, 2.0],
+            qh: dmatrix![-1.0, 0.2; 0.2, -2.0],
+            sh: dmatrix![0.3, -0.1; 0.4, 0.2],
+            rh,
+        }
+    }
+
+    /// $H = \begin{bmatrix} F & BR^{-1}B^\top \\ \hat Q - \eta I - \hat SR^{-1}\hat S^\top & -F^\top\end{bmatrix}$
+    /// with $F = A - BR^{-1}\hat S^\top$ and $R = \hat R - \eta I$ (against an explicit inverse),
+    /// built while $\kappa(R) \le$ [`HAMILTONIAN_MAX_COND`] and refused beyond it.
+    #[test]
+    fn the_hamiltonian_is_built_only_for_a_well_conditioned_r() {
+        let eta = 0.25;
+        let d = data(dmatrix![2.0, 0.3; 0.3, 1.5]);
+        let h = hamiltonian(&d, eta).expect("well conditioned");
+        let r = &d.rh - DMatrix::identity(2, 2) * eta;
+        let ri = r.clone().try_inverse().unwrap();
+        let f = &d.a - &d.b * &ri * d.sh.transpose();
+        let g = &d.b * &ri * d.b.transpose();
+        let q = &d.qh - DMatrix::identity(2, 2) * eta - &d.sh * &ri * d.sh.transpose();
+        let want = crate::linalg::block2(&f, &g, &q, &(-f.transpose()));
+        assert!((&h - &want).amax() <= 1e-14 * want.amax(), "{h} vs {want}");
+        // κ(R̂) = 1e5 is built, 1e7 is not (nor an indefinite R̂ − ηI).
+        assert!(hamiltonian(&data(dmatrix![1.0, 0.0; 0.0, 1e-5]), 0.0).is_some());
+        assert!(hamiltonian(&data(dmatrix![1.0, 0.0; 0.0, 1e-7]), 0.0).is_none());
+        assert!(hamiltonian(&data(dmatrix![1.0, 0.0; 0.0, 0.2]), 0.25).is_none());
+    }
+}
