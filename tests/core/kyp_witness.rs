@@ -167,16 +167,8 @@ fn dot2_is_accurate_where_plain_summation_cancels() {
     );
 }
 
-/// Property-test cases: `PROPTEST_CASES` from the environment, 32 by default.
-fn cases() -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(32)
-}
-
 proptest! {
-    #![proptest_config(generators::proptest_config(cases(), "proptest-regressions/kyp_witness.txt"))]
+    #![proptest_config(generators::proptest_config(32, "proptest-regressions/kyp_witness.txt"))]
 
     /// Soundness and tightness against an independent evaluation: for random stable systems,
     /// supplies, frequencies and directions, a proved bound is $\ge v^*\Pi(j\omega)v$ as computed
