@@ -17,8 +17,10 @@ pub const RANK_RTOL: f64 = 1e-9;
 /// It decides what is reported, never what is proved: `dissipative` needs $\eta = 0$.
 pub const CERTIFICATE_RTOL: f64 = 1e-9;
 
-/// Relative size of a negative Popov eigenvalue that is accepted as a witness of
-/// non-dissipativity.
+/// Relative size of $\langle Z, M_0\rangle$ above which a dual (Farkas) point is accepted as a
+/// witness of non-dissipativity (and of a negative Popov eigenvalue in the tests' comparison
+/// grid scan). A frequency witness is not judged by a threshold: it is proved
+/// ([`crate::kyp::verify`]'s witness proof).
 pub const WITNESS_RTOL: f64 = 1e-7;
 
 /// Allowance, in units of $(n + 2)\epsilon$ times the size of the terms of $G(j\omega)$

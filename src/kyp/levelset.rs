@@ -28,11 +28,10 @@
 //! $\lambda_{\min}(\Pi_\theta(j\omega)) < -$[`LEVEL_SET_EIG_RTOL`]$\cdot$scale at the reported
 //! $\omega$, and the side returned passes the floating-point witness proof of
 //! [`super::witness_proof`] there (a level at most a relative step of one beyond, else an
-//! error). "No finite index" is decided
-//! from structure, never from a failed search: $A$ with an eigenvalue in the open right half
-//! plane while $\hat Q_\theta \preceq 0$ for every $\theta$ ($A^\top P + PA \preceq \hat Q \preceq 0$
-//! has no $P \succ 0$), or an imaginary-axis pole near which $\lambda_{\min}(\Pi_0)$ diverges to
-//! $-\infty$ while $\Pi_1$ is constant.
+//! error). "No finite index" is decided from structure, never from a failed search: $A$ with
+//! an eigenvalue in the open right half plane while $\hat Q_\theta \preceq 0$ for every
+//! $\theta$ ($A^\top P + PA \preceq \hat Q \preceq 0$ has no $P \succ 0$), or an imaginary-axis
+//! pole near which $\lambda_{\min}(\Pi_0)$ diverges to $-\infty$ while $\Pi_1$ is constant.
 //!
 //! References: N. A. Bruinsma and M. Steinbuch, Systems & Control Letters 14 (1990);
 //! S. Boyd, V. Balakrishnan and P. Kabamba, Math. Control Signals Systems 2 (1989);

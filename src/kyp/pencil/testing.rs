@@ -35,7 +35,7 @@ pub fn grid_frequency_witness(
 }
 
 /// Scan the Popov matrix over a frequency grid and return the most negative eigenvalue found,
-/// if it is negative beyond [`WITNESS_RTOL`].
+/// if it is negative beyond [`crate::tolerance::WITNESS_RTOL`].
 fn plain_grid_witness(
     sys: &StateSpace,
     supply: &SupplyRate,
