@@ -61,7 +61,9 @@ pub(crate) fn frequency_search(
         .take(WITNESS_PROOF_TRIES)
         .collect();
     if witness.is_none() {
-        if let Some(w) = refined_minimum(&ev, supply, &samples)? {
+        // A hint only guides the Riccati search: a failed evaluation while refining it is no
+        // error of `verify`.
+        if let Ok(Some(w)) = refined_minimum(&ev, supply, &samples) {
             hints.insert(0, w);
         }
     }
