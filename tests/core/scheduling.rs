@@ -615,3 +615,23 @@ fn sampled_worst_pair_is_the_largest_ratio_at_its_time() {
     let spread = ratios.iter().copied().fold(f64::INFINITY, f64::min) / want;
     assert!(spread < 0.1, "ratios not spread: {spread}");
 }
+
+/// The certified margin of $\bar\sigma$ sums is measured from an attained value: for
+/// $\Phi_1(t) = 3(1 + t)$, $\Phi_2(t) = 2 - t$ on $[0, 1]$, $\sum_i\sigma_{\max}^2(\Phi_i(t)) =
+/// 9(1 + t)^2 + (2 - t)^2$ is largest at $t = 1$, an evaluation point, so `value` −
+/// `certified_margin` is that supremum, 37, and `value` ≥ 37 with a margin that shrinks with the
+/// cells (about $1/m$).
+#[test]
+fn sigma_bar_sum_margin_is_measured_from_the_attained_supremum() {
+    let one = |f: fn(f64) -> f64, l: f64| {
+        Schedule::closure(1, 0.0, 1.0, l, move |t| DMatrix::from_element(1, 1, f(t))).unwrap()
+    };
+    let (a, b) = (one(|t| 3.0 * (1.0 + t), 3.0), one(|t| 2.0 - t, 1.0));
+    for cells in [16, 256] {
+        let set = BoundSettings { cells_per_piece: cells };
+        let s = sigma_bar_sum(&[&a, &b], &set).unwrap();
+        assert!(s.value >= 37.0, "{s:?}");
+        assert!(relative_eq!(s.value - s.certified_margin, 37.0, max_relative = 1e-12), "{s:?}");
+        assert!(s.certified_margin <= 400.0 / cells as f64, "{s:?}");
+    }
+}
