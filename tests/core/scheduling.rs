@@ -628,10 +628,15 @@ fn sigma_bar_sum_margin_is_measured_from_the_attained_supremum() {
     };
     let (a, b) = (one(|t| 3.0 * (1.0 + t), 3.0), one(|t| 2.0 - t, 1.0));
     for cells in [16, 256] {
-        let set = BoundSettings { cells_per_piece: cells };
+        let set = BoundSettings {
+            cells_per_piece: cells,
+        };
         let s = sigma_bar_sum(&[&a, &b], &set).unwrap();
         assert!(s.value >= 37.0, "{s:?}");
-        assert!(relative_eq!(s.value - s.certified_margin, 37.0, max_relative = 1e-12), "{s:?}");
+        assert!(
+            relative_eq!(s.value - s.certified_margin, 37.0, max_relative = 1e-12),
+            "{s:?}"
+        );
         assert!(s.certified_margin <= 400.0 / cells as f64, "{s:?}");
     }
 }
