@@ -417,3 +417,22 @@ fn a_strict_certificate_keeps_its_negative_bound() {
         );
     }
 }
+
+/// `KypSettings::validate` refuses a frequency grid of fewer than two points, naming the
+/// field, and accepts two (the smallest grid with both ends).
+#[test]
+fn settings_need_at_least_two_frequency_points() {
+    for (points, ok) in [(0, false), (1, false), (2, true), (3, true)] {
+        let s = KypSettings {
+            frequency_points: points,
+            ..KypSettings::default()
+        };
+        match s.validate() {
+            Ok(()) => assert!(ok, "{points} points accepted"),
+            Err(e) => {
+                assert!(!ok, "{points} points refused: {e}");
+                assert!(e.to_string().contains("frequency_points"), "{e}");
+            }
+        }
+    }
+}
