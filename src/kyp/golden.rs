@@ -56,4 +56,16 @@ mod tests {
         assert!(x < 1e-7, "{x}");
         assert_eq!(minimize(|_| Err::<f64, _>("no"), 0.0, 1.0, 5), Err("no"));
     }
+
+    /// With no steps the result is the better of the two interior points $b - \varphi(b - a)$
+    /// and $a + \varphi(b - a)$, whichever side the minimum is on.
+    #[test]
+    fn without_steps_the_better_interior_point_is_returned() {
+        let phi = 0.5 * (5f64.sqrt() - 1.0);
+        let (lo, hi) = (1.0 - phi, phi);
+        let (x, _) = minimize(|x| Ok::<_, ()>((x - 0.1).abs()), 0.0, 1.0, 0).unwrap();
+        assert!((x - lo).abs() < 1e-15, "{x}");
+        let (x, _) = minimize(|x| Ok::<_, ()>((x - 0.9).abs()), 0.0, 1.0, 0).unwrap();
+        assert!((x - hi).abs() < 1e-15, "{x}");
+    }
 }
