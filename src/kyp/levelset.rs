@@ -196,18 +196,23 @@ fn prove_infeasible(
     omega: f64,
     t_scale: f64,
 ) -> Result<Option<f64>, KypError> {
-    let size = level.abs().max(t_scale).max(f64::MIN_POSITIVE);
-    let mut step = 4.0 * f64::EPSILON * size;
-    while step <= size {
-        let t = level + step;
+    for t in outward_levels(level, t_scale) {
         if let Some(s) = f.sample(t, omega)? {
             if s.eigenvalue < -f.threshold(&s) {
                 return Ok(Some(t));
             }
         }
-        step *= 4.0;
     }
     Ok(None)
+}
+
+/// The levels $t + 4^k\cdot 4\epsilon s$, $k = 0, 1, \dots$, up to a relative step of one
+/// ($s = \max(|t|, t_{\text{scale}})$): where an infeasible level is looked for beyond $t$.
+fn outward_levels(level: f64, t_scale: f64) -> impl Iterator<Item = f64> {
+    let size = level.abs().max(t_scale).max(f64::MIN_POSITIVE);
+    std::iter::successors(Some(4.0 * f64::EPSILON * size), |s| Some(s * 4.0))
+        .take_while(move |&step| step <= size)
+        .map(move |step| level + step)
 }
 
 /// Structural reasons for "no finite index" (module documentation).
@@ -490,10 +495,7 @@ fn bracket(
     omega: f64,
     t_scale: f64,
 ) -> Result<LevelSet, KypError> {
-    let size = infeasible.abs().max(t_scale).max(f64::MIN_POSITIVE);
-    let mut level = infeasible;
-    let mut step = 4.0 * f64::EPSILON * size;
-    loop {
+    for level in std::iter::once(infeasible).chain(outward_levels(infeasible, t_scale)) {
         if let Some(s) = f.sample(level, omega)? {
             let supply = f.supply(level)?;
             if super::witness_proof::prove_direction(f.sys, &supply, omega, &s.direction).is_some()
@@ -505,17 +507,13 @@ fn bracket(
                 });
             }
         }
-        if step > size {
-            return Err(KypError::Numerical {
-                step: "level set",
-                reason: format!(
-                    "the infeasible side σθ = {infeasible:e} at ω = {omega:e} could not be proved in floating point"
-                ),
-            });
-        }
-        level = infeasible + step;
-        step *= 4.0;
     }
+    Err(KypError::Numerical {
+        step: "level set",
+        reason: format!(
+            "the infeasible side σθ = {infeasible:e} at ω = {omega:e} could not be proved in floating point"
+        ),
+    })
 }
 
 /// $\Pi_1$ vanishes at every grid frequency: the answer does not depend on θ there.

@@ -95,8 +95,8 @@ fn real_form(a: &DMatrix<f64>, omega: f64) -> DMatrix<f64> {
 fn state_response(sys: &StateSpace, omega: f64, v: &DVector<f64>) -> Option<(DVector<f64>, f64)> {
     let (n, m) = (sys.n_x(), sys.n_u());
     let k = real_form(sys.a(), omega);
-    // LAPACK's blocked QR (`linalg::inverse`): nalgebra's unblocked LU made the whole proof
-    // at n = 400 (K is 800 × 800) take 1.35 s, QR 0.2 s (one run each, 2026-12-17).
+    // LAPACK's blocked QR (`linalg::inverse`), not nalgebra's unblocked LU: at n = 400 K is
+    // 800 × 800.
     let y = crate::linalg::inverse(&k).ok().flatten()?;
     let b = sys.b();
     let rhs = DVector::from_iterator(
