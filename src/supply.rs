@@ -460,22 +460,25 @@ impl SupplyRate {
             None
         };
         let near = |a: f64, b: f64| (a - b).abs() <= tol;
-        // Passivity family: S = sI with s > 0, normalised to S = I/2.
+        // Passivity family: S = sI with s > 0, normalised to S = I/2. A normalised quantity is
+        // compared with the tolerance normalised the same way (`tol * k`), so that the answer
+        // is the same for every positive scaling of the triple.
         if let (Some(qv), Some(sv), Some(rv)) = (q, s, r) {
             if sv > tol {
                 let k = 0.5 / sv;
+                let tol_k = tol * k;
                 let (eps, del) = (-qv * k, -rv * k);
                 let (qz, rz) = (near(qv, 0.0), near(rv, 0.0));
                 if qz && rz {
                     out.push(SpecialCase::Passive);
                 }
-                if qz && del > tol {
+                if qz && del > tol_k {
                     out.push(SpecialCase::InputStrictlyPassive { delta: del });
                 }
-                if rz && eps > tol {
+                if rz && eps > tol_k {
                     out.push(SpecialCase::OutputStrictlyPassive { epsilon: eps });
                 }
-                if eps > tol && del > tol {
+                if eps > tol_k && del > tol_k {
                     out.push(SpecialCase::VeryStrictlyPassive {
                         epsilon: eps,
                         delta: del,
@@ -487,7 +490,8 @@ impl SupplyRate {
         if let (Some(qv), Some(rv)) = (q, r) {
             if qv < -tol {
                 let k = -1.0 / qv;
-                if s_zero && rv * k > tol {
+                let tol_k = tol * k;
+                if s_zero && rv * k > tol_k {
                     out.push(SpecialCase::FiniteL2Gain {
                         gamma: (rv * k).sqrt(),
                     });
@@ -499,7 +503,7 @@ impl SupplyRate {
                 };
                 if let Some(c) = c {
                     let r2 = rv * k + c * c;
-                    if r2 > tol {
+                    if r2 > tol_k {
                         let rad = r2.sqrt();
                         out.push(SpecialCase::Conic {
                             a: c - rad,

@@ -189,3 +189,38 @@ fn sdp_certificate(
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::Acceptance;
+    use super::*;
+
+    /// Of the storages proved only within $\eta$, the one with the least $\eta$ is kept, in
+    /// whatever order they are offered. On $1/(s+1)$ with the L2 supply at $\gamma = 2$ the
+    /// storages are $P \in [4 - 2\sqrt 3, 4 + 2\sqrt 3]$; just below the lower end $M(P)$ has
+    /// one small positive eigenvalue, growing with the distance.
+    #[test]
+    fn the_within_certificate_kept_is_the_least_eta() {
+        let m = |x: f64| DMatrix::from_element(1, 1, x);
+        let sys = StateSpace::new(m(-1.0), m(1.0), m(1.0), m(0.0)).unwrap();
+        let supply = SupplyRate::l2_gain(1, 1, 2.0).unwrap();
+        let lower = 4.0 - 2.0 * 3f64.sqrt();
+        let (near, far) = (m(lower - 1e-12), m(lower - 1e-11));
+        let eta = |p: &DMatrix<f64>| match assess(&sys, &supply, p).acceptance {
+            Acceptance::Within { eta } => eta,
+            other => panic!("expected a within certificate, got {other:?}"),
+        };
+        let (eta_near, eta_far) = (eta(&near), eta(&far));
+        assert!(0.0 < eta_near && eta_near < eta_far, "{eta_near} {eta_far}");
+        for order in [[&far, &near, &far], [&near, &far, &far]] {
+            let mut attempt = PrimalAttempt::new();
+            for p in order {
+                assert!(!attempt.offer(&sys, &supply, p.clone()));
+            }
+            let kept = attempt.within.expect("a within certificate");
+            // The same storage evaluated twice: equal up to nothing but the order offered.
+            approx::assert_relative_eq!(kept.eta, eta_near, max_relative = 1e-12);
+            approx::assert_relative_eq!(kept.p[(0, 0)], near[(0, 0)], max_relative = 1e-15);
+        }
+    }
+}

@@ -158,6 +158,39 @@ proptest! {
             prop_assert!(relative_eq!(total[2], 2.0 * w, epsilon = 1e-12, max_relative = 1e-12));
         }
     }
+
+    /// `classify` names exactly the cases of Definition `def:QSR-Dissipativity` a scaled
+    /// passivity-family triple $c\,(Q, S, R)$ is, $c > 0$: passive is only passive; ISP($\delta$)
+    /// only ISP; OSP($\varepsilon$) is OSP and the cone $[0, 1/\varepsilon]$; VSP($\varepsilon,
+    /// \delta$) is VSP, and conic exactly when $\varepsilon\delta < 1/4$ (then $r^2 = 1/(4\varepsilon^2)
+    /// - \delta/\varepsilon > 0$). Never VSP with a zero index, never ISP and OSP at once.
+    #[test]
+    fn classify_names_exactly_the_cases_of_the_definition(n in 1usize..=4, c in 1e-3..1e3f64, eps in 1e-2..1e2f64, del in 1e-2..1e2f64) {
+        let scaled = |sr: SupplyRate| SupplyRate::new(sr.q() * c, sr.s() * c, sr.r() * c).unwrap();
+        let kinds = |sr: SupplyRate| -> Vec<&'static str> {
+            scaled(sr).classify().iter().map(|k| match k {
+                SpecialCase::Passive => "passive",
+                SpecialCase::InputStrictlyPassive { .. } => "isp",
+                SpecialCase::OutputStrictlyPassive { .. } => "osp",
+                SpecialCase::VeryStrictlyPassive { .. } => "vsp",
+                SpecialCase::FiniteL2Gain { .. } => "l2",
+                SpecialCase::Conic { .. } => "conic",
+                _ => "other",
+            }).collect()
+        };
+        prop_assert_eq!(kinds(SupplyRate::passive(n).unwrap()), vec!["passive"]);
+        prop_assert_eq!(kinds(SupplyRate::isp(n, del).unwrap()), vec!["isp"]);
+        prop_assert_eq!(kinds(SupplyRate::osp(n, eps).unwrap()), vec!["osp", "conic"]);
+        let vsp = kinds(SupplyRate::vsp(n, eps, del).unwrap());
+        // Away from the boundary εδ = 1/4, where the sign of r² is decided by rounding.
+        if (eps * del - 0.25).abs() > 1e-6 {
+            let expected = if eps * del < 0.25 { vec!["vsp", "conic"] } else { vec!["vsp"] };
+            prop_assert_eq!(vsp, expected);
+        }
+        let cone = scaled(SupplyRate::osp(n, eps).unwrap()).classify();
+        let found = cone.iter().any(|k| matches!(k, SpecialCase::Conic { a, b, .. } if a.abs() <= 1e-9 / eps && relative_eq!(*b, 1.0 / eps, max_relative = 1e-9)));
+        prop_assert!(found, "{:?}", cone);
+    }
 }
 
 /// Deserialization cannot bypass validation: a 1×2 `Q` is refused with an error naming `Q`, an
