@@ -322,8 +322,9 @@ proptest! {
         prop_assert!(relative_eq!(wit.exact_value / rep.min_relative, wit.exact_value / min, max_relative = 1e-12));
     }
 
-    /// The Monte Carlo's relative minimum is invariant under scaling the supply and the storage
-    /// weights by c > 0.
+    /// The Monte Carlo's relative minimum and its relative disagreement between replay and exact
+    /// values are invariant under scaling the supply and the storage weights by c > 0 (both
+    /// $J_k$ scale by c, and so does their scale).
     #[test]
     fn monte_carlo_is_invariant_under_scaling_the_claim(seed in any::<u64>(), n in 1usize..=6, nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=3, log_c in -4.0..4.0f64) {
         let (plant, claim, w) = user_plant(seed, n, nu, ny, k);
@@ -334,6 +335,7 @@ proptest! {
         let sc = monte_carlo(&plant, &scaled_supply(&claim, c), &wc, 4, seed, &set).unwrap();
         prop_assert_eq!(base.trials, 4);
         prop_assert!(relative_eq!(base.min_relative, sc.min_relative, epsilon = 1e-13, max_relative = 1e-8));
+        prop_assert!(relative_eq!(base.max_disagreement, sc.max_disagreement, epsilon = 1e-13, max_relative = 1e-6), "{} vs {}", base.max_disagreement, sc.max_disagreement);
     }
 
     /// Lemma 2 pointwise: the report is $\max_k\lambda_{\max}(M_k)/(\|\mathrm{blkdiag}\,Q\|_2 +

@@ -17,6 +17,7 @@ mod kyp_soundness;
 mod kyp_witness;
 mod lmi;
 mod lti;
+mod pseudo_commute;
 mod refuted_claims;
 mod registry;
 mod scheduling;

@@ -1,0 +1,185 @@
+//! Pseudo-commutation (Definition `def:pseudo_commutativity`) of two schedules over their
+//! horizon: shapes, the exact cases (one grid, common break points) and the gridded one, and
+//! the worst pair each reports.
+
+use crate::common::*;
+use approx::relative_eq;
+use nalgebra::DMatrix;
+use proptest::prelude::*;
+use proptest::test_runner::Config;
+use qsr_sched::scheduling::*;
+use rand::Rng;
+
+fn cfg(cases: u32) -> Config {
+    qsr_sched::generators::proptest_config(cases, "proptest-regressions/scheduling.txt")
+}
+
+proptest! {
+    #![proptest_config(cfg(64))]
+
+    /// For polynomial schedules on common break points, the reported worst pair is the
+    /// coefficient pair with the largest residual/tolerance ratio, and `holds` iff every
+    /// coefficient pair pseudo-commutes.
+    #[test]
+    fn polynomial_pseudo_commutation_worst_is_the_largest_ratio(seed in any::<u64>(), nu in 1usize..=3, ny in 1usize..=3, pieces in 1usize..=4) {
+        let mut g = rng(seed);
+        let rank = g.gen_range(1..=nu.min(ny));
+        let s = rank_matrix(&mut g, ny, nu, rank);
+        let f = svd_factors(&s).unwrap();
+        let breaks = grid(&mut g, pieces);
+        let mut cu = Vec::new();
+        let mut cy = Vec::new();
+        for _ in 0..pieces {
+            let (mut pu, mut py) = (Vec::new(), Vec::new());
+            for _ in 0..3 {
+                let (a, b) = construct(&s, &free_blocks(&mut g, nu, ny, rank, 1.0), Some(&f)).unwrap();
+                // Perturb some coefficients off the solution space.
+                let bad = g.gen_bool(0.3);
+                pu.push(if bad { a + randn(&mut g, nu, nu) * g.gen_range(1e-6..1.0) } else { a });
+                py.push(b);
+            }
+            cu.push(pu);
+            cy.push(py);
+        }
+        let mut want = 0.0f64;
+        let mut all = true;
+        for (pu, py) in cu.iter().zip(&cy) {
+            for (a, b) in pu.iter().zip(py) {
+                let pc = pseudo_commutes(a, b, &s).unwrap();
+                all &= pc.holds;
+                want = want.max(if pc.tolerance > 0.0 { pc.residual / pc.tolerance } else { 0.0 });
+            }
+        }
+        let su = Schedule::Polynomial(PolySchedule::new(breaks.clone(), cu).unwrap());
+        let sy = Schedule::Polynomial(PolySchedule::new(breaks, cy).unwrap());
+        let r = qsr_sched::scheduling::pseudo_commute::schedules_pseudo_commute(&su, &sy, &s, 8).unwrap();
+        prop_assert!(r.exact);
+        prop_assert_eq!(r.holds, all);
+        prop_assert!(relative_eq!(r.worst.residual / r.worst.tolerance, want, epsilon = 1e-12, max_relative = 1e-9));
+    }
+}
+
+proptest! {
+    #![proptest_config(cfg(32))]
+
+    /// Off a common grid (a closure schedule against a piecewise-constant one, horizon away
+    /// from 0): the worst pair is the largest residual/tolerance ratio over the
+    /// `resolution` + 1 equally spaced points of each cell of the union grid, found at one of
+    /// those points (inside the horizon), and `holds` iff every point's pair pseudo-commutes.
+    #[test]
+    fn gridded_pseudo_commutation_samples_each_cell(seed in any::<u64>(), nu in 1usize..=3, ny in 1usize..=3, resolution in 2usize..=8) {
+        let mut g = rng(seed);
+        let rank = g.gen_range(1..=nu.min(ny));
+        let s = rank_matrix(&mut g, ny, nu, rank);
+        let (a, b) = construct(&s, &free_blocks(&mut g, nu, ny, rank, 1.0), None).unwrap();
+        let e = randn(&mut g, nu, nu) * g.gen_range(1e-9..1.0);
+        let (t0, len) = (g.gen_range(0.5..3.0), g.gen_range(0.5..4.0));
+        let t1 = t0 + len;
+        let phi = {
+            let (a, e) = (a.clone(), e.clone());
+            move |t: f64| &a + &e * ((t - t0) / len).powi(2)
+        };
+        let su = Schedule::closure(nu, t0, t1, 2.0 * e.norm() / len, phi.clone()).unwrap();
+        let inner = t0 + len * g.gen_range(0.2..0.8);
+        let sy = Schedule::Polynomial(PolySchedule::new(vec![t0, inner, t1], vec![vec![b.clone()], vec![b.clone()]]).unwrap());
+        let mut want = 0.0f64;
+        let mut all = true;
+        for w in [t0, inner, t1].windows(2) {
+            for p in 0..=resolution {
+                let t = w[0] + (w[1] - w[0]) * p as f64 / resolution as f64;
+                let pc = pseudo_commutes(&phi(t), &b, &s).unwrap();
+                all &= pc.holds;
+                want = want.max(if pc.tolerance > 0.0 { pc.residual / pc.tolerance } else { 0.0 });
+            }
+        }
+        let r = qsr_sched::scheduling::pseudo_commute::schedules_pseudo_commute(&su, &sy, &s, resolution).unwrap();
+        prop_assert!(!r.exact);
+        prop_assert_eq!(r.holds, all);
+        prop_assert!((t0..=t1).contains(&r.worst_time), "worst time {} outside [{t0}, {t1}]", r.worst_time);
+        prop_assert!(relative_eq!(r.worst.residual / r.worst.tolerance, want, epsilon = 1e-12, max_relative = 1e-9));
+    }
+}
+
+/// On sampled schedules the reported worst pair is the sample of largest residual / tolerance
+/// (brute force over the samples with `pseudo_commutes`), reported at that sample's time, also
+/// when every pair holds: $\Phi_{u,k} = c_kI + \epsilon_kE_k$, $\Phi_{y,k} = c_kI$ give residuals
+/// $\epsilon_k\|SE_k\|_F$ below the tolerance, with ratios spread over two decades.
+#[test]
+fn sampled_worst_pair_is_the_largest_ratio_at_its_time() {
+    let mut rng = rng(20261217);
+    let (nu, ny, k) = (3, 2, 24);
+    let s = randn(&mut rng, ny, nu);
+    let times: Vec<f64> = (0..=k).map(|i| i as f64 * 0.5).collect();
+    let mut vu = Vec::new();
+    let mut vy = Vec::new();
+    for _ in 0..k {
+        let c = rng.gen_range(0.5..2.0);
+        let eps = 10f64.powf(rng.gen_range(-13.0..-11.0));
+        vu.push(DMatrix::identity(nu, nu) * c + randn(&mut rng, nu, nu) * eps);
+        vy.push(DMatrix::identity(ny, ny) * c);
+    }
+    let ratios: Vec<f64> = vu
+        .iter()
+        .zip(&vy)
+        .map(|(a, b)| {
+            let pc = pseudo_commutes(a, b, &s).unwrap();
+            assert!(pc.holds && pc.residual > 0.0);
+            pc.residual / pc.tolerance
+        })
+        .collect();
+    let (arg, want) =
+        ratios.iter().enumerate().fold(
+            (0, 0.0f64),
+            |(i, m), (j, &r)| if r > m { (j, r) } else { (i, m) },
+        );
+    let su = Schedule::Sampled(SampledSchedule::new(times.clone(), vu).unwrap());
+    let sy = Schedule::Sampled(SampledSchedule::new(times.clone(), vy).unwrap());
+    let r = pseudo_commute::schedules_pseudo_commute(&su, &sy, &s, 8).unwrap();
+    assert!(r.exact && r.holds);
+    assert!(
+        // The streamed tolerance uses its own σ_max routine: equal to a few parts in 10⁶.
+        relative_eq!(
+            r.worst.residual / r.worst.tolerance,
+            want,
+            max_relative = 1e-5
+        ),
+        "worst ratio {} vs {want}",
+        r.worst.residual / r.worst.tolerance
+    );
+    assert!(
+        relative_eq!(r.worst_time, times[arg]),
+        "at t = {} vs {}",
+        r.worst_time,
+        times[arg]
+    );
+    let spread = ratios.iter().copied().fold(f64::INFINITY, f64::min) / want;
+    assert!(spread < 0.1, "ratios not spread: {spread}");
+}
+
+/// $S$ must be $n_y \times n_u$ for $\Phi_u$ of size $n_u$ and $\Phi_y$ of size $n_y$: a wrong
+/// row count alone, or a wrong column count alone, is refused naming `S` and the shape that
+/// would be accepted; the right shape is checked.
+#[test]
+fn s_of_the_wrong_shape_is_refused_naming_the_accepted_shape() {
+    let constant = |n: usize| {
+        Schedule::Sampled(
+            SampledSchedule::constant(vec![0.0, 1.0], DMatrix::identity(n, n)).unwrap(),
+        )
+    };
+    let (su, sy) = (constant(2), constant(3));
+    for (rows, cols) in [(2, 2), (3, 3), (2, 3)] {
+        let err =
+            pseudo_commute::schedules_pseudo_commute(&su, &sy, &DMatrix::zeros(rows, cols), 4)
+                .unwrap_err();
+        assert!(
+            matches!(
+                err,
+                ScheduleError::Shape { name: "S", expected_rows: 3, expected_cols: 2, rows: r, cols: c }
+                    if (r, c) == (rows, cols)
+            ),
+            "{err:?}"
+        );
+    }
+    let ok = pseudo_commute::schedules_pseudo_commute(&su, &sy, &DMatrix::zeros(3, 2), 4).unwrap();
+    assert!(ok.exact && ok.holds);
+}
