@@ -46,6 +46,28 @@ proptest! {
         prop_assert!(relative_eq!(sol.objective, c.trace(), epsilon = 1e-7, max_relative = 1e-7));
         prop_assert!(relative_eq!(sol.sym(&x), DMatrix::identity(n, n), epsilon = 1e-5, max_relative = 1e-5));
     }
+
+    /// A sub-block of an affine expression is the same sub-block of its value at every point:
+    /// $E_{[r_0 : r_0 + h,\; c_0 : c_0 + w]}(x) = E(x)_{[r_0 : r_0 + h,\; c_0 : c_0 + w]}$, for
+    /// $E = L X R + C$ with $X$ a symmetric variable, every corner and shape.
+    #[test]
+    fn a_sub_block_evaluates_to_the_sub_block_of_the_value((l, r, c, x) in (1usize..=3, 1usize..=4, 1usize..=4).prop_flat_map(|(n, rows, cols)| (matrix(rows, n), matrix(n, cols), matrix(rows, cols), proptest::collection::vec(-2.0..2.0f64, triangular_number(n))))) {
+        let mut p = Problem::new();
+        let var = p.symmetric(l.ncols());
+        let e = var.expr().lmul(&l).unwrap().rmul(&r).unwrap().add_constant(&c).unwrap();
+        let full = e.eval(&x);
+        let (rows, cols) = e.shape();
+        for (r0, c0) in (0..rows).flat_map(|i| (0..cols).map(move |j| (i, j))) {
+            for (h, w) in (1..=rows - r0).flat_map(|h| (1..=cols - c0).map(move |w| (h, w))) {
+                let sub = e.sub_block(r0, c0, h, w).unwrap();
+                prop_assert_eq!(sub.shape(), (h, w));
+                let want = full.view((r0, c0), (h, w)).into_owned();
+                prop_assert!(relative_eq!(sub.eval(&x), want, epsilon = 1e-14, max_relative = 1e-14));
+            }
+        }
+        prop_assert!(e.sub_block(rows - 1, 0, 2, 1).is_err());
+        prop_assert!(e.sub_block(0, cols, 1, 1).is_err());
+    }
 }
 
 #[test]
