@@ -443,10 +443,8 @@ impl SupplyRate {
         let mut out = Vec::new();
         let (ny, nu) = (self.n_y(), self.n_u());
         let tol = scaled(RANK_RTOL, self.scale().max(f64::MIN_POSITIVE), ny.max(nu));
+        // Called on Q, R and (when n_y = n_u) S: square and non-empty, as `new` validated.
         let is_scalar_identity = |m: &DMatrix<f64>| -> Option<f64> {
-            if m.nrows() != m.ncols() || m.nrows() == 0 {
-                return None;
-            }
             let c = m[(0, 0)];
             let dev = max_abs(&(m - DMatrix::identity(m.nrows(), m.nrows()) * c));
             (dev <= tol).then_some(c)

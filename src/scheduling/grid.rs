@@ -191,3 +191,58 @@ pub(crate) fn union_grid(schedules: &[&Schedule]) -> Result<Vec<f64>, ScheduleEr
     g.dedup_by(|a, b| (*a - *b).abs() <= BREAKPOINT_RTOL * (1.0 + b.abs()));
     Ok(g)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scheduling::{PolySchedule, SampledSchedule};
+    use approx::relative_eq;
+
+    /// Every cell visited, with its end values.
+    fn cells(schedules: &[&Schedule], per_piece: usize) -> Vec<(f64, f64, f64, f64)> {
+        let mut out = Vec::new();
+        scan(schedules, per_piece, |c| {
+            out.push((c.a, c.b, c.at_a[0][(0, 0)], c.at_b[0][(0, 0)]));
+            Ok(())
+        })
+        .unwrap();
+        out
+    }
+
+    /// The cells `scan` visits tile the horizon in order, $a_0 = t_0$, $b_i = a_{i+1}$,
+    /// $b_{\rm last} = t_K$, each of positive length, with the first schedule's values at both
+    /// ends: on one sampled grid (the fast path, one cell per sample interval) and on a
+    /// polynomial schedule beside a sampled one (the union of break points, each interval cut
+    /// into `per_piece` cells).
+    #[test]
+    fn the_cells_tile_the_horizon_with_their_end_values() {
+        let times = vec![0.0, 0.5, 2.0, 3.0];
+        let sampled =
+            |s: &[f64]| Schedule::Sampled(SampledSchedule::scalar(times.clone(), s, 1).unwrap());
+        let (s1, s2) = (sampled(&[1.0, -2.0, 4.0]), sampled(&[0.0, 1.0, 1.0]));
+        // s(t) = 1 + t/2 on [0, 3] in one piece.
+        let poly = Schedule::Polynomial(
+            PolySchedule::scalar(vec![0.0, 3.0], &[vec![1.0, 0.5]], 1).unwrap(),
+        );
+        let fast = cells(&[&s1, &s2], 5);
+        let mixed = cells(&[&poly, &s1], 4);
+        assert_eq!((fast.len(), mixed.len()), (3, 12));
+        for (cs, first, last) in [(&fast, 0.0, 3.0), (&mixed, 0.0, 3.0)] {
+            assert!(relative_eq!(cs[0].0, first) && relative_eq!(cs[cs.len() - 1].1, last));
+            assert!(cs.iter().all(|c| c.0 < c.1), "{cs:?}");
+            assert!(
+                cs.windows(2).all(|p| relative_eq!(p[0].1, p[1].0)),
+                "{cs:?}"
+            );
+        }
+        for (c, want) in fast.iter().zip([1.0, -2.0, 4.0]) {
+            assert!(relative_eq!(c.2, want) && relative_eq!(c.3, want), "{c:?}");
+        }
+        for c in &mixed {
+            assert!(
+                relative_eq!(c.2, 1.0 + 0.5 * c.0) && relative_eq!(c.3, 1.0 + 0.5 * c.1),
+                "{c:?}"
+            );
+        }
+    }
+}

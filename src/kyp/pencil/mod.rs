@@ -316,7 +316,8 @@ pub(crate) fn frequencies_from_crossings(crossings: &[Crossing]) -> Vec<f64> {
     let mut w = vec![0.0, f64::INFINITY];
     for c in crossings {
         w.push(c.omega);
-        if c.near_double && c.omega > 0.0 {
+        // At ω = 0 the probes are 0 again (removed by the dedup below).
+        if c.near_double {
             w.push(c.omega * (1.0 - NEAR_CROSSING_RTOL));
             w.push(c.omega * (1.0 + NEAR_CROSSING_RTOL));
         }
@@ -565,6 +566,19 @@ mod tests {
         }
         assert!(w.windows(2).all(|p| p[0] < p[1]));
         assert_eq!(frequencies_from_crossings(&[]), vec![0.0, f64::INFINITY]);
+        // Between consecutive crossings, one of them at ω = 0, the sign of Π is tested at a
+        // frequency strictly inside: the arithmetic midpoint when the geometric one is 0.
+        let at = |omega: f64| Crossing {
+            omega,
+            near_double: false,
+        };
+        let c = [at(0.0), at(3.0), at(12.0)];
+        let w = frequencies_from_crossings(&c);
+        for p in c.windows(2) {
+            let (lo, hi) = (p[0].omega, p[1].omega);
+            assert!(w.iter().any(|&x| lo < x && x < hi), "({lo}, {hi}): {w:?}");
+        }
+        assert!(w.contains(&1.5) && w.contains(&6.0), "{w:?}");
     }
 
     #[test]
