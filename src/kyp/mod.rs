@@ -469,3 +469,44 @@ fn dual_witness(
 
 /// Relative margin imposed on the gradient block of the dual SDP.
 const DUAL_GRADIENT_RTOL: f64 = 1e-7;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lmi::SolveStatus;
+
+    /// The reason of an inconclusive verdict is the last obstacle met: a storage not proved
+    /// positive, else an LMI not proved; with no candidate at all, an SDP that was infeasible
+    /// (with no witness found) or one that stopped, carrying its status.
+    #[test]
+    fn the_inconclusive_reason_is_the_last_obstacle() {
+        let m = |x: f64| DMatrix::from_element(1, 1, x);
+        let sys = StateSpace::new(m(-1.0), m(1.0), m(1.0), m(0.0)).unwrap();
+        let supply = SupplyRate::l2_gain(1, 1, 2.0).unwrap();
+        // Storages are P ∈ [4 − 2√3, 4 + 2√3]: P = −1 is not positive, P = 10 violates M(P) ⪯ 0.
+        let reason = |check: Option<CertificateCheck>, status| match inconclusive(check, status) {
+            Verdict::Inconclusive { reason, .. } => reason,
+            other => panic!("{other:?}"),
+        };
+        let negative = assess(&sys, &supply, &m(-1.0));
+        let beyond = assess(&sys, &supply, &m(10.0));
+        assert!(matches!(
+            reason(Some(negative), SolveStatus::Solved),
+            InconclusiveReason::StorageNotPositive { .. }
+        ));
+        assert!(matches!(
+            reason(Some(beyond), SolveStatus::Solved),
+            InconclusiveReason::LmiNotProved { lmi_upper_bound: Some(b), .. } if b > 0.0
+        ));
+        assert!(matches!(
+            reason(None, SolveStatus::PrimalInfeasible),
+            InconclusiveReason::InfeasibleWithoutWitness
+        ));
+        for status in [SolveStatus::MaxIterations, SolveStatus::DualInfeasible] {
+            assert!(matches!(
+                reason(None, status),
+                InconclusiveReason::SolverStopped { status: s } if s == status
+            ));
+        }
+    }
+}
