@@ -146,6 +146,28 @@ fn singular_case_proves_storages_with_exact_ps_hat() {
             "seed {seed}: correction {:e} outside the stated [{lo:e}, {hi:e}]",
             proof.correction
         );
+        // And exactly the module's rounding analysis, every inflation factor included:
+        // ‖T‖ and ‖B‖_F rounded up by 1 + 2(nm + 2)u, σ_min(B) down by 1 − 4u, the quotient
+        // up by 1 + 8u (the same operations in the same order: equal to the last bit, and a
+        // factor changed by a few units of u is seen).
+        let m = c.sys.n_u();
+        let up = 1.0 + 2.0 * (n as f64 * m as f64 + 2.0) * U;
+        let t_norm = (fl_t.norm() + 2.0 * gamma(n + ny + 6) * mag.norm()) * up;
+        let btb = crate::linalg::symmetrize(&(b.transpose() * b));
+        let btb_err = row_sum_norm(&(b.abs().transpose() * b.abs() * (2.0 * gamma(n + 2))));
+        let smin = lambda_min_lower_bound(&btb, btb_err).unwrap().sqrt() * (1.0 - 4.0 * U);
+        let smax = b.norm() * up;
+        let stated = t_norm * (2.0 / smin + smax / (smin * smin)) * (1.0 + 8.0 * U);
+        assert!(
+            approx::relative_eq!(
+                proof.correction,
+                stated,
+                epsilon = 0.0,
+                max_relative = 4.0 * U
+            ),
+            "seed {seed}: correction {:e} vs the stated {stated:e}",
+            proof.correction
+        );
         let lam = crate::linalg::lambda_min(&(&c.p + &delta));
         assert!(
             proof.p_lower > 0.0 && proof.p_lower <= lam,

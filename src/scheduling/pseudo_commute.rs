@@ -102,7 +102,7 @@ fn residual_fro(phi_u: &DMatrix<f64>, phi_y: &DMatrix<f64>, s: &DMatrix<f64>) ->
 pub struct ScheduleCommutation {
     /// The worst pair (largest residual / tolerance ratio).
     pub worst: PseudoCommutation,
-    /// A time at which the worst pair occurs.
+    /// The first time at which the worst pair occurs (of the times examined).
     pub worst_time: f64,
     /// Decided for every $t$ (samples on a common grid, or coefficient-wise for polynomials on
     /// common break points: $\Phi_y^\top S - S\Phi_u$ is then a polynomial, zero iff its

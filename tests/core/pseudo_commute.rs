@@ -63,7 +63,8 @@ proptest! {
     #![proptest_config(cfg(32))]
 
     /// Off a common grid (a closure schedule against a piecewise-constant one, horizon away
-    /// from 0): the worst pair is the largest residual/tolerance ratio over the
+    /// from 0, the closure's departure from pseudo-commuting a narrow bump on an interior
+    /// sample point): the worst pair is the largest residual/tolerance ratio over the
     /// `resolution` + 1 equally spaced points of each cell of the union grid, found at one of
     /// those points (inside the horizon), and `holds` iff every point's pair pseudo-commutes.
     #[test]
@@ -75,12 +76,16 @@ proptest! {
         let e = randn(&mut g, nu, nu) * g.gen_range(1e-9..1.0);
         let (t0, len) = (g.gen_range(0.5..3.0), g.gen_range(0.5..4.0));
         let t1 = t0 + len;
+        let inner = t0 + len * g.gen_range(0.2..0.8);
+        // A narrow bump on an interior sample point of the first cell: the worst pair is there,
+        // not at an end of a cell. (1/(1 + x²) has slope at most 0.65.)
+        let peak = t0 + (inner - t0) * g.gen_range(1..resolution) as f64 / resolution as f64;
+        let width = (inner - t0) / (4.0 * resolution as f64);
         let phi = {
             let (a, e) = (a.clone(), e.clone());
-            move |t: f64| &a + &e * ((t - t0) / len).powi(2)
+            move |t: f64| &a + &e / (1.0 + ((t - peak) / width).powi(2))
         };
-        let su = Schedule::closure(nu, t0, t1, 2.0 * e.norm() / len, phi.clone()).unwrap();
-        let inner = t0 + len * g.gen_range(0.2..0.8);
+        let su = Schedule::closure(nu, t0, t1, e.norm() / width, phi.clone()).unwrap();
         let sy = Schedule::Polynomial(PolySchedule::new(vec![t0, inner, t1], vec![vec![b.clone()], vec![b.clone()]]).unwrap());
         let mut want = 0.0f64;
         let mut all = true;
@@ -182,4 +187,29 @@ fn s_of_the_wrong_shape_is_refused_naming_the_accepted_shape() {
     }
     let ok = pseudo_commute::schedules_pseudo_commute(&su, &sy, &DMatrix::zeros(3, 2), 4).unwrap();
     assert!(ok.exact && ok.holds);
+}
+
+/// The worst pair is reported at the first time it occurs: constant schedules give the same
+/// pair at every time examined, and it is reported at the start of the horizon, on one sampled
+/// grid, on common polynomial break points, and off a common grid.
+#[test]
+fn the_worst_pair_is_reported_at_its_first_time() {
+    let s = DMatrix::from_row_slice(2, 2, &[1.0, 0.5, 0.0, 2.0]);
+    let phi = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.3, 1.0]);
+    let sampled =
+        |t: Vec<f64>| Schedule::Sampled(SampledSchedule::constant(t, phi.clone()).unwrap());
+    let poly = |b: Vec<f64>| {
+        let pieces = vec![vec![phi.clone()]; b.len() - 1];
+        Schedule::Polynomial(PolySchedule::new(b, pieces).unwrap())
+    };
+    let pairs = [
+        (sampled(vec![1.0, 2.0, 3.5]), sampled(vec![1.0, 2.0, 3.5])),
+        (poly(vec![1.0, 2.0, 3.5]), poly(vec![1.0, 2.0, 3.5])),
+        (poly(vec![1.0, 3.5]), sampled(vec![1.0, 2.0, 3.5])),
+    ];
+    for (su, sy) in &pairs {
+        let r = pseudo_commute::schedules_pseudo_commute(su, sy, &s, 4).unwrap();
+        assert!(!r.holds && r.worst.residual > 0.0, "{r:?}");
+        assert!(relative_eq!(r.worst_time, 1.0), "{r:?}");
+    }
 }
