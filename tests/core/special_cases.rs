@@ -230,7 +230,8 @@ fn special_case_vsp_and_passive_match_theorem2() {
 #[test]
 fn special_case_conic_matches_theorem1_and_the_base_case() {
     let (times, s, n) = base_case();
-    let (cs, rs) = ([0.5, -1.0, 0.0], [1.0, 0.5, 2.0]);
+    // The second is the case r < |c|, with c² ≠ 1 so that every power of c is seen.
+    let (cs, rs) = ([0.5, -1.5, 0.0], [1.0, 0.5, 2.0]);
     let subs = scalar_subs(
         cs.iter()
             .zip(&rs)
