@@ -388,17 +388,23 @@ fn regression_generic_isp_refuted_1e6_past_the_index() {
     );
 }
 
-/// System 4 (lightly damped, n = 8, 2×2, D ≠ 0, ISP index δ* = −27833.91675449 at
-/// ω = 0.14633): at δ = δ* − 1e-6|δ*| (dissipative with a strict margin) `verify` answers only
-/// `dissipative_within`, η = 7.4e-9 with max|M(P)| = 2.8e4 (issue 8: `dissipative`;
-/// the index's own certified side was backed off by 1e-5 here); one of 20 such ISP cases in the 1 000-run.
+/// Lightly damped systems where `verify`, 1e-6 inside the ISP index (dissipative with a strict
+/// margin), answered only `dissipative_within` (issue 8: `dissipative`):
+/// - system 4 (n = 8, 2×2, D ≠ 0, δ* = −27833.91675449 at ω = 0.14633, η was 7.4e-9 with
+///   max|M(P)| = 2.8e4), fixed by session 6's margin hints;
+/// - systems 31 (δ* = −140.50829409 at ω = 0.168943, beside a pole at 0.16911 with
+///   ζ = 2.4e-4) and 349 (δ* = −1798.4495768 at ω = 0.115734, pole 0.11566, ζ = 8.2e-4): the
+///   least margin lies on a resonance between every sample, found once each lightly damped
+///   pole's bracket is searched.
 #[test]
-#[ignore = "fails today (issue 8): dissipative_within 1e-6 inside the ISP index of a lightly damped system"]
 fn regression_lightly_damped_isp_proved_1e6_inside_the_index() {
-    let (v, rf, t) = verdict_at(4, Kind::Isp, 1e-6);
-    assert!(
-        matches!(v, Verdict::Dissipative(_)),
-        "δ = {t:e}, reference {rf:?}: {}",
-        v.name()
-    );
+    for id in [4, 31, 349] {
+        let (v, rf, t) = verdict_at(id, Kind::Isp, 1e-6);
+        assert!(
+            matches!(v, Verdict::Dissipative(_)),
+            "system {id}, δ = {t:e}, reference {rf:?}: {}",
+            v.name()
+        );
+    }
 }
+

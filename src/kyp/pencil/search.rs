@@ -63,11 +63,83 @@ pub(crate) fn frequency_search(
     if witness.is_none() {
         // A hint only guides the Riccati search: a failed evaluation while refining it is no
         // error of `verify`.
+        let mut refined: Vec<(f64, f64)> = pole_minima(&ev, supply, sys);
         if let Ok(Some(w)) = refined_minimum(&ev, supply, &samples) {
+            refined.push(w);
+        }
+        refined.sort_by(|a, b| a.1.total_cmp(&b.1));
+        for (w, _) in refined.into_iter().take(WITNESS_PROOF_TRIES).rev() {
             hints.insert(0, w);
         }
     }
     Ok(FrequencySearch { witness, hints })
+}
+
+/// Damping ratio $\zeta = -\operatorname{Re}\lambda/|\lambda|$ below which a pole's resonance is
+/// searched for the minimum of Π on its own ([`pole_minima`]): better damped resonances are
+/// wider than the safety-net grid's spacing.
+const LIGHT_DAMPING: f64 = 0.05;
+
+/// Half-width of the bracket around a lightly damped pole $\lambda$, in units of
+/// $|\operatorname{Re}\lambda|$ (the resonance's half-power half-width): the extremes of
+/// $\operatorname{Re}$ and $|\cdot|$ of a modal term $r/(j\omega - \lambda)$ lie within one.
+const POLE_BRACKET_WIDTHS: f64 = 8.0;
+
+/// Points of the coarse scan of a pole's bracket that seeds the golden-section search.
+const POLE_BRACKET_POINTS: usize = 16;
+
+/// For each lightly damped pole $\lambda$ of $A$ (upper half plane, $\zeta <$ [`LIGHT_DAMPING`]):
+/// the least relative $\lambda_{\min}(\Pi)$ on $|\omega - \operatorname{Im}\lambda| \le$
+/// [`POLE_BRACKET_WIDTHS`]$\,|\operatorname{Re}\lambda|$, by a coarse scan and golden-section
+/// steps between the neighbours of its least point; with its value. A dissipative supply's
+/// margin on a narrow resonance is least there, between any grid's samples.
+fn pole_minima(ev: &Evaluator, supply: &SupplyRate, sys: &StateSpace) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    for z in sys.poles() {
+        let (wp, half) = (z.im, POLE_BRACKET_WIDTHS * z.re.abs());
+        if !(wp > 0.0 && z.re < 0.0 && -z.re < LIGHT_DAMPING * z.norm() && half < wp) {
+            continue;
+        }
+        let (lo, hi) = ((wp - half).ln(), (wp + half).ln());
+        let step = (hi - lo) / POLE_BRACKET_POINTS as f64;
+        let scan: Option<Vec<f64>> = (0..=POLE_BRACKET_POINTS)
+            .map(|k| relative_at(ev, supply, lo + step * k as f64).ok())
+            .collect();
+        let Some(values) = scan else { continue };
+        let k = (0..values.len()).fold(0, |b, k| if values[k] < values[b] { k } else { b });
+        let (a, b) = (
+            lo + step * k.saturating_sub(1) as f64,
+            lo + step * (k + 1) as f64,
+        );
+        let best = crate::kyp::golden::minimize(
+            |x| relative_at(ev, supply, x),
+            a,
+            b.min(hi),
+            HINT_REFINEMENT_ITERS,
+        );
+        if let Ok((x, v)) = best {
+            let (x, v) = if values[k] < v {
+                (lo + step * k as f64, values[k])
+            } else {
+                (x, v)
+            };
+            out.push((x.exp(), v));
+        }
+    }
+    out
+}
+
+/// $\lambda_{\min}(\Pi(j e^x))$ relative to the size of its terms ($+\infty$ at a pole).
+fn relative_at(ev: &Evaluator, supply: &SupplyRate, x: f64) -> Result<f64, KypError> {
+    let s = sample(
+        ev,
+        supply.q(),
+        supply.s(),
+        supply.r(),
+        supply.scale(),
+        x.exp(),
+    )?;
+    Ok(s.map_or(f64::INFINITY, |s| s.eigenvalue / s.magnitude))
 }
 
 /// Golden-section steps on $\log\omega$ for the minimum of $\lambda_{\min}(\Pi)$ relative to
@@ -82,7 +154,7 @@ fn refined_minimum(
     ev: &Evaluator,
     supply: &SupplyRate,
     sorted: &[Sample],
-) -> Result<Option<f64>, KypError> {
+) -> Result<Option<(f64, f64)>, KypError> {
     let Some(best) = sorted.first().map(|s| s.omega) else {
         return Ok(None);
     };
@@ -99,20 +171,13 @@ fn refined_minimum(
     if !(best > 0.0 && best.is_finite() && below > 0.0 && above.is_finite()) {
         return Ok(None);
     }
-    let relative = |x: f64| -> Result<f64, KypError> {
-        let s = sample(
-            ev,
-            supply.q(),
-            supply.s(),
-            supply.r(),
-            supply.scale(),
-            x.exp(),
-        )?;
-        Ok(s.map_or(f64::INFINITY, |s| s.eigenvalue / s.magnitude))
-    };
-    let (x, _) =
-        crate::kyp::golden::minimize(relative, below.ln(), above.ln(), HINT_REFINEMENT_ITERS)?;
-    Ok(Some(x.exp()))
+    let (x, v) = crate::kyp::golden::minimize(
+        |x| relative_at(ev, supply, x),
+        below.ln(),
+        above.ln(),
+        HINT_REFINEMENT_ITERS,
+    )?;
+    Ok(Some((x.exp(), v)))
 }
 
 /// The witness of [`frequency_search`].
@@ -121,4 +186,42 @@ pub(crate) fn exact_frequency_witness(
     supply: &SupplyRate,
 ) -> Result<Option<Witness>, KypError> {
     Ok(frequency_search(sys, supply)?.witness)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{dmatrix, DMatrix};
+
+    /// On $G = 1 - c\,s/(s^2 + 2\zeta s + 1)$ with $\zeta = 10^{-4}$ (a resonance far narrower
+    /// than any grid spacing) and the ISP supply just inside its index $1 - c/(2\zeta)$, the
+    /// minimum found on the pole's bracket is at most the least of a brute-force scan of 20 001
+    /// points over the resonance (to a relative 1e-9 of the function's range), and lies within
+    /// two half-widths of the pole. A well damped pole ($\zeta = 0.3$) gets no bracket.
+    #[test]
+    fn a_pole_bracket_finds_the_least_margin_on_a_narrow_resonance() {
+        let (zeta, c) = (1e-4, 0.5);
+        let resonator = |zeta: f64| {
+            let a = dmatrix![0.0, 1.0; -1.0, -2.0 * zeta];
+            StateSpace::new(a, dmatrix![0.0; 1.0], dmatrix![0.0, -c], dmatrix![1.0]).unwrap()
+        };
+        let sys = resonator(zeta);
+        let delta = (1.0 - c / (2.0 * zeta)) * (1.0 + 1e-6);
+        // Q = 0, S = ½, R = −δ (δ < 0 here, which `SupplyRate::isp` does not build).
+        let supply =
+            SupplyRate::new(DMatrix::zeros(1, 1), dmatrix![0.5], dmatrix![-delta]).unwrap();
+        let ev = Evaluator::new(&sys);
+        let found = pole_minima(&ev, &supply, &sys);
+        assert_eq!(found.len(), 1, "{found:?}");
+        let (w, v) = found[0];
+        let (lo, hi) = ((1.0 - 10.0 * zeta).ln(), (1.0 + 10.0 * zeta).ln());
+        let scan: Vec<f64> = (0..=20_000)
+            .map(|k| relative_at(&ev, &supply, lo + (hi - lo) * k as f64 / 20_000.0).unwrap())
+            .collect();
+        let least = scan.iter().copied().fold(f64::INFINITY, f64::min);
+        let range = scan.iter().copied().fold(f64::NEG_INFINITY, f64::max) - least;
+        assert!(v <= least + 1e-9 * range, "{v:e} vs scan {least:e}");
+        assert!((w - 1.0).abs() <= 2.0 * zeta, "at ω = {w}");
+        assert!(pole_minima(&Evaluator::new(&resonator(0.3)), &supply, &resonator(0.3)).is_empty());
+    }
 }
