@@ -1,4 +1,4 @@
-//! The Hurwitz test's balancing ([`super::balance`]).
+//! The Hurwitz test's balancing ([`super::balance`]) and its complex-Schur Lyapunov fallback.
 
 use super::*;
 
@@ -56,5 +56,42 @@ fn balancing_reaches_osbornes_balance() {
             let r: f64 = (0..n).filter(|&k| k != i).map(|k| b[(i, k)].abs()).sum();
             assert!(r <= 4.0 * c && c <= 4.0 * r, "n = {n}, row {i}: {r} vs {c}");
         }
+    }
+}
+
+/// The complex-Schur fallback of the Hurwitz certificate solves $A^\top X + XA = -I$: on
+/// random stable, non-triangular $A$ (shifted so that the spectral abscissa is at most $-0.1$,
+/// $n \le 8$) the residual is a few rounding units of $\|A\|\|X\|$, $X$ is symmetric, and it
+/// agrees with the real solution of the Kronecker system
+/// $(I \otimes A^\top + A^\top \otimes I)\,\mathrm{vec}\,X = -\mathrm{vec}\,I$ (an independent
+/// dense solve).
+#[test]
+fn the_complex_schur_lyapunov_solve_is_the_solution() {
+    let mut g = crate::generators::instances::rng(543);
+    for n in [2, 3, 5, 8] {
+        let m = crate::generators::instances::randn(&mut g, n, n);
+        let shift = crate::linalg::eigenvalues(&m)
+            .unwrap()
+            .iter()
+            .fold(f64::NEG_INFINITY, |s, z| s.max(z.re));
+        let a = m - DMatrix::identity(n, n) * (shift + 0.1);
+        let x = solve_lyapunov_complex(&a).expect("stable A");
+        let res = a.transpose() * &x + &x * &a + DMatrix::identity(n, n);
+        let scale = a.norm() * x.norm();
+        assert!(
+            res.norm() <= 1e-12 * scale,
+            "n = {n}: residual {:e}",
+            res.norm()
+        );
+        assert!((&x - x.transpose()).norm() <= 1e-12 * x.norm());
+        let id = DMatrix::<f64>::identity(n, n);
+        let kron = id.kronecker(&a.transpose()) + a.transpose().kronecker(&id);
+        let rhs = DMatrix::from_fn(n * n, 1, |k, _| if k % (n + 1) == 0 { -1.0 } else { 0.0 });
+        let vx = kron.lu().solve(&rhs).expect("unique solution");
+        let want = DMatrix::from_column_slice(n, n, vx.as_slice());
+        assert!(
+            approx::relative_eq!(x, want, epsilon = 1e-9 * want.norm(), max_relative = 1e-9),
+            "n = {n}"
+        );
     }
 }

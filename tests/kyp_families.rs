@@ -407,4 +407,3 @@ fn regression_lightly_damped_isp_proved_1e6_inside_the_index() {
         );
     }
 }
-

@@ -68,6 +68,16 @@ proptest! {
         prop_assert!(e.sub_block(rows - 1, 0, 2, 1).is_err());
         prop_assert!(e.sub_block(0, cols, 1, 1).is_err());
     }
+
+    /// Scaling an affine expression scales its value at every point: $(\alpha E)(x) = \alpha
+    /// E(x)$, constant and variable terms alike, for $E = L X R + C$.
+    #[test]
+    fn a_scaled_expression_evaluates_to_the_scaled_value((l, r, c, x) in (1usize..=3, 1usize..=4, 1usize..=4).prop_flat_map(|(n, rows, cols)| (matrix(rows, n), matrix(n, cols), matrix(rows, cols), proptest::collection::vec(-2.0..2.0f64, triangular_number(n)))), alpha in -5.0..5.0f64) {
+        let mut p = Problem::new();
+        let var = p.symmetric(l.ncols());
+        let e = var.expr().lmul(&l).unwrap().rmul(&r).unwrap().add_constant(&c).unwrap();
+        prop_assert!(relative_eq!(e.scale(alpha).eval(&x), e.eval(&x) * alpha, epsilon = 1e-13, max_relative = 1e-13));
+    }
 }
 
 #[test]

@@ -163,7 +163,8 @@ proptest! {
     /// passivity-family triple $c\,(Q, S, R)$ is, $c > 0$: passive is only passive; ISP($\delta$)
     /// only ISP; OSP($\varepsilon$) is OSP and the cone $[0, 1/\varepsilon]$; VSP($\varepsilon,
     /// \delta$) is VSP, and conic exactly when $\varepsilon\delta < 1/4$ (then $r^2 = 1/(4\varepsilon^2)
-    /// - \delta/\varepsilon > 0$). Never VSP with a zero index, never ISP and OSP at once.
+    /// - \delta/\varepsilon > 0$); L2 gain $\gamma$ is the gain $\gamma$ and the cone $[-\gamma, \gamma]$.
+    /// Never VSP with a zero index, never ISP and OSP at once.
     #[test]
     fn classify_names_exactly_the_cases_of_the_definition(n in 1usize..=4, c in 1e-3..1e3f64, eps in 1e-2..1e2f64, del in 1e-2..1e2f64) {
         let scaled = |sr: SupplyRate| SupplyRate::new(sr.q() * c, sr.s() * c, sr.r() * c).unwrap();
@@ -187,6 +188,11 @@ proptest! {
             let expected = if eps * del < 0.25 { vec!["vsp", "conic"] } else { vec!["vsp"] };
             prop_assert_eq!(vsp, expected);
         }
+        // L2 gain γ = ε: the cone [−γ, γ] too, and γ is read back whatever the scaling.
+        prop_assert_eq!(kinds(SupplyRate::l2_gain(n, n, eps).unwrap()), vec!["l2", "conic"]);
+        let l2 = scaled(SupplyRate::l2_gain(n, n, eps).unwrap()).classify();
+        let gain = l2.iter().any(|k| matches!(k, SpecialCase::FiniteL2Gain { gamma } if relative_eq!(*gamma, eps, max_relative = 1e-12)));
+        prop_assert!(gain, "{:?}", l2);
         let cone = scaled(SupplyRate::osp(n, eps).unwrap()).classify();
         let found = cone.iter().any(|k| matches!(k, SpecialCase::Conic { a, b, .. } if a.abs() <= 1e-9 / eps && relative_eq!(*b, 1.0 / eps, max_relative = 1e-9)));
         prop_assert!(found, "{:?}", cone);
