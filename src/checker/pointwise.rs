@@ -17,7 +17,7 @@ use crate::tolerance::{scaled, POINTWISE_RTOL};
 pub struct PointwiseReport {
     /// $\max_k\lambda_{\max}(M_k)/\mathrm{scale}_k$.
     pub worst_relative: f64,
-    /// Its interval $k$.
+    /// Its interval $k$ (the first, when several attain it).
     pub worst_interval: usize,
     /// Every sample within `POINTWISE_RTOL`$\cdot\dim$.
     pub holds: bool,
@@ -152,4 +152,21 @@ pub fn pseudo_commute_pointwise(
         }
     }
     Ok(worst)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The report is the largest $\lambda/\text{scale}$ at the first interval attaining it, and
+    /// holds iff every interval is within the tolerance.
+    #[test]
+    fn the_worst_interval_is_the_first_to_attain_the_largest_ratio() {
+        let tie = report([(2.0, 4.0, 1), (-1.0, 1.0, 1), (1.0, 2.0, 1)].into_iter());
+        assert_eq!(tie.worst_interval, 0);
+        assert!(approx::relative_eq!(tie.worst_relative, 0.5) && !tie.holds);
+        let ok = report([(-3.0, 1.0, 2), (-1.0, 2.0, 2), (0.0, 1.0, 2)].into_iter());
+        assert_eq!(ok.worst_interval, 2);
+        assert!(ok.holds);
+    }
 }

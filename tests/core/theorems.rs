@@ -46,7 +46,8 @@ proptest! {
         prop_assert!(rep.holds, "min relative eigenvalue {}", rep.min_relative);
     }
 
-    /// Theorem 2's $(-\varepsilon\mathbf 1, S, \delta\mathbf 1)$ holds; Lemmas 2, 3 hold pointwise.
+    /// Theorem 2's $(-\varepsilon\mathbf 1, S, \delta\mathbf 1)$ holds; Lemmas 2, 3 hold pointwise;
+    /// Lemma 2's $\varepsilon = \varepsilon_{\min}/\bar\sigma_\Psi^2$.
     #[test]
     fn theorem2_conclusion_and_pointwise_lemmas(seed in any::<u64>(), n in 1usize..=4, nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=5) {
         let inst = theorem2_instance(seed, n, nu, ny, k, true, true);
@@ -60,8 +61,19 @@ proptest! {
         let rs: Vec<DMatrix<f64>> = inst.subs.iter().map(|s| s.supply.r().clone()).collect();
         prop_assert!(lemma2_pointwise(&qs, &ys, th.lemma2.epsilon).unwrap().holds);
         prop_assert!(lemma3_pointwise(&rs, &us, th.lemma3.delta).unwrap().holds);
-        // Lemma 2's ε is tight at the worst sample when ε_min > 0 ... only when Q_i = -ε_i I; here check ε ≥ 0.
-        prop_assert!(th.lemma2.epsilon >= 0.0);
+        // Lemma 2's ε is ε_min/σ̄_Ψ², ε_min = min_i(−λ_max(Q_i)) and σ̄_Ψ the largest σ_max of
+        // the block row [Φ_y1,k ⋯ Φ_yN,k] over the samples (both computed here).
+        let eps_min = qs.iter().map(|q| -q.symmetric_eigenvalues().max()).fold(f64::INFINITY, f64::min).max(0.0);
+        let big_n = ys.len();
+        let mut sigma = 0.0f64;
+        for k in 0..ys[0].values().len() {
+            let mut row = DMatrix::zeros(ny, ny * big_n);
+            for (i, y) in ys.iter().enumerate() {
+                row.view_mut((0, i * ny), (ny, ny)).copy_from(&y.values()[k]);
+            }
+            sigma = sigma.max(row.singular_values().max());
+        }
+        prop_assert!(relative_eq!(th.lemma2.epsilon, eps_min / (sigma * sigma), epsilon = 1e-14, max_relative = 1e-9), "ε = {} vs {eps_min}/{sigma}²", th.lemma2.epsilon);
     }
 }
 
