@@ -159,11 +159,7 @@ pub fn sigma_bar_psi(
                         }
                     }
                 }
-                for j in 0..n {
-                    for i in j + 1..n {
-                        gram[(j, i)] = gram[(i, j)];
-                    }
-                }
+                gram.fill_upper_triangle_with_lower_triangle();
                 // λ_max(G) ≤ max row sum of |G| (Gershgorin): skip samples that cannot raise the max.
                 let gersh = (0..n)
                     .map(|i| gram.row(i).iter().map(|v| v.abs()).sum::<f64>())

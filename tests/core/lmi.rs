@@ -102,6 +102,15 @@ fn largest_eigenvalue_by_sdp() {
         epsilon = 1e-8,
         max_relative = 1e-8
     ));
+    // The iteration limit reaches the solver: one interior-point step cannot solve it.
+    let one_step = LmiSettings {
+        max_iter: 1,
+        ..LmiSettings::default()
+    };
+    assert_eq!(
+        p.solve(&one_step).unwrap().status,
+        SolveStatus::MaxIterations
+    );
 }
 
 #[test]

@@ -473,9 +473,11 @@ fn horizon_is_the_first_and_last_time() {
     assert_eq!(poly.horizon(), (-2.0, 3.0));
     let closure = Schedule::closure(1, 2.0, 7.0, 0.0, |_| DMatrix::identity(1, 1)).unwrap();
     assert_eq!(closure.horizon(), (2.0, 7.0));
-    // The midpoint sampling must stay inside the horizon.
+    // The midpoint sampling must stay inside the horizon (at either end), and may cover part of it.
     assert!(poly.sample_midpoints(&[-2.0, 0.0, 3.0]).is_ok());
     assert!(poly.sample_midpoints(&[-3.0, 0.0, 3.0]).is_err());
+    assert!(poly.sample_midpoints(&[-2.0, 0.0, 4.0]).is_err());
+    assert!(poly.sample_midpoints(&[-1.0, 0.0, 2.0]).is_ok());
 }
 
 /// The certified margin of $\bar\sigma$ sums is measured from an attained value: for

@@ -166,7 +166,9 @@ proptest! {
     /// - \delta/\varepsilon > 0$); L2 gain $\gamma$ is the gain $\gamma$ and the cone $[-\gamma, \gamma]$.
     /// Never VSP with a zero index, never ISP and OSP at once.
     #[test]
-    fn classify_names_exactly_the_cases_of_the_definition(n in 1usize..=4, c in 1e-3..1e3f64, eps in 1e-2..1e2f64, del in 1e-2..1e2f64) {
+    fn classify_names_exactly_the_cases_of_the_definition(n in 1usize..=4, log_c in -3.0..3.0f64, log_eps in -2.0..2.0f64, log_del in -2.0..2.0f64) {
+        // Log-uniform: the ratios of scale to index, where a tolerance in the wrong units shows.
+        let (c, eps, del) = (10f64.powf(log_c), 10f64.powf(log_eps), 10f64.powf(log_del));
         let scaled = |sr: SupplyRate| SupplyRate::new(sr.q() * c, sr.s() * c, sr.r() * c).unwrap();
         let kinds = |sr: SupplyRate| -> Vec<&'static str> {
             scaled(sr).classify().iter().map(|k| match k {
@@ -221,6 +223,21 @@ fn deserialization_validates_like_the_constructor() {
         .unwrap_err()
         .to_string();
     assert!(err.starts_with("R must be symmetric"), "{err}");
+}
+
+/// The counterexample proptest shrank to (session 7): $598.012\cdot$OSP($89.92$) is OSP and the
+/// cone $[0, 1/89.92]$. `classify` compared the normalised $r^2 = 1/(4\varepsilon^2) \approx
+/// 3.1\cdot10^{-5}$ with the unnormalised tolerance $\approx 5.4\cdot10^{-5}$ and lost the cone.
+#[test]
+fn a_scaled_osp_supply_keeps_its_cone() {
+    let (c, eps) = (598.0120709461063, 89.91995500527634);
+    let osp = SupplyRate::osp(1, eps).unwrap();
+    let scaled = SupplyRate::new(osp.q() * c, osp.s() * c, osp.r() * c).unwrap();
+    let cases = scaled.classify();
+    assert!(
+        cases.iter().any(|k| matches!(k, SpecialCase::Conic { b, .. } if relative_eq!(*b, 1.0 / eps, max_relative = 1e-9))),
+        "{cases:?}"
+    );
 }
 
 /// The zero supply (Q, S, R all zero) is no special case of the passivity family: S = sI needs
