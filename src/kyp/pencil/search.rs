@@ -54,24 +54,20 @@ pub(crate) fn frequency_search(
                 value_bound: bound,
             })
         });
-    let mut hints: Vec<f64> = samples
-        .iter()
-        .map(|s| s.omega)
-        .filter(|w| w.is_finite())
-        .take(WITNESS_PROOF_TRIES)
-        .collect();
+    // The refined minima first (least first), then the least samples. A hint only guides the
+    // Riccati search: a failed evaluation while refining it is no error of `verify`.
+    let mut refined: Vec<(f64, f64)> = Vec::new();
     if witness.is_none() {
-        // A hint only guides the Riccati search: a failed evaluation while refining it is no
-        // error of `verify`.
-        let mut refined: Vec<(f64, f64)> = pole_minima(&ev, supply, sys);
+        refined = pole_minima(&ev, supply);
         if let Ok(Some(w)) = refined_minimum(&ev, supply, &samples) {
             refined.push(w);
         }
         refined.sort_by(|a, b| a.1.total_cmp(&b.1));
-        for (w, _) in refined.into_iter().take(WITNESS_PROOF_TRIES).rev() {
-            hints.insert(0, w);
-        }
     }
+    let sampled = samples.iter().map(|s| s.omega).filter(|w| w.is_finite());
+    let hints = (refined.iter().map(|r| r.0).take(WITNESS_PROOF_TRIES))
+        .chain(sampled.take(WITNESS_PROOF_TRIES))
+        .collect();
     Ok(FrequencySearch { witness, hints })
 }
 
@@ -93,9 +89,9 @@ const POLE_BRACKET_POINTS: usize = 16;
 /// [`POLE_BRACKET_WIDTHS`]$\,|\operatorname{Re}\lambda|$, by a coarse scan and golden-section
 /// steps between the neighbours of its least point; with its value. A dissipative supply's
 /// margin on a narrow resonance is least there, between any grid's samples.
-fn pole_minima(ev: &Evaluator, supply: &SupplyRate, sys: &StateSpace) -> Vec<(f64, f64)> {
+fn pole_minima(ev: &Evaluator, supply: &SupplyRate) -> Vec<(f64, f64)> {
     let mut out = Vec::new();
-    for z in sys.poles() {
+    for z in ev.sys.poles() {
         let (wp, half) = (z.im, POLE_BRACKET_WIDTHS * z.re.abs());
         if !(wp > 0.0 && z.re < 0.0 && -z.re < LIGHT_DAMPING * z.norm() && half < wp) {
             continue;
@@ -211,7 +207,7 @@ mod tests {
         let supply =
             SupplyRate::new(DMatrix::zeros(1, 1), dmatrix![0.5], dmatrix![-delta]).unwrap();
         let ev = Evaluator::new(&sys);
-        let found = pole_minima(&ev, &supply, &sys);
+        let found = pole_minima(&ev, &supply);
         assert_eq!(found.len(), 1, "{found:?}");
         let (w, v) = found[0];
         let (lo, hi) = ((1.0 - 10.0 * zeta).ln(), (1.0 + 10.0 * zeta).ln());
@@ -222,6 +218,6 @@ mod tests {
         let range = scan.iter().copied().fold(f64::NEG_INFINITY, f64::max) - least;
         assert!(v <= least + 1e-9 * range, "{v:e} vs scan {least:e}");
         assert!((w - 1.0).abs() <= 2.0 * zeta, "at ω = {w}");
-        assert!(pole_minima(&Evaluator::new(&resonator(0.3)), &supply, &resonator(0.3)).is_empty());
+        assert!(pole_minima(&Evaluator::new(&resonator(0.3)), &supply).is_empty());
     }
 }
