@@ -22,7 +22,12 @@
 //! $\bar t_{ub}$. For the $\mathcal L_2$ gain ($t = -\gamma^2$) $\bar t(\omega) = -\sigma_{\max}^2(G(j\omega))$
 //! and this is exactly the quadratically convergent iteration of Bruinsma and Steinbuch. If
 //! a step does not lower $\bar t_{ub}$ (crossings resolved wrongly), plain bisection takes
-//! over: the iteration never stops on an unproved side.
+//! over: the iteration never stops on an unproved side. Two things only save level tests (each
+//! an eigenvalue problem of size $2n$): the first $\bar t_{ub}$ is refined by golden-section
+//! steps near the least grid samples (on a narrow resonance the peak lies between any grid's
+//! samples; started at the peak, the first level test is already the feasible one), and the
+//! search stops once $\bar t_{ub}$ is within $w$ of the feasible level, since the index lies
+//! between them and no level above $\bar t_{ub}$ can be proved feasible.
 //!
 //! Every infeasible side returned is *proved*: the search takes a level as infeasible when
 //! $\lambda_{\min}(\Pi_\theta(j\omega)) < -$[`LEVEL_SET_EIG_RTOL`]$\cdot$scale at the reported
@@ -61,6 +66,13 @@ const POLE_PROBES: [f64; 2] = [1e-4, 1e-7];
 /// Growth of $|\lambda_{\min}(\Pi_0)|$ between the two probes accepted as divergence
 /// (a bounded function does not grow by this factor over three decades).
 const DIVERGENCE_GROWTH: f64 = 100.0;
+
+/// Least grid samples of $\bar t$ refined by [`refine_bound`].
+const PEAK_CANDIDATES: usize = 3;
+
+/// Golden-section steps of [`refine_bound`]: a log-frequency interval of a decade shrinks to
+/// $2\cdot10^{-10}$, a millionth of the width of a $\zeta = 10^{-4}$ resonance.
+const PEAK_REFINEMENT_ITERS: usize = 48;
 
 /// The "data scale" of the width: this fraction of the largest $|\bar t(\omega)|$ on the grid
 /// (it only matters when the index is near zero).
@@ -390,19 +402,52 @@ fn family<'a>(
     })
 }
 
-/// Initial $\bar t_{ub}$ over the grid (with 0 and ∞) and the size of $t$ in the data.
+/// Initial $\bar t_{ub}$ over the grid (with 0 and ∞), refined near its least samples
+/// ([`refine_bound`]), and the size of $t$ in the data.
 fn initial_bound(f: &Family) -> Result<Option<(f64, f64, f64)>, KypError> {
-    let mut best: Option<(f64, f64)> = None;
+    let mut samples = Vec::new();
     let mut t_scale = 0.0_f64;
-    for &w in &f.ev.grid {
+    for (i, &w) in f.ev.grid.iter().enumerate() {
         if let Some(l) = f.level_at(w)? {
             t_scale = t_scale.max(l.abs());
-            if best.map_or(true, |(b, _)| l < b) {
-                best = Some((l, w));
+            samples.push((l, i));
+        }
+    }
+    samples.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let Some(&(l, i)) = samples.first() else {
+        return Ok(None);
+    };
+    let mut best = (l, f.ev.grid[i]);
+    for &(_, i) in samples.iter().take(PEAK_CANDIDATES) {
+        if let Some((l, w)) = refine_bound(f, i)? {
+            if l < best.0 {
+                best = (l, w);
             }
         }
     }
-    Ok(best.map(|(l, w)| (l, w, t_scale.max(f64::MIN_POSITIVE))))
+    Ok(Some((best.0, best.1, t_scale.max(f64::MIN_POSITIVE))))
+}
+
+/// The least $\bar t$ found by golden-section steps on $\log\omega$ between the grid neighbours
+/// of sample `i` (`None` at $0$ or $\infty$). Every value is an evaluated $\bar t(\omega)$, so
+/// still at least the index: only the number of level tests depends on it (a bound already at
+/// the peak leaves one, the feasible one), and on a lightly damped resonance the peak lies
+/// between any grid's samples.
+fn refine_bound(f: &Family, i: usize) -> Result<Option<(f64, f64)>, KypError> {
+    let grid = &f.ev.grid;
+    let (Some(&lo), Some(&hi)) = (grid.get(i.wrapping_sub(1)), grid.get(i + 1)) else {
+        return Ok(None);
+    };
+    if !(lo > 0.0 && hi.is_finite() && lo < hi) {
+        return Ok(None);
+    }
+    let (x, v) = super::golden::minimize(
+        |x| Ok::<_, KypError>(f.level_at(x.exp())?.unwrap_or(f64::INFINITY)),
+        lo.ln(),
+        hi.ln(),
+        PEAK_REFINEMENT_ITERS,
+    )?;
+    Ok(v.is_finite().then_some((v, x.exp())))
 }
 
 /// The extreme $\theta$ of a supply family (module documentation) as a bracket of width at
@@ -454,7 +499,9 @@ pub(crate) fn level_set_index(
         let target = rtol * st.ub.abs().max(THETA_FLOOR * t_scale);
         if let (Some(fe), Some((ti, w)), Some(nf)) = (st.feasible, st.infeasible, st.not_feasible())
         {
-            if nf - fe <= target {
+            // Levels above the least evaluated t̄ cannot be proved feasible, and the index lies
+            // in [fe, ub]: once that is narrow enough, further tests only repeat the proof of ti.
+            if nf - fe <= target || st.ub - fe <= target {
                 return bracket(&f, fe, ti, w, t_scale);
             }
         }

@@ -170,3 +170,34 @@ fn next_level_stays_inside_the_bracket_and_escapes_geometrically() {
     st.infeasible = Some((-0.5, 1.0));
     assert!((st.next_level(target) - (-1.0 - 0.5 * target)).abs() <= 1e-15);
 }
+
+/// The initial bound is refined onto the peak of a narrow resonance: for
+/// $G(s) = 1/(s^2 + 2\zeta\omega_n s + \omega_n^2)$ with $\zeta = 10^{-3}$,
+/// $\max_\omega|G(j\omega)|^2 = 1/(4\zeta^2\omega_n^4(1 - \zeta^2))$ (at $\omega_n\sqrt{1 - 2\zeta^2}$),
+/// and $-\bar t_{ub}$ is within $10^{-10}$ of it, where the best grid sample (at
+/// $\operatorname{Im}\lambda$) is $\zeta^2/4 = 2.5\cdot10^{-7}$ short; its frequency is where
+/// $|G|^2$, evaluated here, equals $-\bar t_{ub}$.
+#[test]
+fn the_initial_bound_is_refined_onto_the_peak_of_a_narrow_resonance() {
+    let (zeta, wn) = (1e-3, 2.0);
+    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -wn * wn, -2.0 * zeta * wn]);
+    let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+    let c = DMatrix::from_row_slice(1, 2, &[1.0, 0.0]);
+    let sys = StateSpace::new(a, b, c, DMatrix::zeros(1, 1)).expect("valid");
+    let f = l2_family(&sys);
+    let (ub, w, _) = initial_bound(&f).expect("finite").expect("a bound");
+    let peak = 1.0 / (4.0 * zeta * zeta * wn.powi(4) * (1.0 - zeta * zeta));
+    let rel = (peak + ub) / peak;
+    // Below the peak (an evaluated value), up to rounding.
+    assert!(
+        (-1e-13..=1e-10).contains(&rel),
+        "−t_ub = {:e}, peak {peak:e}, rel {rel:e}",
+        -ub
+    );
+    let g2 = gain2(&sys, w);
+    assert!(
+        (g2 + ub).abs() <= 1e-10 * peak,
+        "|G(j{w})|² = {g2:e}, −t_ub = {:e}",
+        -ub
+    );
+}

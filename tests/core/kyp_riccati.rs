@@ -18,7 +18,8 @@ use rand::Rng;
 
 const DEFAULT_CASES: u32 = 16;
 
-/// Relative residual demanded of the tightened Riccati equation.
+/// Relative residual of the tightened Riccati equation at which its effect on the margin is
+/// not measured (rounding level of the terms).
 const RESIDUAL_RTOL: f64 = 1e-9;
 
 fn cases() -> u32 {
@@ -44,7 +45,8 @@ fn eig_sorted(m: &DMatrix<f64>) -> Vec<f64> {
 }
 
 /// The best candidate, with every claim re-checked: $P \succ 0$ (Cholesky and eigenvalues),
-/// $\lambda_{\max}(M(P)) < 0$, $\lambda_{\max}(DM(P)D) \approx -\eta$, a small residual.
+/// $\lambda_{\max}(M(P)) < 0$, $\lambda_{\max}(DM(P)D) \approx -\eta$, and a residual at rounding
+/// level or costing at most 2 % of the margin.
 fn best_checked(sys: &StateSpace, supply: &SupplyRate) -> Result<RiccatiCandidate, TestCaseError> {
     let cands =
         riccati_storages(sys, supply).map_err(|e| TestCaseError::fail(format!("error: {e}")))?;
@@ -90,10 +92,15 @@ fn best_checked(sys: &StateSpace, supply: &SupplyRate) -> Result<RiccatiCandidat
         top,
         -best.eta
     );
+    // Newton's refinement stops once the residual keeps all but 1 % of the margin η
+    // (`RICCATI_NEWTON_MARGIN_FRACTION`): above rounding level, the residual must cost at most
+    // that (twice, for the rounding of λ_max), as the exact solution has λ_max(DMD) = −η.
     prop_assert!(
-        best.residual <= RESIDUAL_RTOL,
-        "residual {:e}",
-        best.residual
+        best.residual <= RESIDUAL_RTOL || (top + best.eta).abs() <= 0.02 * best.eta,
+        "residual {:e}, λ_max(DMD) = {:e} vs −η = {:e}",
+        best.residual,
+        top,
+        -best.eta
     );
     prop_assert!(best.works(), "not working: {:?}", best);
     Ok(best)

@@ -9,7 +9,7 @@ use super::super::KypError;
 use super::schur::lapack_err;
 use super::{Data, NEWTON_STEPS};
 use crate::linalg::{symmetrize, LyapunovSolver};
-use crate::tolerance::RICCATI_NEWTON_RTOL;
+use crate::tolerance::{RICCATI_NEWTON_MARGIN_FRACTION, RICCATI_NEWTON_RTOL};
 
 /// The tightened Riccati residual $\mathcal R_\eta(P)$, the gain
 /// $K = (\hat R - \eta I)^{-1}(B^\top P - \hat S^\top)$ and the relative residual (over the sum
@@ -34,7 +34,8 @@ pub(super) fn riccati_terms(
 
 /// Newton (defect-correction) steps $P \leftarrow P + \Delta$,
 /// $(A + BK)^\top\Delta + \Delta(A + BK) = -\mathcal R_\eta(P)$, while the relative residual
-/// decreases (at most [`NEWTON_STEPS`]); returns $P$ and its relative residual.
+/// decreases (at most [`NEWTON_STEPS`]) and the residual still eats more than
+/// [`RICCATI_NEWTON_MARGIN_FRACTION`] of the margin $\eta$; returns $P$ and its relative residual.
 pub(super) fn refine(
     data: &Data,
     eta: f64,
@@ -44,7 +45,9 @@ pub(super) fn refine(
         return Ok((p, f64::INFINITY));
     };
     for _ in 0..NEWTON_STEPS {
-        if rel <= RICCATI_NEWTON_RTOL {
+        let margin_kept =
+            res.norm() * (1.0 + k.norm()).powi(2) <= RICCATI_NEWTON_MARGIN_FRACTION * eta;
+        if rel <= RICCATI_NEWTON_RTOL || margin_kept {
             break;
         }
         let solver = schur_of(&(&data.a + &data.b * &k))?;
@@ -71,4 +74,60 @@ fn solve(solver: &LyapunovSolver, c: &DMatrix<f64>) -> Result<Option<DMatrix<f64
     solver
         .solve(c)
         .map_err(|f| lapack_err("Newton step: Sylvester solve (dtrsyl)", f.info))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Scalar data $a = -1$, $b = 1$, $\hat Q = -1$, $\hat S = 0$, $\hat R = 4$ at $\eta = 0.1$:
+    /// the tightened equation $-2p + 1.1 + p^2/3.9 = 0$ has the stabilizing root
+    /// $p^\star = (7.8 - \sqrt{43.68})/2$.
+    fn scalar() -> (Data, f64, f64) {
+        let m = |x: f64| DMatrix::from_element(1, 1, x);
+        let data = Data {
+            a: m(-1.0),
+            b: m(1.0),
+            qh: m(-1.0),
+            sh: m(0.0),
+            rh: m(4.0),
+        };
+        (data, 0.1, (7.8 - 43.68f64.sqrt()) / 2.0)
+    }
+
+    /// $\|E\|_F(1 + \|K\|_F)^2$ for the candidate $p$.
+    fn bound(data: &Data, eta: f64, p: f64) -> f64 {
+        let (res, k, _) = riccati_terms(data, eta, &DMatrix::from_element(1, 1, p)).unwrap();
+        res.norm() * (1.0 + k.norm()).powi(2)
+    }
+
+    /// A candidate whose residual keeps all but [`RICCATI_NEWTON_MARGIN_FRACTION`] of the margin
+    /// is returned as given; one whose residual eats more (a hundredth of η here, between the
+    /// fraction of η and the fraction divided by η) is refined onto the root.
+    #[test]
+    fn newton_steps_only_while_the_residual_eats_the_margin() {
+        let (data, eta, root) = scalar();
+        let near = root + 4.4e-5;
+        let b = bound(&data, eta, near);
+        assert!(
+            b < RICCATI_NEWTON_MARGIN_FRACTION * eta
+                && b > 1e-2 * RICCATI_NEWTON_MARGIN_FRACTION * eta,
+            "{b:e}"
+        );
+        let (p, _) = refine(&data, eta, DMatrix::from_element(1, 1, near)).unwrap();
+        assert_eq!(p[(0, 0)], near, "no step when the margin is kept");
+        let far = root + 4.4e-3;
+        let b = bound(&data, eta, far);
+        assert!(
+            b > RICCATI_NEWTON_MARGIN_FRACTION * eta && b < RICCATI_NEWTON_MARGIN_FRACTION / eta,
+            "{b:e}"
+        );
+        let (p, rel) = refine(&data, eta, DMatrix::from_element(1, 1, far)).unwrap();
+        assert!(
+            (p[(0, 0)] - root).abs() < 1e-2 * 4.4e-3,
+            "{} vs {root}",
+            p[(0, 0)]
+        );
+        assert!(bound(&data, eta, p[(0, 0)]) <= RICCATI_NEWTON_MARGIN_FRACTION * eta && rel < 1e-5);
+    }
 }
