@@ -33,6 +33,21 @@ fn cfg() -> proptest::test_runner::Config {
     generators::proptest_config(cases(), "proptest-regressions/kyp_riccati.txt")
 }
 
+/// Eigenvalues of the unit-diagonal congruence $\Delta^{-1/2}M\Delta^{-1/2}$,
+/// $\Delta = |\operatorname{diag} M|$ (same inertia as $M$ by Sylvester's law, and resolved
+/// where $M$'s entries span many decades); `None` with a zero on the diagonal.
+fn unit_eig_sorted(m: &DMatrix<f64>) -> Option<Vec<f64>> {
+    let d: Vec<f64> = (0..m.nrows()).map(|i| m[(i, i)].abs().sqrt()).collect();
+    if d.iter().any(|v| !(*v > 0.0)) {
+        return None;
+    }
+    Some(eig_sorted(&DMatrix::from_fn(
+        m.nrows(),
+        m.ncols(),
+        |i, j| m[(i, j)] / (d[i] * d[j]),
+    )))
+}
+
 fn eig_sorted(m: &DMatrix<f64>) -> Vec<f64> {
     let mut v: Vec<f64> = ((m + m.transpose()) * 0.5)
         .symmetric_eigen()
@@ -73,14 +88,20 @@ fn best_checked(sys: &StateSpace, supply: &SupplyRate) -> Result<RiccatiCandidat
     prop_assert_eq!(best.p.shape(), (n, n));
     prop_assert!(best.p == best.p.transpose(), "P not symmetric");
     prop_assert!(best.p.clone().cholesky().is_some(), "P not PD: {:?}", best);
-    let pe = eig_sorted(&best.p);
-    prop_assert!(pe[0] > 0.0, "λ_min(P) = {:e}", pe[0]);
-    let m = kyp_matrix(sys, supply, &best.p);
-    let me = eig_sorted(&m);
+    // Inertia from the unit-diagonal congruences: plain eigenvalues cannot resolve a P whose
+    // entries span ten decades (badly scaled coordinates).
+    let pe = unit_eig_sorted(&best.p).unwrap_or_default();
     prop_assert!(
-        me[me.len() - 1] < 0.0,
-        "λ_max(M(P)) = {:e}, η = {:e}",
-        me[me.len() - 1],
+        pe.first().is_some_and(|v| *v > 0.0),
+        "λ_min(unit P) = {:?}",
+        pe.first()
+    );
+    let m = kyp_matrix(sys, supply, &best.p);
+    let me = unit_eig_sorted(&m).unwrap_or_default();
+    prop_assert!(
+        me.last().is_some_and(|v| *v < 0.0),
+        "λ_max(unit M(P)) = {:?}, η = {:e}",
+        me.last(),
         best.eta
     );
     let d = DVector::from_vec(best.scaling.clone());
@@ -228,16 +249,18 @@ proptest! {
         best_checked(&sys, &supply)?;
     }
 
-    /// The same instances in badly scaled coordinates $x = S\tilde x$, $S$ diagonal over six
+    /// The same instances in badly scaled coordinates $x = S\tilde x$, $S$ diagonal over ten
     /// decades, and inputs scaled over four (an ill-conditioned $\hat R$): balancing and the
-    /// pencil (no $\hat R^{-1}$) keep the candidate working.
+    /// pencil (no $\hat R^{-1}$) keep the candidate working (judged by unit-diagonal
+    /// congruences, which plain eigenvalues of a $P$ spanning twenty decades are not), the
+    /// rigorous check accepts it, and `verify` proves the supply.
     #[test]
     fn badly_scaled_coordinates(seed in any::<u64>(), nx in 2usize..=6, nu in 1usize..=3) {
         let mut rng = instances::rng(seed);
         let q = -instances::spd(&mut rng, 2, 0.2);
         let s = instances::randn(&mut rng, 2, nu);
         let (sys, _p, supply) = instances::dissipative(&mut rng, nx, &q, &s, 0.1);
-        let sx: Vec<f64> = (0..nx).map(|_| 10f64.powf(rng.gen_range(-3.0..3.0))).collect();
+        let sx: Vec<f64> = (0..nx).map(|_| 10f64.powf(rng.gen_range(-5.0..5.0))).collect();
         let su: Vec<f64> = (0..nu).map(|_| 10f64.powf(rng.gen_range(-2.0..2.0))).collect();
         let a = DMatrix::from_fn(nx, nx, |i, j| sys.a()[(i, j)] * sx[j] / sx[i]);
         let b = DMatrix::from_fn(nx, nu, |i, j| sys.b()[(i, j)] * su[j] / sx[i]);
@@ -247,7 +270,11 @@ proptest! {
         let ssu = DMatrix::from_fn(2, nu, |i, j| supply.s()[(i, j)] * su[j]);
         let scaled_sys = StateSpace::new(a, b, c, d).expect("consistent shapes");
         let scaled_supply = SupplyRate::new(supply.q().clone(), ssu, r).expect("valid");
-        best_checked(&scaled_sys, &scaled_supply)?;
+        let best = best_checked(&scaled_sys, &scaled_supply)?;
+        let chk = check_certificate(&scaled_sys, &scaled_supply, &best.p).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        prop_assert!(chk.accepted, "{chk:?}");
+        let verdict = verify(&scaled_sys, &scaled_supply, &settings()).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        prop_assert!(matches!(verdict, Verdict::Dissipative(_)), "{verdict:?}");
     }
 
     /// Lightly damped modes over five decades, $\mathcal L_2$ gain at $1.01\|G\|_\infty$: the

@@ -122,15 +122,16 @@ pub struct RiccatiCandidate {
 }
 
 impl RiccatiCandidate {
-    /// $P \succ 0$ (Cholesky, and $\lambda_{\min}(P)$ above [`RICCATI_DEFINITE_RTOL`]
-    /// relative), $\lambda_{\max}(M(P)) < 0$ as computed, and the balanced LMI holds with at
-    /// least [`RICCATI_MARGIN_FRACTION`] of the tightening. A search criterion, not acceptance.
+    /// $P \succ 0$ (Cholesky, and $\lambda_{\min}$ of the unit-diagonal $P$ above
+    /// [`RICCATI_DEFINITE_RTOL`]$\cdot n$), and the balanced LMI holds with at least
+    /// [`RICCATI_MARGIN_FRACTION`] of the tightening (so $M(P) \prec 0$: $DM(P)D$ is a
+    /// congruence of it). Only quantities independent of the units of the states and inputs:
+    /// plain eigenvalues of a $P$ or $M(P)$ whose entries span many decades have the wrong sign
+    /// by rounding. A search criterion, not acceptance.
     pub fn works(&self) -> bool {
         let n = self.p.nrows();
         is_positive_definite(&self.p)
-            && self.p_min_eig > 0.0
             && self.p_unit_min_eig > scaled(RICCATI_DEFINITE_RTOL, 1.0, n)
-            && self.lmi_max_eig < 0.0
             && self.balanced_lmi_max_eig <= -RICCATI_MARGIN_FRACTION * self.eta
     }
 }
