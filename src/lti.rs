@@ -429,8 +429,9 @@ fn balance(a: &DMatrix<f64>) -> DMatrix<f64> {
             let r: f64 = (0..n).filter(|&k| k != i).map(|k| m[(i, k)].abs()).sum();
             let (c, r) = (c.max(floor), r.max(floor));
             // f = 2^e with f² ≈ r / c: column i times f, row i divided by f.
+            // (An overflowing r / c saturates the cast and is clamped below; NaN casts to 0.)
             let e = ((r / c).log2() / 2.0).round() as i32;
-            if e.abs() < 1 || !(r / c).is_finite() {
+            if e.abs() < 1 {
                 continue;
             }
             let f = 2f64.powi(e.clamp(-60, 60));

@@ -413,8 +413,9 @@ pub(crate) fn scan_until(
     if out.iter().any(&enough) {
         return Ok((out, exact));
     }
+    // The grid has no NaN (finite log-spaced points, 0, the poles' moduli, ∞).
     for &w in &ev.grid {
-        if !w.is_nan() && !first.contains(&w) {
+        if !first.contains(&w) {
             if let Some(s) = at(w)? {
                 out.push(s);
             }
