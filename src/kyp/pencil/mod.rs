@@ -450,6 +450,54 @@ mod tests {
         e
     }
 
+    /// `crossings_of` keeps exactly the eigenvalues $(\alpha_r + j\alpha_i)/\beta$ within the
+    /// stated distance of the closed upper imaginary half-axis, as $\omega = \alpha_i/\beta$, sorted;
+    /// it marks as near-double those off the axis by more than [`PENCIL_DOUBLE_RTOL`] and those
+    /// closer than [`NEAR_CROSSING_RTOL`] to a neighbour.
+    #[test]
+    fn crossings_are_the_eigenvalues_on_the_upper_imaginary_axis() {
+        let norm = 10.0;
+        let eig = [
+            (0.0, 6.0, 3.0),         // 2j (β ≠ 1)
+            (3.0 + 1e-12, 5.0, 1.0), // 3 + 5j: off the axis, though α_r is near an integer
+            (4.0, 4.0, 2.0),         // 2 + 2j
+            (0.0, -7.0, 1.0),        // −7j: lower half-axis
+            (1e-8, 9.0, 1.0),        // within 1e-6 relative, beyond 1e-10: near-double
+            (0.0, 4.0 + 4e-6, 1.0),  // 4 + 4e-6 beside 4: near each other
+            (0.0, 4.0, 1.0),
+            (0.0, 30.0, 1.0),   // 30j, alone
+            (5e-10, 1e-3, 1.0), // within the floor 1e-10·norm of 1e-3j: near-double
+            (0.0, 0.0, 1.0),    // exactly 0: on the axis
+        ];
+        let c = crossings_of(eig.into_iter(), norm);
+        let got: Vec<(f64, bool)> = c.iter().map(|c| (c.omega, c.near_double)).collect();
+        let want = vec![
+            (0.0, false),
+            (1e-3, true),
+            (2.0, false),
+            (4.0, true),
+            (4.0 + 4e-6, true),
+            (9.0, true),
+            (30.0, false),
+        ];
+        assert_eq!(got, want);
+        // Neighbours exactly NEAR_CROSSING_RTOL·ω apart count as near. Built exactly: a gap d
+        // on the grid 2⁻⁵³, ω₂ ≈ d/RTOL with fl(RTOL·ω₂) = d, and ω₁ = ω₂ − d (exact on it).
+        let ulp = f64::EPSILON / 2.0;
+        let pair = (0..64)
+            .flat_map(|j| {
+                let d = ((NEAR_CROSSING_RTOL / ulp).round() + j as f64) * ulp;
+                (-32..32).map(move |k| {
+                    let w2 = d / NEAR_CROSSING_RTOL + k as f64 * f64::EPSILON;
+                    (w2 - d, w2)
+                })
+            })
+            .find(|&(w1, w2)| w2 - w1 == NEAR_CROSSING_RTOL * w2)
+            .expect("an exact pair");
+        let c = crossings_of([(0.0, pair.0, 1.0), (0.0, pair.1, 1.0)].into_iter(), norm);
+        assert!(c.iter().all(|c| c.near_double), "{pair:?}: {c:?}");
+    }
+
     #[test]
     fn balancing_keeps_the_eigenvalues() {
         let a = dmatrix![-1.0, 1e4; 0.0, -2.0];
