@@ -156,6 +156,53 @@ fn entrywise_bound_is_scale_invariant_and_sound() {
     }
 }
 
+/// The entrywise bound is the module's formula: with the exact equilibration $D$ of the
+/// diagonal, $L' = $ `lambda_min_lower_bound`$(DXD, \|DED\|_\infty)$ gives
+/// $L'(1 - 2u)/\max_i d_i^2$ when $L' \ge 0$ and $L'(1 + 2u)/\min_i d_i^2$ otherwise, and the
+/// better of that and the plain bound is returned. The cases take each branch: a definite
+/// matrix over 36 decades (the plain bound cannot prove it), and an indefinite one with
+/// subnormal entries, where the plain bound's absolute rounding terms dominate.
+#[test]
+fn the_entrywise_bound_is_the_stated_formula() {
+    let d: Vec<f64> = [-60, -8, 5, 60].iter().map(|&k| 2f64.powi(k)).collect();
+    let tiny: Vec<f64> = [-530, -528, -525, -520]
+        .iter()
+        .map(|&k| 2f64.powi(k))
+        .collect();
+    for (lams, scale) in [([0.5, 1.0, 2.0, 3.0], &d), ([-0.5, 1.0, 2.0, 3.0], &tiny)] {
+        let x0 = exact_spectrum(lams);
+        let x = DMatrix::from_fn(4, 4, |i, j| x0[(i, j)] * scale[i] * scale[j]);
+        let e = x.abs() * 2f64.powi(-40);
+        let s: Vec<f64> = (0..4).map(|i| equilibrating_power(x[(i, i)])).collect();
+        let xs = DMatrix::from_fn(4, 4, |i, j| x[(i, j)] * s[i] * s[j]);
+        let es = DMatrix::from_fn(4, 4, |i, j| e[(i, j)] * s[i] * s[j]);
+        let low = lambda_min_lower_bound(&xs, row_sum_norm(&es)).expect("equilibrated");
+        let (smin, smax) = s.iter().fold((f64::INFINITY, 0.0_f64), |(a, b), v| {
+            (a.min(v * v), b.max(v * v))
+        });
+        let scaled = if low >= 0.0 {
+            low / smax * (1.0 - 2.0 * U)
+        } else {
+            low / smin * (1.0 + 2.0 * U)
+        };
+        let plain = lambda_min_lower_bound(&x, row_sum_norm(&e));
+        if lams[0] > 0.0 {
+            assert!(
+                scaled > 0.0 && plain.map_or(true, |p| p <= 0.0),
+                "{scaled:e} {plain:?}"
+            );
+        } else {
+            assert!(
+                scaled < 0.0 && plain.map_or(true, |p| p < scaled),
+                "{scaled:e} {plain:?}"
+            );
+        }
+        let expected = plain.map_or(scaled, |p| p.max(scaled));
+        let got = lambda_min_lower_bound_entrywise(&x, &e).expect("finite");
+        approx::assert_ulps_eq!(got, expected, epsilon = 0.0, max_ulps = 0);
+    }
+}
+
 /// Exactly singular $X = \begin{bmatrix}1 & 1\\1 & 1\end{bmatrix}$ scaled by $2^{\pm k}$ up to
 /// the overflow and underflow of the equilibration: never proved definite, by either path.
 #[test]
