@@ -354,7 +354,8 @@ fn the_cholesky_bound_is_the_stated_formula() {
             + (d as f64 + 2.0).powi(3) * 1e-290;
         let got = cholesky_error_bound(&y, err);
         assert!(
-            approx::relative_eq!(got, want, epsilon = 0.0, max_relative = 1e-13),
+            // A few rounding units: the inflation factor's own terms are of order (d + 4)u.
+            approx::relative_eq!(got, want, epsilon = 0.0, max_relative = 4.0 * f64::EPSILON),
             "d = {d}: {got:e} against {want:e}"
         );
     }
