@@ -102,3 +102,36 @@ fn corrected(
     let delta = &tb + tb.transpose() - pinv.transpose() * (b.transpose() * &t) * pinv;
     symmetrize(&(p + delta))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// For the passivity supply $(0, \tfrac12, 0)$ of the strictly proper $G(s) = 1/(s + 1)$
+    /// ($\hat R = 0$), the candidates handed to `accept` satisfy $PB = \hat S$, i.e. $P = 1/2$,
+    /// to rounding, and `accept` sees every candidate until it takes one (refusing the first
+    /// two here), never a candidate after.
+    #[test]
+    fn every_candidate_goes_to_accept_until_one_is_taken() {
+        let m = |x: f64| DMatrix::from_element(1, 1, x);
+        let sys = StateSpace::new(m(-1.0), m(1.0), m(1.0), m(0.0)).expect("valid");
+        let supply = SupplyRate::new(m(0.0), m(0.5), m(0.0)).expect("valid");
+        let mut seen = Vec::new();
+        singular_storages(&sys, &supply, |p| {
+            seen.push(p[(0, 0)]);
+            seen.len() == 3
+        })
+        .expect("no LAPACK failure");
+        assert_eq!(seen.len(), 3, "{seen:?}");
+        assert!(seen.iter().all(|p| (p - 0.5).abs() <= 1e-12), "{seen:?}");
+        // Outside the singular case (D ≠ 0) nothing is handed over.
+        let with_d = StateSpace::new(m(-1.0), m(1.0), m(1.0), m(1.0)).expect("valid");
+        let mut calls = 0;
+        singular_storages(&with_d, &supply, |_| {
+            calls += 1;
+            false
+        })
+        .expect("no LAPACK failure");
+        assert_eq!(calls, 0);
+    }
+}
