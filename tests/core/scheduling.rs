@@ -504,3 +504,24 @@ fn sigma_bar_sum_margin_is_measured_from_the_attained_supremum() {
         assert!(s.certified_margin <= 400.0 / cells as f64, "{s:?}");
     }
 }
+
+/// User factors are accepted only if they reproduce $S = U\operatorname{diag}(\Sigma_1, 0)V^\top$
+/// to rounding: the exact SVD factors of a rank-1 $S$ pass, and the same with $\Sigma_1$ off by
+/// a relative $10^{-6}$ (an error of $10^{-6}\|S\|$, far above rounding and far below
+/// $\|S\|$) are refused, naming the field `factors`.
+#[test]
+fn user_factors_must_reproduce_s_to_rounding() {
+    let mut g = rng(11);
+    let s = rank_matrix(&mut g, 3, 2, 1);
+    let f = svd_factors(&s).unwrap();
+    let b = free_blocks(&mut g, 2, 3, 1, 1.0);
+    assert!(construct(&s, &b, Some(&f)).is_ok());
+    let mut off = f.clone();
+    off.sigma1[0] *= 1.0 + 1e-6;
+    match construct(&s, &b, Some(&off)) {
+        Err(ScheduleError::Parameter { name, reason }) => {
+            assert_eq!(name, "factors", "{reason}");
+        }
+        other => panic!("factors off by 1e-6 accepted: {other:?}"),
+    }
+}
