@@ -26,8 +26,9 @@
 //! an eigenvalue problem of size $2n$): the first $\bar t_{ub}$ is refined by golden-section
 //! steps near the least grid samples (on a narrow resonance the peak lies between any grid's
 //! samples; started at the peak, the first level test is already the feasible one), and the
-//! search stops once $\bar t_{ub}$ is within $w$ of the feasible level, since the index lies
-//! between them and no level above $\bar t_{ub}$ can be proved feasible.
+//! search stops once $\bar t_{ub}$ is within $w$ of the feasible level and of the proved
+//! infeasible one, since the index lies between the first two and no level above $\bar t_{ub}$
+//! can be proved feasible.
 //!
 //! Every infeasible side returned is *proved*: the search takes a level as infeasible when
 //! $\lambda_{\min}(\Pi_\theta(j\omega)) < -$[`LEVEL_SET_EIG_RTOL`]$\cdot$scale at the reported
@@ -500,8 +501,10 @@ pub(crate) fn level_set_index(
         if let (Some(fe), Some((ti, w)), Some(nf)) = (st.feasible, st.infeasible, st.not_feasible())
         {
             // Levels above the least evaluated t̄ cannot be proved feasible, and the index lies
-            // in [fe, ub]: once that is narrow enough, further tests only repeat the proof of ti.
-            if nf - fe <= target || st.ub - fe <= target {
+            // in [fe, ub]: once that is narrow enough and ti is proved just above ub, further
+            // tests could only repeat the proof of ti.
+            let settled = st.ub - fe <= target && ti - st.ub <= target;
+            if nf - fe <= target || settled {
                 return bracket(&f, fe, ti, w, t_scale);
             }
         }
