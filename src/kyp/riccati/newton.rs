@@ -129,5 +129,21 @@ mod tests {
             p[(0, 0)]
         );
         assert!(bound(&data, eta, p[(0, 0)]) <= RICCATI_NEWTON_MARGIN_FRACTION * eta && rel < 1e-5);
+        // Between the fraction of η over (1 + |K|)² and times it: ‖E‖ itself is below the
+        // threshold, the bound is not, so a step is taken.
+        let mid = root + 5.9e-4;
+        let (res, _, _) = riccati_terms(&data, eta, &DMatrix::from_element(1, 1, mid)).unwrap();
+        let thr = RICCATI_NEWTON_MARGIN_FRACTION * eta;
+        assert!(
+            res.norm() < thr && bound(&data, eta, mid) > thr,
+            "{:e}",
+            res.norm()
+        );
+        let (p, _) = refine(&data, eta, DMatrix::from_element(1, 1, mid)).unwrap();
+        assert!(
+            (p[(0, 0)] - root).abs() < 1e-2 * 5.9e-4,
+            "{} vs {root}",
+            p[(0, 0)]
+        );
     }
 }
