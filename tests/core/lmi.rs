@@ -200,3 +200,23 @@ fn bad_constraints_are_errors() {
     ));
     assert_eq!(p.constraint_names(), Vec::<&str>::new());
 }
+
+/// `constraint_names` lists every accepted constraint's name in the order added, whatever its
+/// kind (PSD, equality, scalar inequality), and none of the refused ones.
+#[test]
+fn constraint_names_are_the_accepted_ones_in_order() {
+    let mut p = Problem::new();
+    let x = p.symmetric(2);
+    let t = p.scalar();
+    p.psd("X ⪰ 0", x.expr(), 0.0).unwrap();
+    assert!(p.psd("refused", x.expr(), -1.0).is_err());
+    p.equal(
+        "X = I",
+        x.expr()
+            .sub(&AffExpr::constant(DMatrix::identity(2, 2)))
+            .unwrap(),
+    )
+    .unwrap();
+    p.scalar_ge("t ≥ 1", t.expr(), 1.0).unwrap();
+    assert_eq!(p.constraint_names(), vec!["X ⪰ 0", "X = I", "t ≥ 1"]);
+}
