@@ -525,3 +525,28 @@ fn user_factors_must_reproduce_s_to_rounding() {
         other => panic!("factors off by 1e-6 accepted: {other:?}"),
     }
 }
+
+/// The certified margin of $\underline\nu$ sums is measured from an attained value: for
+/// $\Phi_1(t) = 3(1 + t)$, $\Phi_2(t) = 2 - t$ on $[0, 1]$, $\sum_i\sigma_{\min}^2(\Phi_i(t)) =
+/// 9(1 + t)^2 + (2 - t)^2$ is least at $t = 0$ (its derivative $14 + 20t > 0$), an evaluation
+/// point, so `value` + `certified_margin` is that infimum, 13, and `value` ≤ 13 with a margin
+/// that shrinks with the cells.
+#[test]
+fn nu_bar_sum_margin_is_measured_from_the_attained_infimum() {
+    let one = |f: fn(f64) -> f64, l: f64| {
+        Schedule::closure(1, 0.0, 1.0, l, move |t| DMatrix::from_element(1, 1, f(t))).unwrap()
+    };
+    let (a, b) = (one(|t| 3.0 * (1.0 + t), 3.0), one(|t| 2.0 - t, 1.0));
+    for cells in [16, 256] {
+        let set = BoundSettings {
+            cells_per_piece: cells,
+        };
+        let s = nu_bar_sum(&[&a, &b], &set).unwrap();
+        assert!(s.value <= 13.0, "{s:?}");
+        assert!(
+            relative_eq!(s.value + s.certified_margin, 13.0, max_relative = 1e-12),
+            "{s:?}"
+        );
+        assert!(s.certified_margin <= 400.0 / cells as f64, "{s:?}");
+    }
+}
