@@ -40,6 +40,19 @@ pub(crate) fn minimize<E>(
     Ok(best)
 }
 
+/// [`minimize`] on $\log\omega$ over the frequencies $[\omega_{lo}, \omega_{hi}]$ (both positive
+/// and finite), `f` taking $\omega$: the best frequency evaluated and its value. A resonance's
+/// width is relative to its frequency, so the steps are.
+pub(crate) fn minimize_log_frequency<E>(
+    mut f: impl FnMut(f64) -> Result<f64, E>,
+    omega_lo: f64,
+    omega_hi: f64,
+    iters: usize,
+) -> Result<(f64, f64), E> {
+    let (x, v) = minimize(|x| f(x.exp()), omega_lo.ln(), omega_hi.ln(), iters)?;
+    Ok((x.exp(), v))
+}
+
 #[cfg(test)]
 mod tests {
     use super::minimize;

@@ -442,13 +442,13 @@ fn refine_bound(f: &Family, i: usize) -> Result<Option<(f64, f64)>, KypError> {
     if !(lo > 0.0 && hi.is_finite() && lo < hi) {
         return Ok(None);
     }
-    let (x, v) = super::golden::minimize(
-        |x| Ok::<_, KypError>(f.level_at(x.exp())?.unwrap_or(f64::INFINITY)),
-        lo.ln(),
-        hi.ln(),
+    let (w, v) = super::golden::minimize_log_frequency(
+        |w| Ok::<_, KypError>(f.level_at(w)?.unwrap_or(f64::INFINITY)),
+        lo,
+        hi,
         PEAK_REFINEMENT_ITERS,
     )?;
-    Ok(v.is_finite().then_some((v, x.exp())))
+    Ok(v.is_finite().then_some((v, w)))
 }
 
 /// The extreme $\theta$ of a supply family (module documentation) as a bracket of width at

@@ -480,6 +480,15 @@ fn horizon_is_the_first_and_last_time() {
     assert!(poly.sample_midpoints(&[-1.0, 0.0, 2.0]).is_ok());
 }
 
+/// The scalar schedules $\Phi_1(t) = 3(1 + t)$ and $\Phi_2(t) = 2 - t$ on $[0, 1]$, with their
+/// Lipschitz constants 3 and 1.
+fn linear_pair() -> (Schedule, Schedule) {
+    let one = |f: fn(f64) -> f64, l: f64| {
+        Schedule::closure(1, 0.0, 1.0, l, move |t| DMatrix::from_element(1, 1, f(t))).unwrap()
+    };
+    (one(|t| 3.0 * (1.0 + t), 3.0), one(|t| 2.0 - t, 1.0))
+}
+
 /// The certified margin of $\bar\sigma$ sums is measured from an attained value: for
 /// $\Phi_1(t) = 3(1 + t)$, $\Phi_2(t) = 2 - t$ on $[0, 1]$, $\sum_i\sigma_{\max}^2(\Phi_i(t)) =
 /// 9(1 + t)^2 + (2 - t)^2$ is largest at $t = 1$, an evaluation point, so `value` −
@@ -487,10 +496,7 @@ fn horizon_is_the_first_and_last_time() {
 /// cells (about $1/m$).
 #[test]
 fn sigma_bar_sum_margin_is_measured_from_the_attained_supremum() {
-    let one = |f: fn(f64) -> f64, l: f64| {
-        Schedule::closure(1, 0.0, 1.0, l, move |t| DMatrix::from_element(1, 1, f(t))).unwrap()
-    };
-    let (a, b) = (one(|t| 3.0 * (1.0 + t), 3.0), one(|t| 2.0 - t, 1.0));
+    let (a, b) = linear_pair();
     for cells in [16, 256] {
         let set = BoundSettings {
             cells_per_piece: cells,
@@ -533,10 +539,7 @@ fn user_factors_must_reproduce_s_to_rounding() {
 /// that shrinks with the cells.
 #[test]
 fn nu_bar_sum_margin_is_measured_from_the_attained_infimum() {
-    let one = |f: fn(f64) -> f64, l: f64| {
-        Schedule::closure(1, 0.0, 1.0, l, move |t| DMatrix::from_element(1, 1, f(t))).unwrap()
-    };
-    let (a, b) = (one(|t| 3.0 * (1.0 + t), 3.0), one(|t| 2.0 - t, 1.0));
+    let (a, b) = linear_pair();
     for cells in [16, 256] {
         let set = BoundSettings {
             cells_per_piece: cells,

@@ -181,21 +181,21 @@ fn frequency_bound(sys: &StateSpace, f: &Family, points: usize) -> Result<(f64, 
             } else {
                 best_w * 0.5
             };
-            let eval = |x: f64| -> Result<f64, KypError> {
-                let b = bound_at(sys, f, x.exp())?;
+            let eval = |w: f64| -> Result<f64, KypError> {
+                let b = bound_at(sys, f, w)?;
                 // Minimized: the bound itself for a maximum, its negative for a minimum.
                 Ok(b.map_or(f64::INFINITY, |b| if f.maximize { b } else { -b }))
             };
-            let (x, v) = super::golden::minimize(
+            let (w, v) = super::golden::minimize_log_frequency(
                 eval,
-                lo0.ln(),
-                grid[k + 1].ln(),
+                lo0,
+                grid[k + 1],
                 FREQUENCY_REFINEMENT_ITERS,
             )?;
             let v = if f.maximize { v } else { -v };
             if v.is_finite() && better(v, best) {
                 best = v;
-                best_w = x.exp();
+                best_w = w;
             }
         }
     }
