@@ -262,9 +262,9 @@ impl StateSpace {
     /// $A$ Hurwitz (every eigenvalue in the open left half-plane), decided by a certificate.
     ///
     /// The rule: $A$ is balanced by a diagonal similarity of exact powers of two,
-    /// $A_b = D^{-1}AD$ (same eigenvalues, no rounding; see `balance`); when the eigenvalues of
-    /// $A_b$ do not already show an eigenvalue in the closed right half-plane beyond their
-    /// backward error, the Lyapunov equation $A_b^\top X + XA_b = -I$ is solved (Bartels–Stewart
+    /// $A_b = D^{-1}AD$ (same eigenvalues, no rounding; see `balance`); when the computed poles
+    /// (those of [`poles`](Self::poles)) do not already show an eigenvalue in the closed right
+    /// half-plane beyond the backward error $8n\epsilon\|A_b\|_F$, the Lyapunov equation $A_b^\top X + XA_b = -I$ is solved (Bartels–Stewart
     /// on the complex Schur form) and `true` is returned only when $X \succ 0$ with a margin
     /// ([`LYAPUNOV_PD_RTOL`] on $\lambda_{\min}$ of $X$ scaled to a unit diagonal) and $\|A_b^\top X + XA_b + I\|_F$ plus its rounding bound is below
     /// [`LYAPUNOV_RESIDUAL_MAX`] $< 1$: then $A_b^\top X + XA_b \prec 0$ with $X \succ 0$, which
@@ -279,12 +279,12 @@ impl StateSpace {
             return false;
         }
         let ab = balance(&self.a);
-        if let Some(poles) = crate::linalg::eigenvalues(&ab) {
-            let n = ab.nrows() as f64;
-            let backward = 8.0 * n * f64::EPSILON * ab.norm();
-            if poles.iter().any(|z| z.re > backward) {
-                return false;
-            }
+        // The memoised poles (LAPACK balances A itself, and the frequency grid needs them
+        // anyway); NaN poles (no convergence) leave the decision to the certificate.
+        let n = ab.nrows() as f64;
+        let backward = 8.0 * n * f64::EPSILON * ab.norm();
+        if self.poles().iter().any(|z| z.re > backward) {
+            return false;
         }
         // Aᵀ has the spectrum of A: a certificate for either proves A Hurwitz (the transpose
         // makes a lower-triangular A upper-triangular, see `solve_lyapunov`).

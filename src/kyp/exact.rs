@@ -23,6 +23,7 @@ const SAFE_MAX: f64 = 1e90;
 /// Largest number of accumulated terms per entry before the test is declined (cost guard).
 const MAX_TERMS: usize = 100_000;
 
+#[inline(always)]
 fn two_sum(a: f64, b: f64) -> (f64, f64) {
     let s = a + b;
     let bb = s - a;
@@ -30,6 +31,9 @@ fn two_sum(a: f64, b: f64) -> (f64, f64) {
     (s, e)
 }
 
+/// $ab = p + e$ exactly, $e$ by one fused multiply-add (correctly rounded, so the same bits
+/// whether the CPU's instruction or the library's software `fma` computes it).
+#[inline(always)]
 fn two_prod(a: f64, b: f64) -> (f64, f64) {
     let p = a * b;
     (p, a.mul_add(b, -p))
@@ -40,6 +44,7 @@ fn two_prod(a: f64, b: f64) -> (f64, f64) {
 struct Expansion(Vec<f64>);
 
 impl Expansion {
+    #[inline(always)]
     fn add(&mut self, b: f64) {
         let mut q = b;
         let mut out = Vec::with_capacity(self.0.len() + 1);
@@ -55,6 +60,7 @@ impl Expansion {
         }
         self.0 = out;
     }
+    #[inline(always)]
     fn add_product(&mut self, a: f64, b: f64) {
         let (p, e) = two_prod(a, b);
         self.add(p);
@@ -146,6 +152,7 @@ pub(crate) fn cts_minus_pb_is_zero(
 
 impl Expansion {
     /// $\text{self} \mathrel{+}= abc$ exactly ($ab = p + e$, then $pc$ and $ec$ split again).
+    #[inline(always)]
     fn add_triple(&mut self, a: f64, b: f64, c: f64) {
         let (p, e) = two_prod(a, b);
         self.add_product(p, c);
@@ -175,12 +182,15 @@ trait Accumulator: Default {
 }
 
 impl Accumulator for Expansion {
+    #[inline(always)]
     fn add(&mut self, b: f64) {
         Expansion::add(self, b)
     }
+    #[inline(always)]
     fn add_product(&mut self, a: f64, b: f64) {
         Expansion::add_product(self, a, b)
     }
+    #[inline(always)]
     fn add_triple(&mut self, a: f64, b: f64, c: f64) {
         Expansion::add_triple(self, a, b, c)
     }
@@ -207,9 +217,11 @@ struct Dot2 {
 }
 
 impl Accumulator for Dot2 {
+    #[inline(always)]
     fn add(&mut self, b: f64) {
         self.add_product(b, 1.0);
     }
+    #[inline(always)]
     fn add_product(&mut self, a: f64, b: f64) {
         let (h, r) = two_prod(a, b);
         let (p, q) = two_sum(self.p, h);
@@ -218,6 +230,7 @@ impl Accumulator for Dot2 {
         self.abs_sum += h.abs();
         self.terms += 1;
     }
+    #[inline(always)]
     fn add_triple(&mut self, a: f64, b: f64, c: f64) {
         // ab = p + e exactly; (p + e)c as two exact products.
         let (p, e) = two_prod(a, b);
@@ -258,7 +271,7 @@ pub(crate) fn kyp_exact(
     if n + m > EXACT_KYP_MAX_DIM || ny > EXACT_KYP_MAX_DIM || !all_safe(sys, supply, p) {
         return None;
     }
-    Some(kyp_accumulated::<Expansion>(sys, supply, p))
+    Some(accumulated::<Expansion>(sys, supply, p))
 }
 
 /// The KYP matrix $M(P)$ by compensated dot products ([`Dot2`]), at any size: the nearest
@@ -270,7 +283,39 @@ pub(crate) fn kyp_compensated(
     supply: &crate::supply::SupplyRate,
     p: &DMatrix<f64>,
 ) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
-    all_safe(sys, supply, p).then(|| kyp_accumulated::<Dot2>(sys, supply, p))
+    all_safe(sys, supply, p).then(|| accumulated::<Dot2>(sys, supply, p))
+}
+
+/// [`kyp_accumulated`], with the CPU's fused multiply-add where it has one: the x86-64
+/// baseline has none, and the software `fma` behind `f64::mul_add` makes each exact product
+/// a library call (the compensated $M(P)$ at $n = 100$ took 7 ms, most of a certificate's
+/// check). Both compute $ab - \mathrm{fl}(ab)$ correctly rounded: the same bits.
+fn accumulated<Acc: Accumulator>(
+    sys: &crate::lti::StateSpace,
+    supply: &crate::supply::SupplyRate,
+    p: &DMatrix<f64>,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU has the FMA instructions (checked just above).
+        return unsafe { accumulated_fma::<Acc>(sys, supply, p) };
+    }
+    kyp_accumulated::<Acc>(sys, supply, p)
+}
+
+/// [`kyp_accumulated`] compiled with the FMA instructions (inlined, with the products).
+///
+/// # Safety
+///
+/// Only on a CPU with FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+unsafe fn accumulated_fma<Acc: Accumulator>(
+    sys: &crate::lti::StateSpace,
+    supply: &crate::supply::SupplyRate,
+    p: &DMatrix<f64>,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    kyp_accumulated::<Acc>(sys, supply, p)
 }
 
 fn all_safe(
@@ -284,6 +329,7 @@ fn all_safe(
 }
 
 /// $M(P)$ entry by entry with the accumulator `Acc` (upper triangle, mirrored).
+#[inline(always)]
 fn kyp_accumulated<Acc: Accumulator>(
     sys: &crate::lti::StateSpace,
     supply: &crate::supply::SupplyRate,
@@ -336,17 +382,46 @@ fn kyp_accumulated<Acc: Accumulator>(
     };
     let mut value = DMatrix::zeros(dim, dim);
     let mut error = DMatrix::zeros(dim, dim);
+    let mut put = |i: usize, j: usize, e: &Acc| {
+        let (v, err) = e.result();
+        value[(i, j)] = v;
+        value[(j, i)] = v;
+        error[(i, j)] = err;
+        error[(j, i)] = err;
+    };
     for i in 0..dim {
-        for j in i..dim {
-            let (v, err) = entry(i, j).result();
-            value[(i, j)] = v;
-            value[(j, i)] = v;
-            error[(i, j)] = err;
-            error[(j, i)] = err;
+        let mut j = i;
+        // Four state entries of a row at once: four independent accumulations in one loop
+        // over k (each one the same operations in the same order as `entry`, so the same
+        // result to the bit), instead of one long dependent chain.
+        while i < n && j + LANES <= n {
+            let mut es: [Acc; LANES] = std::array::from_fn(|_| Acc::default());
+            for k in 0..n {
+                let (pik, aki) = (p[(i, k)], a[(k, i)]);
+                for (t, e) in es.iter_mut().enumerate() {
+                    e.add_product(pik, a[(k, j + t)]);
+                    e.add_product(aki, p[(k, j + t)]);
+                }
+            }
+            for (t, e) in es.iter_mut().enumerate() {
+                for k in 0..ny {
+                    for l in 0..ny {
+                        e.add_triple(-c[(k, i)], q[(k, l)], c[(l, j + t)]);
+                    }
+                }
+                put(i, j + t, e);
+            }
+            j += LANES;
+        }
+        for j in j..dim {
+            put(i, j, &entry(i, j));
         }
     }
     (value, error)
 }
+
+/// State entries of a row accumulated together by [`kyp_accumulated`].
+const LANES: usize = 4;
 
 #[cfg(test)]
 mod tests {
@@ -430,6 +505,58 @@ mod tests {
             tighter, evaluated,
             "the compensated bound is not K times tighter everywhere"
         );
+    }
+
+    /// The state block of the compensated $M(P)$, accumulated four entries at a time, is to the
+    /// bit the plain entry-by-entry `Dot2` of its definition,
+    /// $\sum_k p_{ik}a_{kj} + a_{ki}p_{kj}$ then $-\sum_{k,l} c_{ki}q_{kl}c_{lj}$, value and bound, for
+    /// sizes with and without a remainder of the four.
+    #[test]
+    fn the_state_block_is_the_entrywise_dot2() {
+        for (n, seed) in [(4, 1u64), (9, 2), (13, 3)] {
+            let mut g = crate::generators::instances::rng(9100 + seed);
+            let rnd = |g: &mut _, r, c| crate::generators::instances::randn(g, r, c);
+            let (a, b, c, d) = (
+                rnd(&mut g, n, n),
+                rnd(&mut g, n, 2),
+                rnd(&mut g, 3, n),
+                rnd(&mut g, 3, 2),
+            );
+            let sys = crate::lti::StateSpace::new(a, b, c, d).expect("system");
+            let q0 = rnd(&mut g, 3, 3);
+            let supply = crate::supply::SupplyRate::new(
+                &q0 + q0.transpose(),
+                rnd(&mut g, 3, 2),
+                DMatrix::identity(2, 2),
+            )
+            .expect("supply");
+            let p0 = rnd(&mut g, n, n);
+            let p = &p0 + p0.transpose();
+            let (v, e) = kyp_compensated(&sys, &supply, &p).expect("safe");
+            let (a, c, q) = (sys.a(), sys.c(), supply.q());
+            for i in 0..n {
+                for j in i..n {
+                    let mut acc = Dot2::default();
+                    for k in 0..n {
+                        acc.add_product(p[(i, k)], a[(k, j)]);
+                        acc.add_product(a[(k, i)], p[(k, j)]);
+                    }
+                    for k in 0..3 {
+                        for l in 0..3 {
+                            acc.add_triple(-c[(k, i)], q[(k, l)], c[(l, j)]);
+                        }
+                    }
+                    let (want_v, want_e) = acc.result();
+                    for (x, y) in [(i, j), (j, i)] {
+                        assert_eq!(
+                            (v[(x, y)].to_bits(), e[(x, y)].to_bits()),
+                            (want_v.to_bits(), want_e.to_bits()),
+                            "n = {n} ({x}, {y})"
+                        );
+                    }
+                }
+            }
+        }
     }
 
     /// On a sum with heavy cancellation the compensated result is the exact one up to its

@@ -22,13 +22,15 @@
 //! $\bar t_{ub}$. For the $\mathcal L_2$ gain ($t = -\gamma^2$) $\bar t(\omega) = -\sigma_{\max}^2(G(j\omega))$
 //! and this is exactly the quadratically convergent iteration of Bruinsma and Steinbuch. If
 //! a step does not lower $\bar t_{ub}$ (crossings resolved wrongly), plain bisection takes
-//! over: the iteration never stops on an unproved side. Two things only save level tests (each
-//! an eigenvalue problem of size $2n$): the first $\bar t_{ub}$ is refined by golden-section
-//! steps near the least grid samples (on a narrow resonance the peak lies between any grid's
-//! samples; started at the peak, the first level test is already the feasible one), and the
-//! search stops once $\bar t_{ub}$ is within $w$ of the feasible level and of the proved
-//! infeasible one, since the index lies between the first two and no level above $\bar t_{ub}$
-//! can be proved feasible.
+//! over: the iteration never stops on an unproved side. Three things only save level tests
+//! (each an eigenvalue problem of size $2n$): the first $\bar t_{ub}$ is refined by
+//! golden-section steps near the least grid samples (on a narrow resonance the peak lies
+//! between any grid's samples; started at the peak, the first level test is already the
+//! feasible one); the caller may prove that first level's side feasible by other means (a
+//! storage, [`level_set_index_with`]), which replaces the test; and the search stops once
+//! $\bar t_{ub}$ is within $w$ of the feasible level and of the proved infeasible one, since
+//! the index lies between the first two and no level above $\bar t_{ub}$ can be proved
+//! feasible.
 //!
 //! Every infeasible side returned is *proved*: the search takes a level as infeasible when
 //! $\lambda_{\min}(\Pi_\theta(j\omega)) < -$[`LEVEL_SET_EIG_RTOL`]$\cdot$scale at the reported
@@ -87,7 +89,7 @@ const RANGE_RTOL: f64 = 1e-9;
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum LevelSet {
     /// The index lies between `feasible` (no negative Popov eigenvalue at any exact test
-    /// frequency) and `infeasible` ($\Pi_\theta(j\omega)$ has an evaluated negative eigenvalue
+    /// frequency, or proved dissipative by the caller of [`level_set_index_with`]) and `infeasible` ($\Pi_\theta(j\omega)$ has an evaluated negative eigenvalue
     /// at `omega`, $\infty$ meaning $\hat R_\theta$).
     Bracket {
         feasible: f64,
@@ -470,6 +472,32 @@ pub(crate) fn level_set_index(
     maximize: bool,
     rtol: f64,
 ) -> Result<LevelSet, KypError> {
+    let mut no_proof = |_: f64, _: f64| Ok(None);
+    level_set_index_with(sys, q0, q1, s0, s1, r0, r1, maximize, rtol, &mut no_proof)
+}
+
+/// [`level_set_index`], offering the caller a proof of the feasible side before the first
+/// level test. Once the first bound $\bar t_{ub}$ is in and the level just above it is proved
+/// infeasible, `prove_feasible(θ, ω)` is called once with $\theta = \sigma(\bar t_{ub} - w/2)$
+/// (the level the first test would take, $w$ the wanted width) and the frequency of
+/// $\bar t_{ub}$. It returns a $\theta'$ it has proved dissipative, on the feasible side of
+/// $\theta$ (for an index, a Riccati storage accepted by the rigorous check), or `None`. A
+/// $\theta'$ is the bracket's feasible side, with no level test: a storage $P \succ 0$ gives
+/// $\Pi_{\theta'}(j\omega) \succeq 0$ at every $\omega$, more than the level test shows. The
+/// level test it saves is, at $n = 100$, an eigenvalue problem of size $200$.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn level_set_index_with(
+    sys: &StateSpace,
+    q0: &DMatrix<f64>,
+    q1: &DMatrix<f64>,
+    s0: &DMatrix<f64>,
+    s1: &DMatrix<f64>,
+    r0: &DMatrix<f64>,
+    r1: &DMatrix<f64>,
+    maximize: bool,
+    rtol: f64,
+    prove_feasible: &mut dyn FnMut(f64, f64) -> Result<Option<f64>, KypError>,
+) -> Result<LevelSet, KypError> {
     if !(rtol.is_finite() && rtol > 0.0) {
         return Err(KypError::Parameter {
             name: "rtol",
@@ -495,6 +523,14 @@ pub(crate) fn level_set_index(
     };
     if let Some(ti) = prove_infeasible(&f, ub, w_ub, t_scale)? {
         st.set_infeasible(ti, w_ub);
+        let target = rtol * ub.abs().max(THETA_FLOOR * t_scale);
+        if ti - ub <= target {
+            if let Some(theta) = prove_feasible(f.sigma * (ub - 0.5 * target), w_ub)? {
+                if f.sigma * theta <= ub {
+                    return bracket(&f, f.sigma * theta, ti, w_ub, t_scale);
+                }
+            }
+        }
     }
     for k in 0..MAX_ITERATIONS {
         let target = rtol * st.ub.abs().max(THETA_FLOOR * t_scale);

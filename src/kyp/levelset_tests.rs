@@ -201,3 +201,75 @@ fn the_initial_bound_is_refined_onto_the_peak_of_a_narrow_resonance() {
         -ub
     );
 }
+
+/// The L2 family's matrices, $(Q_0, Q_1, S_0, S_1, R_0, R_1)$ (minimised).
+type FamilyData = [DMatrix<f64>; 6];
+
+fn l2_data(sys: &StateSpace) -> FamilyData {
+    let (m, p) = (sys.n_u(), sys.n_y());
+    let z = |r, c| DMatrix::<f64>::zeros(r, c);
+    [
+        -DMatrix::identity(p, p),
+        z(p, p),
+        z(p, m),
+        z(p, m),
+        z(m, m),
+        DMatrix::identity(m, m),
+    ]
+}
+
+fn with_proof(
+    sys: &StateSpace,
+    d: &FamilyData,
+    prove: &mut dyn FnMut(f64, f64) -> Result<Option<f64>, KypError>,
+) -> LevelSet {
+    level_set_index_with(
+        sys, &d[0], &d[1], &d[2], &d[3], &d[4], &d[5], false, 1e-10, prove,
+    )
+    .expect("a bracket")
+}
+
+/// A feasible side proved by the caller replaces the first level test: `prove_feasible` is
+/// called once, at the frequency of the bracket's infeasible side and at
+/// $\theta = \sigma(\bar t_{ub} - w/2)$, the level the plain search tests first (on these
+/// systems the first bound is at the peak, so that test passes and $\theta$ is the plain
+/// bracket's feasible side). A $\theta'$ it proves on the feasible side of $\theta$ becomes the
+/// feasible side, the infeasible side unchanged; one beyond the bound ($\gamma^2$ below it)
+/// is ignored, and so is `None`.
+#[test]
+fn a_proved_feasible_side_replaces_the_first_level_test() {
+    for sys in systems() {
+        let d = l2_data(&sys);
+        let plain = with_proof(&sys, &d, &mut |_, _| Ok(None));
+        let LevelSet::Bracket {
+            feasible,
+            infeasible,
+            omega,
+        } = plain.clone()
+        else {
+            panic!("a bracket: {plain:?}")
+        };
+        let mut calls = Vec::new();
+        let none = with_proof(&sys, &d, &mut |th, w| {
+            calls.push((th, w));
+            Ok(None)
+        });
+        assert_eq!(none, plain);
+        assert_eq!(calls.len(), 1, "{calls:?}");
+        let (th, w) = calls[0];
+        assert!(
+            th.to_bits() == feasible.to_bits() && w.to_bits() == omega.to_bits(),
+            "offered θ = {th:e} at ω = {w:e}, plain bracket {plain:?}"
+        );
+        let proved = th * (1.0 + 1e-6);
+        let replaced = with_proof(&sys, &d, &mut |_, _| Ok(Some(proved)));
+        let want = LevelSet::Bracket {
+            feasible: proved,
+            infeasible,
+            omega,
+        };
+        assert_eq!(replaced, want);
+        let beyond = with_proof(&sys, &d, &mut |_, _| Ok(Some(0.5 * infeasible)));
+        assert_eq!(beyond, plain);
+    }
+}

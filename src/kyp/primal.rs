@@ -90,6 +90,35 @@ pub(crate) fn primal_certificate(
     primal_rest(sys, supply, settings, out, search.as_ref(), hints)
 }
 
+/// The first Riccati tightening's attempt ([`riccati_first_attempt`]): its exact certificate,
+/// if one passed the rigorous check, and otherwise what [`primal_rest`] resumes from.
+pub(crate) struct FirstAttempt<'a> {
+    pub out: PrimalAttempt,
+    pub search: Option<riccati::RiccatiSearch<'a>>,
+}
+
+/// The first Riccati tightening alone ([`riccati::RiccatiSearch::start`], each candidate
+/// through the rigorous check): a cheap attempt, for a supply that is only probably
+/// dissipative (the level set's offer, [`super::indices`]), whose Popov function is least at
+/// the `hints`, so that the margin is estimated there alone.
+pub(crate) fn riccati_first_attempt<'a>(
+    sys: &'a StateSpace,
+    supply: &SupplyRate,
+    hints: &[f64],
+) -> FirstAttempt<'a> {
+    let mut out = PrimalAttempt::new();
+    // A failure (no definite R̂, a LAPACK failure) leaves the rest of the route to decide.
+    let search = riccati::RiccatiSearch::start_with(
+        sys,
+        supply,
+        hints,
+        riccati::MarginFrequencies::HintsOnly,
+        |c| out.offer_candidate(sys, supply, c),
+    )
+    .unwrap_or(None);
+    FirstAttempt { out, search }
+}
+
 /// The other Riccati tightenings of `search` (each candidate checked as soon as it is
 /// computed, the search stopping at the first exact certificate), then, unless one is
 /// accepted, the margin SDP.

@@ -24,14 +24,11 @@
 use nalgebra::DMatrix;
 use serde::Serialize;
 
-use super::levelset::LevelSet;
-use super::lmi::{build, SupplyFamily};
+use super::lmi::SupplyFamily;
 use super::{popov, Certificate, KypError, KypSettings};
 use crate::linalg::{hermitian_embedding, sym_eig};
-use crate::lmi::Problem;
 use crate::lti::{LtiError, StateSpace};
 use crate::supply::SupplyRate;
-use crate::tolerance::RANK_RTOL;
 
 /// Which index.
 #[derive(Debug, Clone, PartialEq)]
@@ -88,16 +85,6 @@ pub struct IndexBracket {
     pub omega: f64,
 }
 
-/// Relative width asked of the level-set bracket (the frequency side).
-const LEVEL_SET_RTOL: f64 = 1e-10;
-
-/// Relative back-off steps from the frequency side (or the SDP optimum), searched by bisection
-/// when certifying the index.
-const BACKOFF_STEPS: [f64; 7] = [1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3];
-
-/// Relative slack of the frequency-bound cap that keeps the index SDP bounded.
-const CAP_SLACK: f64 = 0.1;
-
 /// Golden-section iterations used to refine the frequency bound around the best grid point.
 const FREQUENCY_REFINEMENT_ITERS: usize = 40;
 
@@ -106,8 +93,10 @@ const FREQUENCY_REFINEMENT_ITERS: usize = 40;
 /// tightness, never correctness.
 const PENCIL_RANGE_RTOL: f64 = 1e-9;
 
+mod certify;
 mod family;
 
+use certify::{certify_near, frequency_side, FrequencySide};
 use family::{family, Family};
 
 fn supply_at(fam: &SupplyFamily, theta: f64) -> Result<SupplyRate, KypError> {
@@ -331,42 +320,18 @@ pub fn index(
             },
         ));
     }
-    // The frequency side by level sets (exact frequency tests); the SDP only as a fallback.
-    let (freq, theta_start, omega) = match super::levelset::level_set_index(
-        sys,
-        &f.fam.q0,
-        &f.fam.q1,
-        &f.fam.s0,
-        &f.fam.s1,
-        &f.fam.r0,
-        &f.fam.r1,
-        f.maximize,
-        LEVEL_SET_RTOL,
-    ) {
-        Ok(LevelSet::Bracket {
-            feasible,
-            infeasible,
+    let (freq, th, cert, omega) = match frequency_side(sys, kind, &f, settings)? {
+        FrequencySide::Bracket {
+            freq,
+            theta_start,
             omega,
-        }) => (infeasible, feasible, omega),
-        Ok(LevelSet::Unbounded { reason }) => {
-            return Ok(IndexAnswer::NoFiniteIndex(NoFiniteIndex::NoValue {
-                reason,
-            }))
+            offered,
+        } => {
+            let (th, cert) = certify_near(sys, kind, &f, theta_start, omega, settings, offered)?;
+            (freq, th, cert, omega)
         }
-        Ok(LevelSet::Empty { reason }) => {
-            return Ok(IndexAnswer::NoFiniteIndex(NoFiniteIndex::Unlimited {
-                reason,
-            }))
-        }
-        Err(e) if sys.n_x() > settings.sdp_max_states => return Err(e),
-        Err(_) => {
-            // The pencil failed (a singular pencil, a LAPACK failure): grid bound and the SDP
-            // (within the SDP's size limit; beyond it the pencil's error is the answer).
-            let (freq, omega) = frequency_bound(sys, &f, settings.frequency_points)?;
-            (freq, sdp_optimum(sys, kind, &f, freq, settings)?, omega)
-        }
+        FrequencySide::NoFiniteIndex(answer) => return Ok(IndexAnswer::NoFiniteIndex(answer)),
     };
-    let (th, cert) = certify_near(sys, kind, &f, theta_start, omega, settings)?;
     // Report in the index's own units (γ and r are square roots of θ).
     let to_index = |v: f64| match kind {
         IndexKind::L2Gain | IndexKind::Conic { .. } => v.max(0.0).sqrt(),
@@ -400,131 +365,6 @@ pub fn index(
         IndexAnswer::Certified(b)
     } else {
         IndexAnswer::Within(b)
-    })
-}
-
-/// The optimum $\theta^\star$ of the index SDP (a loose cap from the frequency side keeps
-/// degenerate problems bounded).
-fn sdp_optimum(
-    sys: &StateSpace,
-    kind: &IndexKind,
-    f: &Family,
-    freq: f64,
-    settings: &KypSettings,
-) -> Result<f64, KypError> {
-    let data_cap = sys.scale().max(f64::MIN_POSITIVE);
-    let mut prob = Problem::new();
-    let theta = prob.scalar();
-    let k = build(&mut prob, sys, &f.fam, Some(theta), RANK_RTOL)?;
-    prob.psd("P ⪰ 0", k.p.expr(), 0.0)?;
-    prob.nsd("reduced KYP LMI ⪯ 0", k.reduced.clone(), 0.0)?;
-    if let Some(eq) = &k.equality {
-        prob.equal("(PB − Ŝ)W = 0", eq.clone())?;
-    }
-    if f.maximize {
-        if freq.is_finite() {
-            // A loose cap only keeps degenerate problems bounded: a cap active at the optimum
-            // would make the SDP degenerate (two constraints tight at once).
-            prob.scalar_ge(
-                "θ ≤ relaxed frequency bound",
-                theta.expr().scale(-1.0),
-                -(freq + CAP_SLACK * freq.abs().max(data_cap)),
-            )?;
-        }
-        prob.maximize(&theta.expr())?;
-    } else {
-        if freq.is_finite() {
-            prob.scalar_ge(
-                "θ ≥ relaxed frequency bound",
-                theta.expr(),
-                freq - CAP_SLACK * freq.abs().max(data_cap),
-            )?;
-        }
-        prob.minimize(&theta.expr())?;
-    }
-    let sol = prob.solve(&settings.lmi)?;
-    // Certification is independent of the solver, so a finite last iterate of a solve that
-    // stopped on a numerical difficulty is as good a starting point as a converged one.
-    let usable = sol.status.has_solution()
-        || (!sol.status.is_infeasible() && sol.x.iter().all(|v| v.is_finite()));
-    if !usable {
-        return Err(KypError::Numerical {
-            step: "index SDP",
-            reason: format!(
-                "no supply of the family '{}' is certifiable (solver status {:?})",
-                kind.name(),
-                sol.status
-            ),
-        });
-    }
-    Ok(sol.scalar(theta))
-}
-
-/// Back off from $\theta^\star$ until [`super::primal_certificate`] proves the supply exactly;
-/// failing that, the smallest back-off with a `dissipative_within` certificate.
-fn certify_near(
-    sys: &StateSpace,
-    kind: &IndexKind,
-    f: &Family,
-    theta_star: f64,
-    omega_star: f64,
-    settings: &KypSettings,
-) -> Result<(f64, Certificate), KypError> {
-    // Where the index is attained the Popov function of a backed-off supply is smallest: the
-    // margin estimate of the Riccati route must see that frequency.
-    let hints: Vec<f64> = [omega_star].into_iter().filter(|w| w.is_finite()).collect();
-    let data_scale = sys
-        .scale()
-        .max(f.fam.s0.iter().fold(0.0_f64, |a, v| a.max(v.abs())))
-        .max(1e-300);
-    let at = |beta: f64| {
-        let step = beta * theta_star.abs().max(data_scale * 1e-3);
-        if f.maximize {
-            theta_star - step
-        } else {
-            theta_star + step
-        }
-    };
-    let mut within: Option<(f64, Certificate)> = None;
-    let mut best: Option<(f64, Certificate)> = None;
-    let mut attempt_at = |k: usize| -> Result<bool, KypError> {
-        let th = at(BACKOFF_STEPS[k]);
-        // Only a certificate is wanted here: no frequency scan, no witness search.
-        let attempt = super::primal_certificate(sys, &supply_at(&f.fam, th)?, settings, &hints)?;
-        if let Some(c) = attempt.certificate {
-            best = Some((th, c));
-            return Ok(true);
-        }
-        // The tightest `within` certificate is the one from the smallest step tried.
-        if let Some(c) = attempt.within {
-            if within.as_ref().map_or(true, |(t, _)| {
-                (t - theta_star).abs() > (th - theta_star).abs()
-            }) {
-                within = Some((th, c));
-            }
-        }
-        Ok(false)
-    };
-    // The smallest step first (with the peak frequency as the hint it usually proves, in one
-    // Riccati solve); otherwise bisection over the larger steps (a larger back-off is easier to
-    // prove), and the smallest step that proves is the one reported.
-    if !attempt_at(0)? {
-        let (mut lo, mut hi) = (1usize, BACKOFF_STEPS.len());
-        while lo < hi {
-            let mid = (lo + hi) / 2;
-            if attempt_at(mid)? {
-                hi = mid;
-            } else {
-                lo = mid + 1;
-            }
-        }
-    }
-    best.or(within).ok_or_else(|| KypError::Numerical {
-        step: "index certification",
-        reason: format!(
-            "the optimum θ* = {theta_star:e} of '{}' could not be certified after backing off by up to 1e-3",
-            kind.name()
-        ),
     })
 }
 

@@ -468,12 +468,14 @@ mod tests {
             (0.0, 30.0, 1.0),   // 30j, alone
             (5e-10, 1e-3, 1.0), // within the floor 1e-10·norm of 1e-3j: near-double
             (0.0, 0.0, 1.0),    // exactly 0: on the axis
+            (1e-4, 1e4, 1e4),   // 1e-8 + j (β ≫ 1): near-double
         ];
         let c = crossings_of(eig.into_iter(), norm);
         let got: Vec<(f64, bool)> = c.iter().map(|c| (c.omega, c.near_double)).collect();
         let want = vec![
             (0.0, false),
             (1e-3, true),
+            (1.0, true),
             (2.0, false),
             (4.0, true),
             (4.0 + 4e-6, true),
@@ -532,7 +534,13 @@ mod tests {
     /// block is unchanged.
     #[test]
     fn balancing_reaches_its_fixed_point() {
-        for (scale, r_size) in [(1.0, 1.0), (2f64.powi(-40), 1.0), (1.0, 2f64.powi(60))] {
+        let tiny = 2f64.powi(-60);
+        for (scale, r_size, b_size) in [
+            (1.0, 1.0, 1.0),
+            (2f64.powi(-40), 1.0, 1.0),
+            (1.0, 2f64.powi(60), 1.0),
+            (1.0, tiny, tiny),
+        ] {
             let mut g = crate::generators::instances::rng(47);
             let (n, m) = (4, 2);
             let t: Vec<f64> = (0..n)
@@ -542,7 +550,7 @@ mod tests {
                 crate::generators::instances::randn(&mut g, n, n) - DMatrix::identity(n, n) * 3.0;
             let a = DMatrix::from_fn(n, n, |i, j| a0[(i, j)] * t[j] / t[i] * scale);
             let b = DMatrix::from_fn(n, m, |i, j| {
-                (1.0 + (i + j) as f64) / t[i] * 2f64.powi(30) * scale
+                (1.0 + (i + j) as f64) / t[i] * 2f64.powi(30) * scale * b_size
             });
             let c = DMatrix::from_fn(1, n, |_, j| t[j] * scale);
             let sys = StateSpace::new(a, b, c, DMatrix::zeros(1, m)).expect("system");
@@ -587,6 +595,101 @@ mod tests {
         }
     }
 
+    /// With a vanishing leading block (no $x$, $\lambda$ entries to measure against) the $u$
+    /// rows and columns are measured against the largest entry: when the $x$, $\lambda$ row and
+    /// column sums are already equal and each $u$ row and column holds an entry of that size,
+    /// nothing is scaled.
+    #[test]
+    fn balancing_without_a_leading_block_measures_against_the_largest_entry() {
+        let mm = dmatrix![0.0, 0.0, 2.0; 0.0, 0.0, 3.0; 2.0, 3.0, 4.0];
+        let mut bal = mm.clone();
+        balance(&mut bal, 2);
+        assert_eq!(bal, mm);
+    }
+
+    /// The $u$ rows and columns are scaled, separately, by the power of two nearest to
+    /// $t/r$ exactly when their largest entry $r$ is outside $[t/2, 2t]$, $t$ the size of the
+    /// leading block: inside it they are left as they are, however far from $t$ (pencils
+    /// whose $x$, $\lambda$ sums are already balanced, at $t = 4$ and $t = 1/4$), and outside
+    /// it one step brings them to $t$.
+    #[test]
+    fn u_rows_and_columns_move_only_from_outside_a_factor_two() {
+        let pencil = |t: f64, row: [f64; 2], col: [f64; 2]| dmatrix![0.0, t, col[0]; t, 0.0, col[1]; row[0], row[1], 0.0];
+        for (t, row, col) in [
+            (4.0, [7.0, 1.0], [2.4, 1.0]),
+            (4.0, [2.4, 1.0], [7.0, 1.0]),
+            (0.25, [0.14, 0.1], [0.45, 0.1]),
+            (0.25, [0.45, 0.1], [0.14, 0.1]),
+        ] {
+            let mm = pencil(t, row, col);
+            let mut bal = mm.clone();
+            balance(&mut bal, 2);
+            assert_eq!(bal, mm, "t = {t}, row {row:?}, column {col:?}");
+        }
+        let mut bal = pencil(1.0, [16.0, 1.0], [16.0, 1.0]);
+        balance(&mut bal, 2);
+        assert_eq!(bal, pencil(1.0, [1.0, 1.0 / 16.0], [1.0, 1.0 / 16.0]));
+    }
+
+    /// A sample's sizes are the formulas stated on [`Sample`] and in [`sample`]:
+    /// `magnitude` $= \|Q\|g^2 + 2\|S\|g + \|R\|$, `scale` $= s(1 + g)^2$ ($s$ the supply's
+    /// scale), `g_rounding` $= 16(n + 2)\cdot 2\epsilon(\|Q\|g + \|S\|)\,g_{\rm terms}$, with
+    /// $g = \|G(j\omega)\|_{\max}$, $g_{\rm terms}$ the size of the terms $G$ is summed from,
+    /// and max-entry norms; the eigenvalue is $\lambda_{\min}(\Pi(j\omega))$ with its unit
+    /// eigenvector.
+    #[test]
+    fn sample_sizes_are_the_stated_formulas() {
+        let sys = StateSpace::new(
+            dmatrix![-1.0, 2.0, 0.0; 0.0, -3.0, 1.0; 0.5, 0.0, -2.0],
+            dmatrix![1.0, 0.0; 0.3, 2.0; 0.0, 1.5],
+            dmatrix![1.0, 0.5, 0.0; 0.0, 2.0, 1.0],
+            dmatrix![0.1, 0.0; 0.2, 0.3],
+        )
+        .expect("system");
+        let (q, s, r) = (
+            dmatrix![-3.0, 0.5; 0.5, -1.0],
+            dmatrix![0.7, -0.2; 0.1, 0.4],
+            dmatrix![2.0, 0.3; 0.3, 1.0],
+        );
+        let ev = Evaluator::new(&sys);
+        let (omega, supply_scale) = (0.8, 5.0);
+        let got = sample(&ev, &q, &s, &r, supply_scale, omega)
+            .expect("no failure")
+            .expect("not a pole");
+        let (g, g_terms) = ev.response_with_size(omega).expect("not a pole");
+        let gn = g.iter().fold(0.0_f64, |a, z| a.max(z.norm()));
+        assert!(
+            gn > 1.2 && g_terms > gn,
+            "a fixture with g ≠ 1: {gn}, {g_terms}"
+        );
+        let (mq, ms, mr) = (3.0, 0.7, 2.0);
+        let eq = |x: f64, y: f64| {
+            approx::relative_eq!(x, y, epsilon = 0.0, max_relative = 8.0 * f64::EPSILON)
+        };
+        assert!(
+            eq(got.magnitude, mq * gn * gn + 2.0 * ms * gn + mr),
+            "{got:?}"
+        );
+        assert!(eq(got.scale, supply_scale * (1.0 + gn).powi(2)), "{got:?}");
+        let rounding = crate::tolerance::G_ROUNDING_ALLOWANCE
+            * 5.0
+            * 2.0
+            * f64::EPSILON
+            * (mq * gn + ms)
+            * g_terms;
+        assert!(
+            eq(got.g_rounding, rounding),
+            "{} vs {rounding}",
+            got.g_rounding
+        );
+        let pi = popov::popov_from_g(&g, &q, &s, &r);
+        let lam = crate::linalg::hermitian_min_eig(&pi).0;
+        assert!(
+            eq(got.eigenvalue, lam) && got.omega.to_bits() == omega.to_bits(),
+            "{got:?}"
+        );
+    }
+
     #[test]
     fn test_frequencies_from_crossings() {
         let c = [
@@ -628,6 +731,9 @@ mod tests {
             assert!(w.iter().any(|&x| lo < x && x < hi), "({lo}, {hi}): {w:?}");
         }
         assert!(w.contains(&1.5) && w.contains(&6.0), "{w:?}");
+        // A lone crossing at ω = 0 still leaves a test frequency beyond it.
+        let w = frequencies_from_crossings(&[at(0.0)]);
+        assert_eq!(w, vec![0.0, 1.0, f64::INFINITY]);
     }
 
     #[test]

@@ -5,7 +5,7 @@ use nalgebra::{Complex, DMatrix};
 
 use super::super::hessenberg::ShiftedHessenberg;
 use super::super::{popov, KypError};
-use super::{Data, ETA_GRID_POINTS};
+use super::{Data, MarginFrequencies, ETA_GRID_POINTS};
 use crate::linalg::{lambda_min, to_complex, CMatrix};
 use crate::lti::StateSpace;
 use crate::supply::SupplyRate;
@@ -16,7 +16,8 @@ use crate::supply::SupplyRate;
 /// for the data balanced by `d` = $[T; V]$, together with the frequencies `extra` (where the
 /// caller knows the Popov function to be smallest: the peak of an index, the exact test
 /// frequencies of the pencil, which a grid misses on a lightly damped resonance); at most
-/// $\lambda_{\min}(\hat R)$ (the value at $\omega = \infty$).
+/// $\lambda_{\min}(\hat R)$ (the value at $\omega = \infty$). With [`MarginFrequencies::HintsOnly`]
+/// the grid is left out.
 ///
 /// With $A$ in Hessenberg form $U^\top \tilde A U = H$, $\tilde X = UY$ and
 /// $(j\omega I - H)Y = U^\top\tilde B$ costs $O(n^2m)$ per frequency; the Popov matrix is formed
@@ -28,6 +29,7 @@ pub(super) fn margin_estimate(
     data: &Data,
     d: &[f64],
     extra: &[f64],
+    at: MarginFrequencies,
 ) -> Result<f64, KypError> {
     let (n, m) = (sys.n_x(), sys.n_u());
     let (t, v) = d.split_at(n);
@@ -44,7 +46,10 @@ pub(super) fn margin_estimate(
         Complex::new(if i == j { 1.0 / v[i] } else { 0.0 }, 0.0)
     });
     let mut mu = lambda_min(&data.rh);
-    let grid = popov::frequency_grid(sys, ETA_GRID_POINTS);
+    let grid = match at {
+        MarginFrequencies::GridAndHints => popov::frequency_grid(sys, ETA_GRID_POINTS),
+        MarginFrequencies::HintsOnly => Vec::new(),
+    };
     for &omega in grid.iter().chain(extra) {
         if !(omega.is_finite() && omega >= 0.0) {
             continue;

@@ -3,7 +3,9 @@
 
 use nalgebra::{Complex, DMatrix};
 
-use super::super::{Data, ETA_GRID_POINTS};
+use super::super::{Data, MarginFrequencies, ETA_GRID_POINTS};
+
+const GRID: MarginFrequencies = MarginFrequencies::GridAndHints;
 use super::margin_estimate;
 use crate::generators::instances;
 use crate::kyp::lmi;
@@ -97,7 +99,7 @@ fn cases() -> Vec<(StateSpace, SupplyRate, Vec<f64>)> {
 fn margin_estimate_is_the_grid_minimum_of_the_definition() {
     for (sys, supply, d) in cases() {
         let dat = data(&sys, &supply, &d);
-        let mu = margin_estimate(&sys, &supply, &dat, &d, &[]).expect("no solver failure");
+        let mu = margin_estimate(&sys, &supply, &dat, &d, &[], GRID).expect("no solver failure");
         let mut want = crate::linalg::lambda_min(&dat.rh);
         for w in crate::kyp::popov::frequency_grid(&sys, ETA_GRID_POINTS) {
             if w.is_finite() {
@@ -152,7 +154,8 @@ fn dense_minimum(sys: &StateSpace, supply: &SupplyRate, d: &[f64]) -> f64 {
 fn extra_frequencies_enter_the_minimum_exactly() {
     for (sys, supply, d) in cases() {
         let dat = data(&sys, &supply, &d);
-        let grid_mu = margin_estimate(&sys, &supply, &dat, &d, &[]).expect("no solver failure");
+        let grid_mu =
+            margin_estimate(&sys, &supply, &dat, &d, &[], GRID).expect("no solver failure");
         let extra = [0.37, 1.9, 12.0];
         let mut want = grid_mu;
         for &w in &extra {
@@ -160,10 +163,44 @@ fn extra_frequencies_enter_the_minimum_exactly() {
         }
         let ignored = [-1.0, f64::INFINITY, f64::NAN];
         let all: Vec<f64> = extra.iter().chain(&ignored).copied().collect();
-        let mu = margin_estimate(&sys, &supply, &dat, &d, &all).expect("no solver failure");
+        let mu = margin_estimate(&sys, &supply, &dat, &d, &all, GRID).expect("no solver failure");
         assert!(
             (mu - want).abs() <= 1e-9 * want.abs().max(1.0),
             "{mu:e} vs {want:e} (grid {grid_mu:e})"
+        );
+    }
+}
+
+/// Without the grid ([`MarginFrequencies::HintsOnly`]) the estimate is
+/// $\min(\lambda_{\min}(\tilde R), \min_{\omega \in \text{hints}} \eta(\omega))$, the definition at the
+/// hints alone (so at least the estimate with the grid).
+#[test]
+fn hints_only_is_the_minimum_at_the_hints_and_infinity() {
+    for (sys, supply, d) in cases() {
+        let dat = data(&sys, &supply, &d);
+        let extra = [0.37, 1.9, 12.0];
+        let mut want = crate::linalg::lambda_min(&dat.rh);
+        for &w in &extra {
+            want = want.min(eta_at(&sys, &supply, &d, w));
+        }
+        let mu = margin_estimate(
+            &sys,
+            &supply,
+            &dat,
+            &d,
+            &extra,
+            MarginFrequencies::HintsOnly,
+        )
+        .expect("no solver failure");
+        assert!(
+            (mu - want).abs() <= 1e-9 * want.abs().max(1.0),
+            "{mu:e} vs {want:e}"
+        );
+        let inf_only = margin_estimate(&sys, &supply, &dat, &d, &[], MarginFrequencies::HintsOnly)
+            .expect("no solver failure");
+        assert_eq!(
+            inf_only.to_bits(),
+            crate::linalg::lambda_min(&dat.rh).to_bits()
         );
     }
 }

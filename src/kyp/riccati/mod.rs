@@ -96,6 +96,18 @@ const NEWTON_STEPS: usize = 3;
 /// Logarithmically spaced frequencies of the margin estimate (plus 0, the poles and ∞).
 const ETA_GRID_POINTS: usize = 60;
 
+/// Where the first margin estimate of [`RiccatiSearch::start_with`] evaluates the Popov
+/// function ([`margin_estimate`]; $\omega = \infty$ always).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum MarginFrequencies {
+    /// The system's frequency grid and the hints.
+    GridAndHints,
+    /// The hints alone: for a supply whose Popov function is known to be least there (just
+    /// inside an index, at its peak), and 60 frequencies fewer. A wrong guess can only
+    /// overestimate the margin, and the candidates of a too large tightening then fail.
+    HintsOnly,
+}
+
 /// A candidate storage $P$ from a Riccati equation (not yet accepted: see [`super::check_certificate`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RiccatiCandidate {
@@ -162,7 +174,9 @@ pub(crate) fn riccati_storages(
 /// first one works.
 pub(crate) struct RiccatiSearch<'a> {
     sys: &'a StateSpace,
-    supply: &'a SupplyRate,
+    /// A copy (small: $p \times p$, $p \times m$, $m \times m$), so that a search can outlive the
+    /// caller's supply and be resumed ([`crate::kyp::primal::riccati_first_certificate`]).
+    supply: SupplyRate,
     bal: Data,
     d: Vec<f64>,
     eta0: f64,
@@ -180,8 +194,19 @@ impl<'a> RiccatiSearch<'a> {
     /// `None` when this route does not apply ($\hat R$ not definite, no positive margin).
     pub(crate) fn start(
         sys: &'a StateSpace,
-        supply: &'a SupplyRate,
+        supply: &SupplyRate,
         hints: &[f64],
+        accept: impl FnMut(&RiccatiCandidate) -> bool,
+    ) -> Result<Option<Self>, KypError> {
+        Self::start_with(sys, supply, hints, MarginFrequencies::GridAndHints, accept)
+    }
+
+    /// [`start`](Self::start) with the first margin estimate at the frequencies `at`.
+    pub(crate) fn start_with(
+        sys: &'a StateSpace,
+        supply: &SupplyRate,
+        hints: &[f64],
+        at: MarginFrequencies,
         mut accept: impl FnMut(&RiccatiCandidate) -> bool,
     ) -> Result<Option<Self>, KypError> {
         check_dims(sys, supply)?;
@@ -198,7 +223,7 @@ impl<'a> RiccatiSearch<'a> {
         }
         let d = balancing(&orig)?;
         let bal = orig.scaled(&d);
-        let mu = margin_estimate(sys, supply, &bal, &d, hints)?;
+        let mu = margin_estimate(sys, supply, &bal, &d, hints, at)?;
         if mu.is_nan() || mu <= 0.0 {
             return Ok(None);
         }
@@ -208,7 +233,7 @@ impl<'a> RiccatiSearch<'a> {
         sort_best_first(&mut first);
         Ok(Some(RiccatiSearch {
             sys,
-            supply,
+            supply: supply.clone(),
             bal,
             d,
             eta0,
@@ -251,7 +276,14 @@ impl<'a> RiccatiSearch<'a> {
         let up = self.first.iter().any(lmi_ok);
         let mut eta = self.eta0;
         if !up && !hints.is_empty() {
-            let mu = margin_estimate(self.sys, self.supply, &self.bal, &self.d, hints)?;
+            let mu = margin_estimate(
+                self.sys,
+                &self.supply,
+                &self.bal,
+                &self.d,
+                hints,
+                MarginFrequencies::GridAndHints,
+            )?;
             let hinted = RICCATI_ETA_FRACTION * mu;
             // Start one tenfold step above the hinted value (the loop divides first).
             if hinted > 0.0 && 10.0 * hinted < eta {
@@ -264,7 +296,7 @@ impl<'a> RiccatiSearch<'a> {
                 break;
             }
             let (cands, taken) =
-                solve_tightened(self.sys, self.supply, &self.bal, &self.d, eta, &mut accept)?;
+                solve_tightened(self.sys, &self.supply, &self.bal, &self.d, eta, &mut accept)?;
             let (works, clean) = (
                 cands.iter().any(RiccatiCandidate::works),
                 cands.iter().any(lmi_ok),

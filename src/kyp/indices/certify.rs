@@ -1,0 +1,272 @@
+//! The certified side of [`super::index`]: the frequency side by level sets (or, when the
+//! pencil fails, the grid bound and the index SDP), then a storage at the feasible side backed
+//! off by the least relative step for which one passes the rigorous check.
+//!
+//! **Statement.** If $P \succ 0$ passes [`crate::kyp::check_certificate`] for the supply at
+//! $\theta$, the system is dissipative for it, so $\theta$ is on the feasible side of the index;
+//! with the frequency side proved by a witness, the bracket contains the index.
+//!
+//! *Outline.* The level set ([`crate::kyp::levelset`]) gives a feasible level $\theta_f$ and a
+//! proved infeasible one. Certification tries $\theta_f$ backed off by $10^{-9}$ relative, then
+//! bisects over larger back-offs. Before its first level test the level set is offered the
+//! certificate at the smallest back-off from the level that test would take: when the first
+//! bound is already at the peak (the usual case), that is the Riccati solve certification would
+//! make after the test, with the same $\theta$, so the answer is the same to the bit and one
+//! eigenvalue problem of size $2n$ is saved.
+
+use super::family::Family;
+use super::{frequency_bound, supply_at, IndexKind, NoFiniteIndex};
+use crate::kyp::levelset::LevelSet;
+use crate::kyp::lmi::build;
+use crate::kyp::primal::{primal_rest, riccati_first_attempt, FirstAttempt};
+use crate::kyp::{Certificate, KypError, KypSettings};
+use crate::lmi::Problem;
+use crate::lti::StateSpace;
+use crate::tolerance::RANK_RTOL;
+
+/// Relative width asked of the level-set bracket (the frequency side).
+const LEVEL_SET_RTOL: f64 = 1e-10;
+
+/// Relative back-off steps from the frequency side (or the SDP optimum), searched by bisection
+/// when certifying the index.
+const BACKOFF_STEPS: [f64; 7] = [1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3];
+
+/// Relative slack of the frequency-bound cap that keeps the index SDP bounded.
+const CAP_SLACK: f64 = 0.1;
+
+/// The frequency side of [`super::index`].
+pub(super) enum FrequencySide<'a> {
+    /// The frequency side `freq` (proved by a witness), where certification starts and the
+    /// frequency of `freq`; the attempt offered to the level set, if one was made.
+    Bracket {
+        freq: f64,
+        theta_start: f64,
+        omega: f64,
+        offered: Option<Box<Offered<'a>>>,
+    },
+    NoFiniteIndex(NoFiniteIndex),
+}
+
+/// The certificate attempt offered to the level set: at `theta`, the first Riccati tightening
+/// (proved, or to be resumed by [`certify_near`] when it asks for the same $\theta$).
+pub(super) struct Offered<'a> {
+    theta: f64,
+    attempt: FirstAttempt<'a>,
+}
+
+/// The frequency side by level sets (exact frequency tests), the SDP only as a fallback. The
+/// level set is offered the certificate at the smallest back-off from the level of its first
+/// test: when the first bound is already at the peak (the usual case, see
+/// [`crate::kyp::levelset`]), that Riccati solve is the one [`certify_near`] would make after the
+/// level test, and the level test is saved.
+pub(super) fn frequency_side<'a>(
+    sys: &'a StateSpace,
+    kind: &IndexKind,
+    f: &Family,
+    settings: &KypSettings,
+) -> Result<FrequencySide<'a>, KypError> {
+    let mut offered: Option<Box<Offered<'a>>> = None;
+    let mut prove_feasible = |theta: f64, omega: f64| -> Result<Option<f64>, KypError> {
+        if !settings.riccati {
+            return Ok(None);
+        }
+        let th = backed_off(sys, f, theta, BACKOFF_STEPS[0]);
+        let hints: Vec<f64> = [omega].into_iter().filter(|w| w.is_finite()).collect();
+        let attempt = riccati_first_attempt(sys, &supply_at(&f.fam, th)?, &hints);
+        let proved = attempt.out.certificate.is_some();
+        offered = Some(Box::new(Offered { theta: th, attempt }));
+        Ok(proved.then_some(th))
+    };
+    let level_set = crate::kyp::levelset::level_set_index_with(
+        sys,
+        &f.fam.q0,
+        &f.fam.q1,
+        &f.fam.s0,
+        &f.fam.s1,
+        &f.fam.r0,
+        &f.fam.r1,
+        f.maximize,
+        LEVEL_SET_RTOL,
+        &mut prove_feasible,
+    );
+    Ok(match level_set {
+        Ok(LevelSet::Bracket {
+            feasible,
+            infeasible,
+            omega,
+        }) => FrequencySide::Bracket {
+            freq: infeasible,
+            theta_start: feasible,
+            omega,
+            offered,
+        },
+        Ok(LevelSet::Unbounded { reason }) => {
+            FrequencySide::NoFiniteIndex(NoFiniteIndex::NoValue { reason })
+        }
+        Ok(LevelSet::Empty { reason }) => {
+            FrequencySide::NoFiniteIndex(NoFiniteIndex::Unlimited { reason })
+        }
+        Err(e) if sys.n_x() > settings.sdp_max_states => return Err(e),
+        Err(_) => {
+            // The pencil failed (a singular pencil, a LAPACK failure): grid bound and the SDP
+            // (within the SDP's size limit; beyond it the pencil's error is the answer).
+            let (freq, omega) = frequency_bound(sys, f, settings.frequency_points)?;
+            FrequencySide::Bracket {
+                freq,
+                theta_start: sdp_optimum(sys, kind, f, freq, settings)?,
+                omega,
+                offered: None,
+            }
+        }
+    })
+}
+
+/// $\theta^\star$ backed off by the relative step `beta` towards the feasible side (relative to
+/// $\max(|\theta^\star|, 10^{-3}\cdot\text{data scale})$).
+fn backed_off(sys: &StateSpace, f: &Family, theta_star: f64, beta: f64) -> f64 {
+    let data_scale = sys
+        .scale()
+        .max(f.fam.s0.iter().fold(0.0_f64, |a, v| a.max(v.abs())))
+        .max(1e-300);
+    let step = beta * theta_star.abs().max(data_scale * 1e-3);
+    if f.maximize {
+        theta_star - step
+    } else {
+        theta_star + step
+    }
+}
+
+/// The optimum $\theta^\star$ of the index SDP (a loose cap from the frequency side keeps
+/// degenerate problems bounded).
+fn sdp_optimum(
+    sys: &StateSpace,
+    kind: &IndexKind,
+    f: &Family,
+    freq: f64,
+    settings: &KypSettings,
+) -> Result<f64, KypError> {
+    let data_cap = sys.scale().max(f64::MIN_POSITIVE);
+    let mut prob = Problem::new();
+    let theta = prob.scalar();
+    let k = build(&mut prob, sys, &f.fam, Some(theta), RANK_RTOL)?;
+    prob.psd("P ⪰ 0", k.p.expr(), 0.0)?;
+    prob.nsd("reduced KYP LMI ⪯ 0", k.reduced.clone(), 0.0)?;
+    if let Some(eq) = &k.equality {
+        prob.equal("(PB − Ŝ)W = 0", eq.clone())?;
+    }
+    if f.maximize {
+        if freq.is_finite() {
+            // A loose cap only keeps degenerate problems bounded: a cap active at the optimum
+            // would make the SDP degenerate (two constraints tight at once).
+            prob.scalar_ge(
+                "θ ≤ relaxed frequency bound",
+                theta.expr().scale(-1.0),
+                -(freq + CAP_SLACK * freq.abs().max(data_cap)),
+            )?;
+        }
+        prob.maximize(&theta.expr())?;
+    } else {
+        if freq.is_finite() {
+            prob.scalar_ge(
+                "θ ≥ relaxed frequency bound",
+                theta.expr(),
+                freq - CAP_SLACK * freq.abs().max(data_cap),
+            )?;
+        }
+        prob.minimize(&theta.expr())?;
+    }
+    let sol = prob.solve(&settings.lmi)?;
+    // Certification is independent of the solver, so a finite last iterate of a solve that
+    // stopped on a numerical difficulty is as good a starting point as a converged one.
+    let usable = sol.status.has_solution()
+        || (!sol.status.is_infeasible() && sol.x.iter().all(|v| v.is_finite()));
+    if !usable {
+        return Err(KypError::Numerical {
+            step: "index SDP",
+            reason: format!(
+                "no supply of the family '{}' is certifiable (solver status {:?})",
+                kind.name(),
+                sol.status
+            ),
+        });
+    }
+    Ok(sol.scalar(theta))
+}
+
+/// Back off from $\theta^\star$ until [`super::primal_certificate`] proves the supply exactly;
+/// failing that, the smallest back-off with a `dissipative_within` certificate.
+pub(super) fn certify_near(
+    sys: &StateSpace,
+    kind: &IndexKind,
+    f: &Family,
+    theta_star: f64,
+    omega_star: f64,
+    settings: &KypSettings,
+    mut offered: Option<Box<Offered>>,
+) -> Result<(f64, Certificate), KypError> {
+    // Identity, not closeness, here and below: the level set returns the offered θ itself as
+    // its feasible side when the offer was proved.
+    let same = |o: &Offered, th: f64| o.theta.to_bits() == th.to_bits();
+    if let Some(o) = offered.as_mut().filter(|o| same(o, theta_star)) {
+        if let Some(c) = o.attempt.out.certificate.take() {
+            return Ok((o.theta, c));
+        }
+    }
+    // Where the index is attained the Popov function of a backed-off supply is smallest: the
+    // margin estimate of the Riccati route must see that frequency.
+    let hints: Vec<f64> = [omega_star].into_iter().filter(|w| w.is_finite()).collect();
+    let at = |beta: f64| backed_off(sys, f, theta_star, beta);
+    let mut within: Option<(f64, Certificate)> = None;
+    let mut best: Option<(f64, Certificate)> = None;
+    let mut attempt_at = |k: usize| -> Result<bool, KypError> {
+        let th = at(BACKOFF_STEPS[k]);
+        let supply = supply_at(&f.fam, th)?;
+        // Only a certificate is wanted here: no frequency scan, no witness search. The offered
+        // attempt at the same θ is resumed after its first tightening, not repeated.
+        let attempt = match offered.take_if(|o| same(o, th)) {
+            Some(o) => {
+                let FirstAttempt { out, search } = o.attempt;
+                primal_rest(sys, &supply, settings, out, search.as_ref(), &hints)?
+            }
+            None => crate::kyp::primal_certificate(sys, &supply, settings, &hints)?,
+        };
+        if let Some(c) = attempt.certificate {
+            best = Some((th, c));
+            return Ok(true);
+        }
+        // The tightest `within` certificate is the one from the smallest step tried.
+        if let Some(c) = attempt.within {
+            if within.as_ref().map_or(true, |(t, _)| {
+                (t - theta_star).abs() > (th - theta_star).abs()
+            }) {
+                within = Some((th, c));
+            }
+        }
+        Ok(false)
+    };
+    // The smallest step first (with the peak frequency as the hint it usually proves, in one
+    // Riccati solve); otherwise bisection over the larger steps (a larger back-off is easier to
+    // prove), and the smallest step that proves is the one reported.
+    if !attempt_at(0)? {
+        let (mut lo, mut hi) = (1usize, BACKOFF_STEPS.len());
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            if attempt_at(mid)? {
+                hi = mid;
+            } else {
+                lo = mid + 1;
+            }
+        }
+    }
+    best.or(within).ok_or_else(|| KypError::Numerical {
+        step: "index certification",
+        reason: format!(
+            "the optimum θ* = {theta_star:e} of '{}' could not be certified after backing off by up to 1e-3",
+            kind.name()
+        ),
+    })
+}
+
+#[cfg(test)]
+#[path = "certify_tests.rs"]
+mod certify_tests;

@@ -1,0 +1,82 @@
+//! The certificate offered to the level set ([`super::frequency_side`]) against the plain
+//! route: level set, then [`super::certify_near`].
+
+use super::*;
+use crate::generators::{families, instances};
+use crate::kyp::indices::{index, IndexAnswer};
+
+/// Offering the first level's certificate to the level set changes no bit of the answer. On
+/// lightly damped systems whose first bound is at the peak, the certified $\mathcal L_2$ gain
+/// is exactly $\sqrt{\theta}$ for $\theta$ the plain level set's feasible side backed off by
+/// $10^{-9}$ (what [`certify_near`] certifies after the level test), and the frequency side and
+/// its frequency are the plain level set's. The offer was made at that $\theta$: proved by its
+/// first Riccati tightening (the level set then returns $\theta$ itself as its feasible side)
+/// or left to certification, which starts at the same $\theta$. The certificate passes the rigorous
+/// check at $\theta$.
+#[test]
+fn the_offered_certificate_is_the_one_after_the_level_test() {
+    let mut taken = [0, 0];
+    for seed in 0..4u64 {
+        let mut rng = instances::rng(7100 + seed);
+        let sys = families::lightly_damped(&mut rng, 4 + 2 * (seed as usize % 2), 1, 1, seed < 2);
+        let f = super::super::family(&sys, &IndexKind::L2Gain).expect("square");
+        let plain = crate::kyp::levelset::level_set_index(
+            &sys,
+            &f.fam.q0,
+            &f.fam.q1,
+            &f.fam.s0,
+            &f.fam.s1,
+            &f.fam.r0,
+            &f.fam.r1,
+            f.maximize,
+            LEVEL_SET_RTOL,
+        )
+        .expect("a bracket");
+        let LevelSet::Bracket {
+            feasible,
+            infeasible,
+            omega,
+        } = plain
+        else {
+            panic!("{plain:?}")
+        };
+        let answer = index(&sys, &IndexKind::L2Gain, &KypSettings::default()).expect("index");
+        let IndexAnswer::Certified(b) = answer else {
+            panic!("seed {seed}: {answer:?}")
+        };
+        let th = backed_off(&sys, &f, feasible, BACKOFF_STEPS[0]);
+        let bits = |x: f64| x.to_bits();
+        assert_eq!(
+            (bits(b.value), bits(b.lower), bits(b.omega)),
+            (bits(th.sqrt()), bits(infeasible.sqrt()), bits(omega)),
+            "seed {seed}: {b:?} against θ = {th:e}, [{feasible:e}, {infeasible:e}] at {omega:e}"
+        );
+        // The offer was made at that θ; when its first tightening proved it, the level test
+        // was saved (the level set's feasible side is the certified θ), otherwise
+        // certification resumed it.
+        let side = frequency_side(&sys, &IndexKind::L2Gain, &f, &KypSettings::default());
+        let Ok(FrequencySide::Bracket {
+            theta_start,
+            offered: Some(o),
+            ..
+        }) = side
+        else {
+            panic!("seed {seed}: no offer")
+        };
+        assert_eq!(bits(o.theta), bits(th), "seed {seed}");
+        let proved = o.attempt.out.certificate.is_some();
+        let start = if proved { th } else { feasible };
+        assert_eq!(
+            bits(theta_start),
+            bits(start),
+            "seed {seed}, proved: {proved}"
+        );
+        taken[usize::from(proved)] += 1;
+        let supply = supply_at(&f.fam, th).expect("a supply");
+        let check =
+            crate::kyp::check_certificate(&sys, &supply, &b.certificate.p).expect("dimensions");
+        assert!(check.accepted, "seed {seed}: {check:?}");
+    }
+    // Both ways are exercised: an offer proved by its first tightening, and one resumed.
+    assert!(taken[0] > 0 && taken[1] > 0, "{taken:?}");
+}
