@@ -53,8 +53,7 @@ use crate::linalg::{hermitian_embedding, lambda_max, max_abs, sym_eig};
 use crate::lti::{LtiError, StateSpace};
 use crate::supply::SupplyRate;
 use crate::tolerance::{
-    scaled, IMAG_AXIS_RTOL, LEVEL_SET_EIG_RTOL, LEVEL_SET_FEASIBLE_G_FRACTION,
-    LEVEL_SET_FEASIBLE_RTOL, RANK_RTOL,
+    scaled, LEVEL_SET_EIG_RTOL, LEVEL_SET_FEASIBLE_G_FRACTION, LEVEL_SET_FEASIBLE_RTOL, RANK_RTOL,
 };
 
 /// Iteration cap of the level-set search.
@@ -62,13 +61,6 @@ const MAX_ITERATIONS: usize = 200;
 
 /// Iterations of the quadratic step before plain bisection is preferred.
 const QUADRATIC_ITERATIONS: usize = 40;
-
-/// Relative distances to an imaginary-axis pole at which divergence of $\Pi_0$ is tested.
-const POLE_PROBES: [f64; 2] = [1e-4, 1e-7];
-
-/// Growth of $|\lambda_{\min}(\Pi_0)|$ between the two probes accepted as divergence
-/// (a bounded function does not grow by this factor over three decades).
-const DIVERGENCE_GROWTH: f64 = 100.0;
 
 /// Least grid samples of $\bar t$ refined by [`refine_bound`].
 const PEAK_CANDIDATES: usize = 3;
@@ -228,54 +220,6 @@ fn outward_levels(level: f64, t_scale: f64) -> impl Iterator<Item = f64> {
     std::iter::successors(Some(4.0 * f64::EPSILON * size), |s| Some(s * 4.0))
         .take_while(move |&step| step <= size)
         .map(move |step| level + step)
-}
-
-/// Structural reasons for "no finite index" (module documentation).
-fn structural_unbounded(f: &Family) -> Result<Option<String>, KypError> {
-    let sys = f.sys;
-    let (qh0, _, _) = lmi::hats(sys, &f.q0, &f.s0, &f.r0);
-    let (qh1, sh1, _) = lmi::hats(sys, &f.q1, &f.s1, &f.r1);
-    let q_fixed = max_abs(&qh1) == 0.0;
-    let q_nsd = lambda_max(&qh0) <= scaled(RANK_RTOL, max_abs(&qh0), qh0.nrows());
-    // The robust Hurwitz test (a Lyapunov certificate) overrides eigenvalue estimates: a stiff
-    // stable pole such as −1e-8 beside −1e8 is neither unstable nor on the axis.
-    if sys.is_hurwitz() {
-        return Ok(None);
-    }
-    let abscissa = sys.spectral_abscissa();
-    if q_fixed && q_nsd && abscissa > scaled(IMAG_AXIS_RTOL, max_abs(sys.a()), 1) {
-        return Ok(Some(format!("A has an eigenvalue with real part {abscissa:e} > 0 while Q̂ = CᵀQC ⪯ 0 for every θ: AᵀP + PA ⪯ Q̂ ⪯ 0 has no solution P ≻ 0")));
-    }
-    if !(q_fixed && max_abs(&sh1) == 0.0) {
-        return Ok(None);
-    }
-    let a_scale = max_abs(sys.a()).max(f64::MIN_POSITIVE);
-    for p in sys.poles() {
-        if !(p.re.abs() <= scaled(IMAG_AXIS_RTOL, a_scale, 1) && p.im >= 0.0) {
-            continue;
-        }
-        for side in [1.0, -1.0] {
-            let at = |eta: f64| {
-                if p.im > 0.0 {
-                    p.im * (1.0 + side * eta)
-                } else {
-                    eta * a_scale
-                }
-            };
-            let mut lams = Vec::new();
-            for eta in POLE_PROBES {
-                if let Some(s) = sample(&f.ev, &f.q0, &f.s0, &f.r0, 1.0, at(eta))? {
-                    lams.push(s.eigenvalue);
-                }
-            }
-            if let [l1, l2] = lams[..] {
-                if l1 < 0.0 && l2 < 0.0 && l2 <= DIVERGENCE_GROWTH * l1 {
-                    return Ok(Some(format!("λ_min(Π₀(jω)) diverges to −∞ at the imaginary-axis pole ω = {:e} ({l1:e} at ω = {:e}, {l2:e} at ω = {:e}) while the θ-part of Π is constant: Π_θ is indefinite for every θ", p.im, at(POLE_PROBES[0]), at(POLE_PROBES[1]))));
-                }
-            }
-        }
-    }
-    Ok(None)
 }
 
 /// State of the search in the variable $t$.
@@ -633,6 +577,9 @@ pub mod testing {
         super::level_set_index(sys, q0, q1, s0, s1, r0, r1, maximize, rtol)
     }
 }
+
+mod unbounded;
+use unbounded::structural_unbounded;
 
 #[cfg(test)]
 #[path = "levelset_tests.rs"]

@@ -5,10 +5,22 @@ use nalgebra::{Complex, DMatrix};
 
 use super::super::hessenberg::ShiftedHessenberg;
 use super::super::{popov, KypError};
-use super::{Data, MarginFrequencies, ETA_GRID_POINTS};
+use super::{Data, ETA_GRID_POINTS};
 use crate::linalg::{lambda_min, to_complex, CMatrix};
 use crate::lti::StateSpace;
 use crate::supply::SupplyRate;
+
+/// Where the first margin estimate of [`super::RiccatiSearch::start_with`] evaluates the Popov
+/// function ([`margin_estimate`]; $\omega = \infty$ always).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum MarginFrequencies {
+    /// The system's frequency grid and the hints.
+    GridAndHints,
+    /// The hints alone: for a supply whose Popov function is known to be least there (just
+    /// inside an index, at its peak), and 60 frequencies fewer. A wrong guess can only
+    /// overestimate the margin, and the candidates of a too large tightening then fail.
+    HintsOnly,
+}
 
 /// $\min_\omega \lambda_{\min}(L^{-1}\Pi(j\omega)L^{-*})$ with $LL^* = I + X^*X$,
 /// $X = (j\omega I - A)^{-1}B$ (the largest $\eta$ with $\Pi - \eta(I + X^*X) \succeq 0$ at

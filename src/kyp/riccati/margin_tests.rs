@@ -3,7 +3,8 @@
 
 use nalgebra::{Complex, DMatrix};
 
-use super::super::{Data, MarginFrequencies, ETA_GRID_POINTS};
+use super::super::{Data, ETA_GRID_POINTS};
+use super::MarginFrequencies;
 
 const GRID: MarginFrequencies = MarginFrequencies::GridAndHints;
 use super::margin_estimate;

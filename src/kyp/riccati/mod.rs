@@ -71,6 +71,7 @@ pub(crate) use singular::singular_storages;
 pub use testing::{riccati_search_hidden, riccati_storages_hidden};
 
 use margin::margin_estimate;
+pub(crate) use margin::MarginFrequencies;
 use newton::refine;
 use schur::{balancing, compressed_pencil, graph_solution, qz};
 
@@ -95,18 +96,6 @@ const ETA_CAP_FRACTION: f64 = 0.9;
 const NEWTON_STEPS: usize = 3;
 /// Logarithmically spaced frequencies of the margin estimate (plus 0, the poles and ∞).
 const ETA_GRID_POINTS: usize = 60;
-
-/// Where the first margin estimate of [`RiccatiSearch::start_with`] evaluates the Popov
-/// function ([`margin_estimate`]; $\omega = \infty$ always).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum MarginFrequencies {
-    /// The system's frequency grid and the hints.
-    GridAndHints,
-    /// The hints alone: for a supply whose Popov function is known to be least there (just
-    /// inside an index, at its peak), and 60 frequencies fewer. A wrong guess can only
-    /// overestimate the margin, and the candidates of a too large tightening then fail.
-    HintsOnly,
-}
 
 /// A candidate storage $P$ from a Riccati equation (not yet accepted: see [`super::check_certificate`]).
 #[derive(Debug, Clone, PartialEq)]

@@ -1,0 +1,186 @@
+//! The exact and compensated evaluations of $M(P)$ ([`super::kyp_exact`],
+//! [`super::kyp_compensated`]) against each other, the plain bound and their definitions.
+
+use super::*;
+
+#[test]
+fn sums_are_exact_where_floating_point_is_not() {
+    let mut e = Expansion::default();
+    for v in [1e16, 1.0, -1e16, -1.0] {
+        e.add(v);
+    }
+    assert!(e.is_zero());
+    let mut e = Expansion::default();
+    for v in [1e16, 1.0, -1e16] {
+        e.add(v);
+    }
+    assert!(!e.is_zero(), "1e16 + 1 − 1e16 = 1 exactly");
+    // 0.1·3 − 0.3 is not zero for the floats 0.1, 0.3 (fl(0.1·3) happens to differ too).
+    let mut e = Expansion::default();
+    e.add_product(0.1, 3.0);
+    e.add(-0.3);
+    assert!(!e.is_zero());
+}
+
+#[test]
+fn colocated_passive_data_is_exactly_symmetric() {
+    let b = DMatrix::from_row_slice(2, 2, &[0.1, 0.7, 1.3, -2.9]);
+    let c = b.transpose();
+    let s = DMatrix::identity(2, 2) * 0.5;
+    assert_eq!(btcts_is_symmetric(&b, &c, &s), Some(true));
+    let mut c2 = c.clone();
+    c2[(0, 1)] = f64::from_bits(c2[(0, 1)].to_bits() + 1);
+    assert_eq!(btcts_is_symmetric(&b, &c2, &s), Some(false));
+}
+
+/// The compensated evaluation's entrywise bound contains the exact $M(P)$: against the
+/// error-free expansion, $|M_{\rm comp} - M_{\rm exact}| \le e_{\rm comp} + e_{\rm exact}$
+/// on lightly damped systems whose Riccati storages make $PA + A^\top P$ cancel, and the
+/// bound is at least 20 times below the a-priori bound of the plain evaluation (a factor of
+/// the order of the number of terms).
+#[test]
+fn compensated_bound_contains_the_exact_matrix() {
+    let (mut tighter, mut evaluated) = (0, 0);
+    for seed in 0..12u64 {
+        let mut rng = crate::generators::instances::rng(900 + seed);
+        let sys = crate::generators::families::lightly_damped(&mut rng, 6, 2, 2, seed % 2 == 0);
+        let g = crate::kyp::hinf::hinf_norm(&sys).expect("stable").upper;
+        let supply = crate::supply::SupplyRate::l2_gain(2, 2, g * (1.0 + 1e-6)).expect("γ > 0");
+        let cands = crate::kyp::riccati::riccati_storages(&sys, &supply).expect("no error");
+        let Some(c) = cands.first() else { continue };
+        evaluated += 1;
+        let p = crate::linalg::symmetrize(&c.p);
+        let (ve, ee) = kyp_exact(&sys, &supply, &p).expect("small and safe");
+        let (vc, ec) = kyp_compensated(&sys, &supply, &p).expect("safe");
+        let plain = crate::kyp::proof::kyp_with_error(&sys, &supply, &p);
+        for i in 0..ve.nrows() {
+            for j in 0..ve.ncols() {
+                let d = (vc[(i, j)] - ve[(i, j)]).abs();
+                assert!(
+                    d <= ec[(i, j)] + ee[(i, j)],
+                    "seed {seed} ({i}, {j}): {d:e} > {:e}",
+                    ec[(i, j)]
+                );
+            }
+        }
+        let (sum_c, sum_p) = (ec.sum(), plain.error_entries.sum());
+        assert!(
+            sum_c <= sum_p,
+            "seed {seed}: compensated {sum_c:e} vs plain {sum_p:e}"
+        );
+        // About u|M| + γ_K²|P||A| against γ_K|P||A|: a factor of order K (≈ 2n) at least.
+        if sum_c * 20.0 < sum_p {
+            tighter += 1;
+        }
+    }
+    assert!(
+        evaluated >= 6,
+        "only {evaluated} of 12 systems had a Riccati storage"
+    );
+    assert_eq!(
+        tighter, evaluated,
+        "the compensated bound is not K times tighter everywhere"
+    );
+}
+
+/// The state block of the compensated $M(P)$, accumulated four entries at a time, is to the
+/// bit the plain entry-by-entry `Dot2` of its definition,
+/// $\sum_k p_{ik}a_{kj} + a_{ki}p_{kj}$ then $-\sum_{k,l} c_{ki}q_{kl}c_{lj}$, value and bound, for
+/// sizes with and without a remainder of the four.
+#[test]
+fn the_state_block_is_the_entrywise_dot2() {
+    for (n, seed) in [(4, 1u64), (9, 2), (13, 3)] {
+        let mut g = crate::generators::instances::rng(9100 + seed);
+        let rnd = |g: &mut _, r, c| crate::generators::instances::randn(g, r, c);
+        let (a, b, c, d) = (
+            rnd(&mut g, n, n),
+            rnd(&mut g, n, 2),
+            rnd(&mut g, 3, n),
+            rnd(&mut g, 3, 2),
+        );
+        let sys = crate::lti::StateSpace::new(a, b, c, d).expect("system");
+        let q0 = rnd(&mut g, 3, 3);
+        let supply = crate::supply::SupplyRate::new(
+            &q0 + q0.transpose(),
+            rnd(&mut g, 3, 2),
+            DMatrix::identity(2, 2),
+        )
+        .expect("supply");
+        let p0 = rnd(&mut g, n, n);
+        let p = &p0 + p0.transpose();
+        let (v, e) = kyp_compensated(&sys, &supply, &p).expect("safe");
+        let (a, c, q) = (sys.a(), sys.c(), supply.q());
+        for i in 0..n {
+            for j in i..n {
+                let mut acc = Dot2::default();
+                for k in 0..n {
+                    acc.add_product(p[(i, k)], a[(k, j)]);
+                    acc.add_product(a[(k, i)], p[(k, j)]);
+                }
+                for k in 0..3 {
+                    for l in 0..3 {
+                        acc.add_triple(-c[(k, i)], q[(k, l)], c[(l, j)]);
+                    }
+                }
+                let (want_v, want_e) = acc.result();
+                for (x, y) in [(i, j), (j, i)] {
+                    assert_eq!(
+                        (v[(x, y)].to_bits(), e[(x, y)].to_bits()),
+                        (want_v.to_bits(), want_e.to_bits()),
+                        "n = {n} ({x}, {y})"
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// On a sum with heavy cancellation the compensated result is the exact one up to its
+/// bound, where plain summation loses every digit.
+#[test]
+fn dot2_survives_cancellation() {
+    let mut d = Dot2::default();
+    let mut e = Expansion::default();
+    for (a, b) in [(1e16, 3.0), (1.0, 1.0), (-3e16, 1.0), (0.5, 1e-3)] {
+        Accumulator::add_product(&mut d, a, b);
+        Accumulator::add_product(&mut e, a, b);
+    }
+    let (vd, ed) = d.result();
+    let (ve, ee) = e.result();
+    assert!((vd - ve).abs() <= ed + ee, "{vd} vs {ve}");
+    assert!(ed < 1e-13, "{ed}");
+    assert_eq!(Dot2::default().result(), (0.0, 0.0));
+}
+
+/// The same containment beyond the exact evaluation's size limit, where the compensated
+/// bound is what the proof uses: 60 states, lightly damped (ζ down to 1e-4) and poles spread
+/// over five decades, with the L2 supply 1e-6 above the gain (storages with heavy
+/// cancellation in $PA + A^\top P$), against the error-free expansion run without its guard.
+#[test]
+fn compensated_bound_contains_the_exact_matrix_at_sixty_states() {
+    for (seed, spread) in [(31u64, false), (32, true)] {
+        let mut rng = crate::generators::instances::rng(seed);
+        let sys = if spread {
+            crate::generators::families::spread(&mut rng, 60, 1, 1, 5.0, true)
+        } else {
+            crate::generators::families::lightly_damped(&mut rng, 30, 1, 1, true)
+        };
+        assert!(sys.n_x() + sys.n_u() > EXACT_KYP_MAX_DIM);
+        let g = crate::kyp::hinf::hinf_norm(&sys).expect("stable").upper;
+        let supply = crate::supply::SupplyRate::l2_gain(1, 1, g * (1.0 + 1e-6)).expect("γ > 0");
+        let cands = crate::kyp::riccati::riccati_storages(&sys, &supply).expect("no error");
+        let c = cands.first().expect("a Riccati storage");
+        let p = crate::linalg::symmetrize(&c.p);
+        let (ve, ee) = kyp_accumulated::<Expansion>(&sys, &supply, &p);
+        let (vc, ec) = kyp_compensated(&sys, &supply, &p).expect("safe");
+        for i in 0..ve.nrows() {
+            for j in 0..ve.ncols() {
+                let d = (vc[(i, j)] - ve[(i, j)]).abs();
+                assert!(
+                    d <= ec[(i, j)] + ee[(i, j)],
+                    "seed {seed} ({i}, {j}): {d:e}"
+                );
+            }
+        }
+    }
+}
