@@ -332,17 +332,40 @@ impl Default for CheckerSettings {
     }
 }
 
+impl CheckerSettings {
+    /// At least one replay sub-step, and a finite positive replay tolerance.
+    ///
+    /// # Errors
+    /// [`CheckerError::Parameter`] naming the field.
+    pub fn validate(&self) -> Result<(), CheckerError> {
+        if self.replay_substeps == 0 {
+            return Err(CheckerError::Parameter {
+                name: "replay_substeps",
+                reason: "must be at least 1, got 0".into(),
+            });
+        }
+        if !(self.replay_rtol.is_finite() && self.replay_rtol > 0.0) {
+            return Err(CheckerError::Parameter {
+                name: "replay_rtol",
+                reason: format!("must be finite and positive, got {}", self.replay_rtol),
+            });
+        }
+        Ok(())
+    }
+}
+
 /// Exact check of the claim $(Q, S, R)$ with storage $\sum_iw_iV_i$.
 ///
 /// # Errors
-/// [`CheckerError`] when the claim does not match the plant (shapes, weights) or the witness replay
-/// fails.
+/// [`CheckerError`] when the settings are invalid ([`CheckerSettings::validate`]), the claim does
+/// not match the plant (shapes, weights) or the witness replay fails.
 pub fn check(
     plant: &ScheduledLti,
     supply: &SupplyRate,
     weights: &[f64],
     settings: &CheckerSettings,
 ) -> Result<CheckReport, CheckerError> {
+    settings.validate()?;
     plant.check_claim(supply, weights)?;
     let (n, nu, kk) = (plant.n_x(), plant.n_u(), plant.intervals());
     let a = plant.a();

@@ -219,7 +219,8 @@ pub struct MonteCarloReport {
 /// [`exact_values`].
 ///
 /// # Errors
-/// As [`replay`] and [`exact_values`].
+/// As [`replay`] and [`exact_values`]; [`CheckerError::Parameter`] for invalid settings
+/// ([`CheckerSettings::validate`]).
 pub fn monte_carlo(
     plant: &ScheduledLti,
     supply: &SupplyRate,
@@ -228,6 +229,7 @@ pub fn monte_carlo(
     seed: u64,
     settings: &CheckerSettings,
 ) -> Result<MonteCarloReport, CheckerError> {
+    settings.validate()?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut min_relative = f64::INFINITY;
     let mut max_dis: f64 = 0.0;

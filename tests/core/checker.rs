@@ -151,6 +151,68 @@ fn random_plant_sized(
     )
 }
 
+/// Invalid settings are refused by name, by the exact check and by the Monte Carlo alike:
+/// zero replay sub-steps, a replay tolerance that is zero, negative or not finite.
+#[test]
+fn invalid_settings_are_refused_by_name() {
+    let plant = first_order(0.5);
+    let pas = SupplyRate::passive(1).unwrap();
+    let bad = [
+        (
+            "replay_substeps",
+            CheckerSettings {
+                replay_substeps: 0,
+                ..CheckerSettings::default()
+            },
+        ),
+        (
+            "replay_rtol",
+            CheckerSettings {
+                replay_rtol: 0.0,
+                ..CheckerSettings::default()
+            },
+        ),
+        (
+            "replay_rtol",
+            CheckerSettings {
+                replay_rtol: -1e-3,
+                ..CheckerSettings::default()
+            },
+        ),
+        (
+            "replay_rtol",
+            CheckerSettings {
+                replay_rtol: f64::NAN,
+                ..CheckerSettings::default()
+            },
+        ),
+        (
+            "replay_rtol",
+            CheckerSettings {
+                replay_rtol: f64::INFINITY,
+                ..CheckerSettings::default()
+            },
+        ),
+    ];
+    for (field, settings) in bad {
+        assert!(
+            matches!(settings.validate(), Err(CheckerError::Parameter { name, .. }) if name == field),
+            "{settings:?}"
+        );
+        let e = check(&plant, &pas, &[1.0], &settings).unwrap_err();
+        assert!(
+            matches!(e, CheckerError::Parameter { name, .. } if name == field),
+            "{e}"
+        );
+        let e = monte_carlo(&plant, &pas, &[1.0], 2, 7, &settings).unwrap_err();
+        assert!(
+            matches!(e, CheckerError::Parameter { name, .. } if name == field),
+            "{e}"
+        );
+    }
+    assert!(CheckerSettings::default().validate().is_ok());
+}
+
 #[test]
 fn errors_are_reported_not_panicked() {
     let plant = first_order(0.5);

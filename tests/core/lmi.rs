@@ -69,6 +69,18 @@ proptest! {
         prop_assert!(e.sub_block(0, cols, 1, 1).is_err());
     }
 
+    /// The products of an affine expression are the products of its value at every point:
+    /// $(LXR + C)(x) = L\,X(x)\,R + C$, with $X(x)$ the variable's own value there
+    /// (`lmul` and `rmul` against nalgebra's products).
+    #[test]
+    fn products_evaluate_to_the_products_of_the_value((l, r, c, x) in (1usize..=3, 1usize..=4, 1usize..=4).prop_flat_map(|(n, rows, cols)| (matrix(rows, n), matrix(n, cols), matrix(rows, cols), proptest::collection::vec(-2.0..2.0f64, triangular_number(n))))) {
+        let mut p = Problem::new();
+        let var = p.symmetric(l.ncols());
+        let e = var.expr().lmul(&l).unwrap().rmul(&r).unwrap().add_constant(&c).unwrap();
+        let want = &l * var.expr().eval(&x) * &r + &c;
+        prop_assert!(relative_eq!(e.eval(&x), want, epsilon = 1e-13, max_relative = 1e-13));
+    }
+
     /// Scaling an affine expression scales its value at every point: $(\alpha E)(x) = \alpha
     /// E(x)$, constant and variable terms alike, for $E = L X R + C$.
     #[test]

@@ -9,6 +9,34 @@ use qsr_sched::supply::{
     truncated_inner_products, Interpolation, SpecialCase, SupplyError, SupplyRate,
 };
 
+/// A finite $\mathcal L_2$ gain needs $R \succ 0$: $(Q, S, R) = c(-I, 0, \rho I)$ with $\rho \le 0$
+/// (the supply $-c\|y\|^2 + c\rho\|u\|^2$, "gain" $\sqrt\rho$ not positive) is not one, at any
+/// scale $c > 0$; with $\rho > 0$ it is, with $\gamma = \sqrt\rho$.
+#[test]
+fn a_finite_l2_gain_needs_a_positive_r() {
+    for c in [1e-3, 1.0, 1e3] {
+        let supply = |rho: f64| {
+            SupplyRate::new(
+                -DMatrix::identity(2, 2) * c,
+                DMatrix::zeros(2, 2),
+                DMatrix::identity(2, 2) * (rho * c),
+            )
+            .unwrap()
+        };
+        for rho in [0.0, -0.5] {
+            let kinds = supply(rho).classify();
+            assert!(
+                !kinds
+                    .iter()
+                    .any(|k| matches!(k, SpecialCase::FiniteL2Gain { .. })),
+                "c = {c}, ρ = {rho}: {kinds:?}"
+            );
+        }
+        let kinds = supply(0.25).classify();
+        assert!(kinds.iter().any(|k| matches!(k, SpecialCase::FiniteL2Gain { gamma } if relative_eq!(*gamma, 0.5, epsilon = 0.0, max_relative = 1e-12))), "c = {c}: {kinds:?}");
+    }
+}
+
 #[test]
 fn special_cases_are_built_and_recognised() {
     assert!(SupplyRate::passive(2)

@@ -164,7 +164,8 @@ fn refined_minimum(
         .map(|s| s.omega)
         .filter(|&w| w > best && w.is_finite())
         .fold(f64::INFINITY, f64::min);
-    if !(best > 0.0 && best.is_finite() && below > 0.0 && above.is_finite()) {
+    // 0 < below < best < above < ∞: best is positive and finite as well.
+    if !(below > 0.0 && above.is_finite()) {
         return Ok(None);
     }
     let (x, v) = crate::kyp::golden::minimize(

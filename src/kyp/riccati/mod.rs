@@ -255,8 +255,10 @@ impl<'a> RiccatiSearch<'a> {
         hints: &[f64],
         mut accept: impl FnMut(&RiccatiCandidate) -> bool,
     ) -> Result<Vec<RiccatiCandidate>, KypError> {
+        // Unit-invariant, as in `works`: a plain λ_min(P) of a P spanning many decades can be
+        // negative by rounding.
         let lmi_ok = |c: &RiccatiCandidate| {
-            c.p_min_eig > 0.0 && c.balanced_lmi_max_eig <= -RICCATI_MARGIN_FRACTION * c.eta
+            c.p_unit_min_eig > 0.0 && c.balanced_lmi_max_eig <= -RICCATI_MARGIN_FRACTION * c.eta
         };
         let mut out = Vec::new();
         if self.accepted || self.first.iter().any(RiccatiCandidate::works) {
