@@ -251,6 +251,22 @@ impl Search {
         }
     }
 
+    /// The bracket `(feasible, infeasible, ω)` once the search can stop at the width `target`:
+    /// the feasible level within `target` of the lowest level known not to be feasible, or
+    /// the bound $\bar t_{ub}$ within `target` of the feasible level with the infeasible one
+    /// within `target` above it (levels above $\bar t_{ub}$ cannot be proved feasible, and the
+    /// index lies in $[\text{feasible}, \bar t_{ub}]$: further tests could only repeat the proof
+    /// of the infeasible side).
+    fn settled(&self, target: f64) -> Option<(f64, f64, f64)> {
+        let (Some(fe), Some((ti, w)), Some(nf)) =
+            (self.feasible, self.infeasible, self.not_feasible())
+        else {
+            return None;
+        };
+        let settled = self.ub - fe <= target && ti - self.ub <= target;
+        (nf - fe <= target || settled).then_some((fe, ti, w))
+    }
+
     fn next_level(&mut self, target: f64) -> f64 {
         let inf = self.not_feasible().unwrap_or(self.ub);
         if let (Some(f), None) = (self.feasible, self.infeasible) {
@@ -478,15 +494,8 @@ pub(crate) fn level_set_index_with(
     }
     for k in 0..MAX_ITERATIONS {
         let target = rtol * st.ub.abs().max(THETA_FLOOR * t_scale);
-        if let (Some(fe), Some((ti, w)), Some(nf)) = (st.feasible, st.infeasible, st.not_feasible())
-        {
-            // Levels above the least evaluated t̄ cannot be proved feasible, and the index lies
-            // in [fe, ub]: once that is narrow enough and ti is proved just above ub, further
-            // tests could only repeat the proof of ti.
-            let settled = st.ub - fe <= target && ti - st.ub <= target;
-            if nf - fe <= target || settled {
-                return bracket(&f, fe, ti, w, t_scale);
-            }
+        if let Some((fe, ti, w)) = st.settled(target) {
+            return bracket(&f, fe, ti, w, t_scale);
         }
         if k == QUADRATIC_ITERATIONS && st.feasible.is_some() {
             st.quadratic = false;

@@ -273,3 +273,36 @@ fn a_proved_feasible_side_replaces_the_first_level_test() {
         assert_eq!(beyond, plain);
     }
 }
+
+/// The search stops exactly when the feasible level is within the width of the lowest level
+/// known not to be feasible (proved infeasible or undecided), or the bound within the width of
+/// the feasible level with the infeasible one within the width above the bound; boundaries
+/// included, and never without a feasible and a proved infeasible level.
+#[test]
+fn the_search_settles_exactly_at_the_stated_widths() {
+    // Levels relative to a base of −7, so that no difference equals its sum.
+    let b = -7.0;
+    let at = |ub: f64, fe: Option<f64>, ti: Option<f64>, undecided: Option<f64>| {
+        let mut st = search(b + ub, 1.0);
+        st.feasible = fe.map(|x| b + x);
+        st.infeasible = ti.map(|t| (b + t, 3.0));
+        st.undecided = undecided.map(|x| b + x);
+        st.settled(1.0)
+    };
+    let yes = |fe: f64, ti: f64| Some((b + fe, b + ti, 3.0));
+    // Bisection converged, the bound far above.
+    assert_eq!(at(10.0, Some(0.0), Some(0.5), None), yes(0.0, 0.5));
+    assert_eq!(at(10.0, Some(0.0), Some(1.0), None), yes(0.0, 1.0));
+    assert_eq!(at(10.0, Some(0.0), Some(1.5), None), None);
+    // An undecided level lower than the infeasible one counts as not feasible.
+    assert_eq!(at(10.0, Some(0.0), Some(5.0), Some(0.8)), yes(0.0, 5.0));
+    assert_eq!(at(10.0, Some(0.0), Some(5.0), Some(1.5)), None);
+    // The bound within the width of both sides.
+    assert_eq!(at(0.6, Some(0.0), Some(1.2), None), yes(0.0, 1.2));
+    assert_eq!(at(1.0, Some(0.0), Some(2.0), None), yes(0.0, 2.0));
+    assert_eq!(at(0.5, Some(0.0), Some(5.0), None), None);
+    assert_eq!(at(1.5, Some(0.0), Some(2.0), None), None);
+    // One side missing.
+    assert_eq!(at(0.5, None, Some(0.6), None), None);
+    assert_eq!(at(0.5, Some(0.0), None, Some(0.2)), None);
+}
