@@ -264,10 +264,11 @@ impl StateSpace {
     /// The rule: $A$ is balanced by a diagonal similarity of exact powers of two,
     /// $A_b = D^{-1}AD$ (same eigenvalues, no rounding; see `balance`); when the computed poles
     /// (those of [`poles`](Self::poles)) do not already show an eigenvalue in the closed right
-    /// half-plane beyond the backward error $8n\epsilon\|A_b\|_F$, the Lyapunov equation $A_b^\top X + XA_b = -I$ is solved (Bartels–Stewart
-    /// on the complex Schur form) and `true` is returned only when $X \succ 0$ with a margin
-    /// ([`LYAPUNOV_PD_RTOL`] on $\lambda_{\min}$ of $X$ scaled to a unit diagonal) and $\|A_b^\top X + XA_b + I\|_F$ plus its rounding bound is below
-    /// [`LYAPUNOV_RESIDUAL_MAX`] $< 1$: then $A_b^\top X + XA_b \prec 0$ with $X \succ 0$, which
+    /// half-plane beyond the backward error $8n\epsilon\|A_b\|_F$, the Lyapunov equation
+    /// $A_b^\top X + XA_b = -I$ is solved (Bartels–Stewart on the real Schur form, the complex
+    /// one as a fallback) and `true` is returned only when $X \succ 0$ with a margin
+    /// ([`LYAPUNOV_PD_RTOL`] on $\lambda_{\min}$ of $X$ scaled to a unit diagonal) and
+    /// $\|A_b^\top X + XA_b + I\|_F$ plus its rounding bound is below [`LYAPUNOV_RESIDUAL_MAX`] $< 1$: then $A_b^\top X + XA_b \prec 0$ with $X \succ 0$, which
     /// proves $A$ Hurwitz. So "not Hurwitz" means no certificate exists in double precision: a
     /// pole on or right of the axis, or one within rounding of it.
     pub fn is_hurwitz(&self) -> bool {

@@ -164,7 +164,7 @@ pub(crate) fn riccati_storages(
 pub(crate) struct RiccatiSearch<'a> {
     sys: &'a StateSpace,
     /// A copy (small: $p \times p$, $p \times m$, $m \times m$), so that a search can outlive the
-    /// caller's supply and be resumed ([`crate::kyp::primal::riccati_first_certificate`]).
+    /// caller's supply and be resumed ([`crate::kyp::primal::riccati_first_attempt`]).
     supply: SupplyRate,
     bal: Data,
     d: Vec<f64>,
