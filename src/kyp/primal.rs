@@ -14,7 +14,7 @@ use crate::lti::StateSpace;
 use crate::supply::SupplyRate;
 use crate::tolerance::RANK_RTOL;
 
-/// Outcome of the primal side of [`verify`].
+/// Outcome of the primal side of [`super::verify`].
 pub(crate) struct PrimalAttempt {
     /// An exact certificate.
     pub certificate: Option<Certificate>,
@@ -66,7 +66,7 @@ impl PrimalAttempt {
     }
 }
 
-/// The primal side of [`verify`] alone (no frequency scan, no witness search): the Riccati
+/// The primal side of [`super::verify`] alone (no frequency scan, no witness search): the Riccati
 /// storages, the margin SDP, the repair of the singular case, and the solver-free check. Used
 /// directly where only a certificate is wanted (the certified side of an index, whose peak
 /// frequency is the hint: see [`riccati::RiccatiSearch::start`]).

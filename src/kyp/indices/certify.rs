@@ -193,7 +193,7 @@ fn sdp_optimum(
     Ok(sol.scalar(theta))
 }
 
-/// Back off from $\theta^\star$ until [`super::primal_certificate`] proves the supply exactly;
+/// Back off from $\theta^\star$ until [`crate::kyp::primal_certificate`] proves the supply exactly;
 /// failing that, the smallest back-off with a `dissipative_within` certificate.
 pub(super) fn certify_near(
     sys: &StateSpace,
