@@ -484,11 +484,18 @@ fn lyapunov_certifies(a: &DMatrix<f64>, x: DMatrix<f64>) -> bool {
     }
     let r = a.transpose() * &x + &x * a + DMatrix::identity(n, n);
     // Componentwise rounding bound of the products and sums: γ (|Aᵀ||X| + |X||A| + I).
-    let gamma = (n as f64 + 3.0) * f64::EPSILON;
+    let gamma = lyapunov_rounding(n);
     let (aa, xa) = (a.abs(), x.abs());
     let bound = (aa.transpose() * &xa + &xa * &aa + DMatrix::identity(n, n)) * gamma;
     let total = r.norm() + bound.norm();
     total.is_finite() && total < LYAPUNOV_RESIDUAL_MAX
+}
+
+/// The relative rounding of forming $A^\top X + XA + I$ entrywise, $(n + 3)\varepsilon$ with
+/// $\varepsilon = 2u$: twice the $\gamma_{n+3} \approx (n + 3)u$ of $n$-term dot products, two
+/// sums and the identity.
+fn lyapunov_rounding(n: usize) -> f64 {
+    (n as f64 + 3.0) * f64::EPSILON
 }
 
 /// $X$ with $A^\top X + XA = -I$ by Bartels–Stewart on the real Schur form

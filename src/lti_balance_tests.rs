@@ -95,3 +95,28 @@ fn the_complex_schur_lyapunov_solve_is_the_solution() {
         );
     }
 }
+
+/// The Hurwitz certificate counts the a-priori rounding of forming $A^\top X + XA + I$, not only
+/// the computed residual. For $A = \begin{bmatrix}-1 & k\\ 0 & -1\end{bmatrix}$ the solution of
+/// $A^\top X + XA = -I$ is $X = \begin{bmatrix}1/2 & k/4\\ k/4 & k^2/4 + 1/2\end{bmatrix}$,
+/// dyadic for $k = 2^j$, so its residual is formed without rounding and is 0. At $k = 2^{25}$
+/// the bound $(n + 3)\varepsilon\,\||A^\top||X| + |X||A| + I\|_F = 1.25$ exceeds
+/// [`LYAPUNOV_RESIDUAL_MAX`] and nothing is proved (a fifth of it would be); at $k = 2^3$ the
+/// certificate holds.
+#[test]
+fn the_hurwitz_certificate_counts_its_rounding_bound() {
+    let case = |k: f64| {
+        let a = DMatrix::from_row_slice(2, 2, &[-1.0, k, 0.0, -1.0]);
+        let x = DMatrix::from_row_slice(2, 2, &[0.5, k / 4.0, k / 4.0, k * k / 4.0 + 0.5]);
+        let r = a.transpose() * &x + &x * &a + DMatrix::identity(2, 2);
+        assert!(r.iter().all(|v| v.to_bits() == 0.0_f64.to_bits()), "{r}");
+        let bound = (a.abs().transpose() * x.abs() + x.abs() * a.abs() + DMatrix::identity(2, 2))
+            .norm()
+            * 5.0
+            * f64::EPSILON;
+        (lyapunov_certifies(&a, x), bound)
+    };
+    let (proved, bound) = case(2f64.powi(25));
+    assert!(!proved && bound > LYAPUNOV_RESIDUAL_MAX && bound / 5.0 < LYAPUNOV_RESIDUAL_MAX);
+    assert!(case(8.0).0);
+}

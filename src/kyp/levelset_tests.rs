@@ -306,3 +306,38 @@ fn the_search_settles_exactly_at_the_stated_widths() {
     assert_eq!(at(0.5, None, Some(0.6), None), None);
     assert_eq!(at(0.5, Some(0.0), None, Some(0.2)), None);
 }
+
+/// A level test's worst sample is the most negative relative to its magnitude among the
+/// samples beyond the proof threshold (recomputed here from the same samples), and every
+/// frequency below the feasibility threshold is listed.
+#[test]
+fn the_worst_sample_of_a_level_is_the_most_negative_relative_one() {
+    let mut several = 0;
+    for sys in systems() {
+        let f = l2_family(&sys);
+        let h = crate::kyp::hinf::hinf_norm(&sys).expect("stable");
+        for frac in [0.5, 0.25, 0.1, 0.01] {
+            let t = -frac * h.upper * h.upper;
+            let ls = scan_level(&f, t).expect("scan");
+            // The same two-stage scan (the grid only if no crossing frequency is negative).
+            let enough = |s: &Sample| s.eigenvalue < -f.feasible_threshold(s);
+            let (samples, _) = scan_until(&f.ev, &f.supply(t).unwrap(), enough).unwrap();
+            let rel = |s: &Sample| s.eigenvalue / s.magnitude;
+            let beyond: Vec<f64> = (samples.iter())
+                .filter(|s| s.eigenvalue < -f.threshold(s))
+                .map(rel)
+                .collect();
+            several += usize::from(beyond.len() >= 2);
+            let least = beyond.iter().copied().fold(f64::INFINITY, f64::min);
+            let worst = ls.worst.as_ref().expect("a worst sample");
+            assert_eq!(rel(worst).to_bits(), least.to_bits());
+            for s in samples.iter().filter(|s| enough(s)) {
+                assert!(ls.negative.contains(&s.omega), "ω = {} not listed", s.omega);
+            }
+        }
+    }
+    assert!(
+        several >= 4,
+        "only {several} levels with two samples to choose from"
+    );
+}

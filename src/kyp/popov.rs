@@ -79,3 +79,37 @@ pub(crate) fn frequency_grid(sys: &StateSpace, points: usize) -> Vec<f64> {
     w.push(f64::INFINITY);
     w
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::dmatrix;
+
+    /// The grid is sorted, starts at 0 and ends at $\infty$, holds every pole magnitude, and its
+    /// sweep runs from two decades below the slowest non-zero pole to two above the fastest: an
+    /// integrator's pole at 0 does not enter the sweep's range.
+    #[test]
+    fn the_grid_sweeps_two_decades_beyond_the_non_zero_poles() {
+        let a = dmatrix![0.0, 0.0, 0.0; 0.0, -0.5, 0.0; 0.0, 0.0, -40.0];
+        let sys = StateSpace::new(
+            a,
+            dmatrix![1.0; 1.0; 1.0],
+            dmatrix![1.0, 1.0, 1.0],
+            dmatrix![0.0],
+        )
+        .unwrap();
+        let w = frequency_grid(&sys, 30);
+        assert_eq!(w.first().map(|x| x.to_bits()), Some(0.0_f64.to_bits()));
+        assert_eq!(w.last().copied(), Some(f64::INFINITY));
+        assert!(w.windows(2).all(|p| p[0] < p[1]), "{w:?}");
+        let sweep: Vec<f64> = w[1..w.len() - 1].to_vec();
+        assert!(sweep.iter().all(|x| x.is_finite() && *x > 0.0), "{sweep:?}");
+        approx::assert_relative_eq!(sweep[0], 0.5e-2, max_relative = 1e-12);
+        approx::assert_relative_eq!(sweep[sweep.len() - 1], 40.0e2, max_relative = 1e-12);
+        for p in [0.5, 40.0] {
+            assert!(w
+                .iter()
+                .any(|x| approx::relative_eq!(*x, p, max_relative = 1e-12)));
+        }
+    }
+}

@@ -195,12 +195,7 @@ fn sdp_certificate(
     for lmi_settings in attempts {
         let sol = prob.solve(lmi_settings)?;
         out.last_status = sol.status;
-        // Acceptance rests only on the solver-free check, so the last iterate of a solve that
-        // stopped on a numerical difficulty is worth checking too (badly scaled, stiff systems
-        // such as the robot's subcontrollers end that way within a small gap of the optimum).
-        let usable = sol.status.has_solution()
-            || (!sol.status.is_infeasible() && sol.x.iter().all(|v| v.is_finite()));
-        if !usable {
+        if !worth_checking(sol.status, &sol.x) {
             continue;
         }
         let mut p = crate::linalg::symmetrize(&sol.sym(&k.p));
@@ -219,10 +214,34 @@ fn sdp_certificate(
     Ok(out)
 }
 
+/// Whether a solve's point is worth the rigorous check. Acceptance rests only on the
+/// solver-free check, so the last finite iterate of a solve that stopped on a numerical
+/// difficulty is checked too (badly scaled, stiff systems such as the robot's subcontrollers end
+/// that way within a small gap of the optimum); a point the solver calls infeasible is not.
+fn worth_checking(status: crate::lmi::SolveStatus, x: &[f64]) -> bool {
+    status.has_solution() || (!status.is_infeasible() && x.iter().all(|v| v.is_finite()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::Acceptance;
     use super::*;
+
+    /// A solved point is always checked; an unsolved one only if finite and not called
+    /// infeasible.
+    #[test]
+    fn points_worth_checking_are_solved_or_finite_and_not_infeasible() {
+        use crate::lmi::SolveStatus as S;
+        let (finite, nan) = ([1.0, -2.0], [1.0, f64::NAN]);
+        assert!(worth_checking(S::Solved, &finite) && worth_checking(S::AlmostSolved, &nan));
+        for stuck in [S::InsufficientProgress, S::NumericalError, S::MaxIterations] {
+            assert!(worth_checking(stuck, &finite), "{stuck:?}");
+            assert!(!worth_checking(stuck, &nan), "{stuck:?} with a NaN");
+        }
+        for infeasible in [S::PrimalInfeasible, S::AlmostPrimalInfeasible] {
+            assert!(!worth_checking(infeasible, &finite), "{infeasible:?}");
+        }
+    }
 
     /// Of the storages proved only within $\eta$, the one with the least $\eta$ is kept, in
     /// whatever order they are offered. On $1/(s+1)$ with the L2 supply at $\gamma = 2$ the

@@ -72,8 +72,8 @@ fn cholesky_completes(x: &DMatrix<f64>) -> bool {
         if !(s > 0.0) || !s.is_finite() {
             return false;
         }
+        // The pivot is only divided by: row j's diagonal slot is never read, so it stays 0.
         let rjj = s.sqrt();
-        l[j * d + j] = rjj;
         for i in j + 1..d {
             let dot: f64 = (0..j).map(|k| l[i * d + k] * l[j * d + k]).sum();
             let v = (x[(i, j)] - dot) / rjj;

@@ -360,3 +360,15 @@ fn the_cholesky_bound_is_the_stated_formula() {
         );
     }
 }
+
+/// $\gamma_k = ku/(1 - ku)$ (Higham's constant): $\gamma_k(1 - ku) = ku$ to rounding, and
+/// $\gamma_k > ku$, the strict excess that makes it a bound on $k$ roundings.
+#[test]
+fn gamma_is_ku_over_one_minus_ku() {
+    for k in [16_usize, 1000, 1 << 20, 1 << 40] {
+        let ku = k as f64 * U;
+        let g = gamma(k);
+        assert!(g > ku, "γ_{k} = {g:e} ≤ ku");
+        approx::assert_relative_eq!(g * (1.0 - ku), ku, epsilon = 0.0, max_relative = 4.0 * U);
+    }
+}

@@ -310,4 +310,40 @@ mod tests {
         let want = 2.0 * (gamma(9) * 15.75 + 2.0 * dy * 6.75 + 2.0 * dy * dy * 2.0) + UNDERFLOW;
         assert_relative_eq!(err, want, max_relative = 1e-14);
     }
+
+    /// The product count of step 4 for $p = 2$ outputs and $m = 3$ inputs:
+    /// $N' = 2(p^2 + pm + m^2) = 38$, each of the $N'$ terms' magnitudes summed into $T$ (at
+    /// $d_y = 0$ the bound is $2\gamma_{N'+3}T + \tau$).
+    #[test]
+    fn the_form_bound_counts_every_product_of_a_mimo_supply() {
+        let (p, m) = (2, 3);
+        let q = DMatrix::from_fn(p, p, |i, j| 1.0 + (i + j) as f64);
+        let sm = DMatrix::from_fn(p, m, |i, j| 0.5 - (i * m + j) as f64 * 0.25);
+        let r = DMatrix::from_fn(m, m, |i, j| if i == j { -2.0 } else { 0.125 });
+        let supply = SupplyRate::new(q.clone(), sm.clone(), r.clone()).unwrap();
+        let y = DVector::from_fn(2 * p, |i, _| 0.5 + i as f64);
+        let v = DVector::from_fn(2 * m, |i, _| 1.0 - 0.375 * i as f64);
+        let (_, err) = form_bound(&supply, &y, 0.0, &v).unwrap();
+        let mut t = 0.0;
+        for part in 0..2 {
+            let (yy, vv) = (y.rows(part * p, p), v.rows(part * m, m));
+            t += (0..p)
+                .flat_map(|i| (0..p).map(move |j| (i, j)))
+                .map(|(i, j)| (yy[i] * q[(i, j)] * yy[j]).abs())
+                .sum::<f64>();
+            t += (0..p)
+                .flat_map(|i| (0..m).map(move |j| (i, j)))
+                .map(|(i, j)| (2.0 * yy[i] * sm[(i, j)] * vv[j]).abs())
+                .sum::<f64>();
+            t += (0..m)
+                .flat_map(|i| (0..m).map(move |j| (i, j)))
+                .map(|(i, j)| (vv[i] * r[(i, j)] * vv[j]).abs())
+                .sum::<f64>();
+        }
+        assert_relative_eq!(
+            err,
+            2.0 * gamma(38 + 3) * t + UNDERFLOW,
+            max_relative = 1e-13
+        );
+    }
 }

@@ -59,6 +59,35 @@ fn a_witness_is_confirmed_only_within_the_replay_tolerance() {
         .witness
         .unwrap();
     assert!(w.replay_value < 0.0 && !w.confirmed, "{w:?}");
+    // The tolerance is relative: the supply and the storage scaled by c (J_k is then c J_k)
+    // are confirmed alike, with the exact value scaled by c.
+    for c in [1e-8, 1e8] {
+        let scaled = SupplyRate::new(
+            DMatrix::zeros(1, 1),
+            DMatrix::from_element(1, 1, 0.5 * c),
+            DMatrix::zeros(1, 1),
+        )
+        .unwrap();
+        let v = check(
+            &first_order(c),
+            &scaled,
+            &[1.0],
+            &CheckerSettings::default(),
+        )
+        .unwrap()
+        .witness
+        .unwrap();
+        assert!(v.confirmed, "c = {c:e}: {v:?}");
+        let w0 = check(&first_order(1.0), &pas, &[1.0], &CheckerSettings::default())
+            .unwrap()
+            .witness
+            .unwrap();
+        assert!(relative_eq!(
+            v.exact_value,
+            c * w0.exact_value,
+            max_relative = 1e-9
+        ));
+    }
 }
 
 #[test]

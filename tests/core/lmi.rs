@@ -157,6 +157,31 @@ fn equality_and_block_expressions() {
     ));
 }
 
+/// A block matrix needs at least one block, the same number of blocks in every block row, one
+/// height per block row and one width per block column; a symmetric variable of size $n$ is
+/// $n\times n$.
+#[test]
+fn block_matrices_need_matching_blocks() {
+    let mut p = Problem::new();
+    let x = p.symmetric(3);
+    assert_eq!((x.n(), x.expr().shape()), (3, (3, 3)));
+    let dim = |r: Result<AffExpr, LmiError>| matches!(r, Err(LmiError::Dimension { .. }));
+    assert!(dim(AffExpr::block(&[])));
+    assert!(dim(AffExpr::block(&[vec![]])));
+    let z = AffExpr::zeros;
+    assert!(dim(AffExpr::block(&[
+        vec![z(1, 1), z(1, 2)],
+        vec![z(1, 1)]
+    ])));
+    assert!(dim(AffExpr::block(&[vec![z(1, 1), z(2, 2)]])));
+    assert!(dim(AffExpr::block(&[vec![z(1, 1)], vec![z(1, 2)]])));
+    let ok = AffExpr::block(&[
+        vec![z(1, 1), z(1, 2)],
+        vec![z(2, 1), x.expr().sub_block(0, 0, 2, 2).unwrap()],
+    ]);
+    assert_eq!(ok.unwrap().shape(), (3, 3));
+}
+
 #[test]
 fn infeasible_status_is_carried_through() {
     // X ⪰ I and X ⪯ 0 cannot both hold.

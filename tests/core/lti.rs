@@ -69,6 +69,37 @@ fn invalid_systems_are_named_errors() {
     ));
 }
 
+/// A simulation needs at least two strictly increasing finite instants, one input per interval
+/// and a finite `x0` of length $n_x$; anything else is refused by the name of the argument, and
+/// the shortest valid signal (two instants, one input) runs.
+#[test]
+fn invalid_signals_are_named_errors() {
+    let sys = StateSpace::new(dmatrix![-1.0], dmatrix![1.0], dmatrix![1.0], dmatrix![0.0]).unwrap();
+    let u1 = vec![DVector::from_element(1, 1.0)];
+    let x0 = DVector::zeros(1);
+    let refused = |times: &[f64], u: &[DVector<f64>], x0: &DVector<f64>| match sys
+        .simulate_piecewise_constant(times, u, x0)
+    {
+        Err(LtiError::Signal { name, .. }) => Some(name),
+        _ => None,
+    };
+    assert_eq!(refused(&[], &[], &x0), Some("times"));
+    assert_eq!(refused(&[0.0], &[], &x0), Some("times"));
+    assert_eq!(refused(&[0.0, 0.0], &u1, &x0), Some("times"));
+    assert_eq!(refused(&[f64::NAN, 1.0], &u1, &x0), Some("times"));
+    assert_eq!(refused(&[0.0, 1.0, 2.0], &u1, &x0), Some("inputs"));
+    assert_eq!(refused(&[0.0, 1.0], &u1, &DVector::zeros(2)), Some("x0"));
+    let traj = sys
+        .simulate_piecewise_constant(&[0.0, 1.0], &u1, &x0)
+        .unwrap();
+    assert_eq!(traj.outputs.len(), 2);
+    assert!(relative_eq!(
+        traj.outputs[1][0],
+        1.0 - (-1.0_f64).exp(),
+        max_relative = 1e-13
+    ));
+}
+
 proptest! {
     #![proptest_config(generators::proptest_config(48, "proptest-regressions/lti.txt"))]
 

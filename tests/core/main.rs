@@ -1,7 +1,7 @@
 //! The core suite: the objects and results of the paper (supply rates, LTI systems, LMIs,
 //! scheduling matrices, the exact checker, KYP, the theorems, the registry of claims), one file
 //! per area, compiled into one test binary so that a mutation test (README, "Mutation testing")
-//! links one binary instead of fourteen. A test is named after its area:
+//! links one binary instead of one per area. A test is named after its area:
 //! `cargo test --release --test core -- supply::`, and the expensive suites (`#[ignore]`d)
 //! run with `cargo test --release --test core -- --ignored theorems::`.
 
@@ -11,6 +11,7 @@ mod common;
 mod checker;
 mod checker_reference;
 mod kyp;
+mod kyp_levelset;
 mod kyp_pencil;
 mod kyp_riccati;
 mod kyp_soundness;

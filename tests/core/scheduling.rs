@@ -530,6 +530,25 @@ fn user_factors_must_reproduce_s_to_rounding() {
         }
         other => panic!("factors off by 1e-6 accepted: {other:?}"),
     }
+    // U must be n_y × n_y and V n_u × n_u: one wrong dimension is enough to be refused, by
+    // the name of the factor and the accepted shape.
+    for (which, rows, cols) in [("u", 3, 2), ("u", 2, 3), ("v", 2, 3), ("v", 3, 2)] {
+        let mut bad = f.clone();
+        let m = DMatrix::zeros(rows, cols);
+        let (want_name, want) = if which == "u" {
+            bad.u = m;
+            ("factors.u", (3, 3))
+        } else {
+            bad.v = m;
+            ("factors.v", (2, 2))
+        };
+        let err = construct(&s, &b, Some(&bad)).unwrap_err();
+        assert!(
+            matches!(err, ScheduleError::Shape { name, expected_rows, expected_cols, .. }
+                if name == want_name && (expected_rows, expected_cols) == want),
+            "{which} {rows}×{cols}: {err:?}"
+        );
+    }
 }
 
 /// The certified margin of $\underline\nu$ sums is measured from an attained value: for

@@ -160,7 +160,8 @@ fn special_case_isp_matches_theorem2_and_the_base_case() {
 #[test]
 fn special_case_osp_and_l2_match_both_theorems_and_the_base_case() {
     let (times, s, n) = base_case();
-    let eps = [0.5, 2.0, 1.0];
+    // γ_max = 2.5: a largest gain of 2 would have γ² = 2γ and hide a wrong square.
+    let eps = [0.4, 2.0, 1.0];
     let subs = scalar_subs(
         eps.iter()
             .map(|e| SupplyRate::osp(n, *e).unwrap())

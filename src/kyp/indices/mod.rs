@@ -157,14 +157,10 @@ fn frequency_bound(sys: &StateSpace, f: &Family, points: usize) -> Result<(f64, 
             }
         }
     }
-    // Golden-section refinement on log ω between the neighbours of the best finite grid point.
+    // Golden-section refinement on log ω between the neighbours of the best finite grid point
+    // (the grid ends at ∞, so a finite best point has a right neighbour).
     if let Some(k) = best_k {
-        if best_w.is_finite()
-            && best_w > 0.0
-            && k > 0
-            && k + 1 < grid.len()
-            && grid[k + 1].is_finite()
-        {
+        if best_w.is_finite() && best_w > 0.0 && k > 0 && grid[k + 1].is_finite() {
             let lo0 = if grid[k - 1] > 0.0 {
                 grid[k - 1]
             } else {

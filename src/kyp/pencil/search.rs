@@ -221,4 +221,33 @@ mod tests {
         assert!((w - 1.0).abs() <= 2.0 * zeta, "at ω = {w}");
         assert!(pole_minima(&Evaluator::new(&resonator(0.3)), &supply).is_empty());
     }
+
+    /// The least sample's refinement lies strictly between its neighbouring sample frequencies
+    /// and is no larger than that sample (a resonance at $\omega = 3$, $\zeta = 0.02$, whose
+    /// minimum falls between samples; the neighbours are found here by a plain pass).
+    #[test]
+    fn the_refined_minimum_lies_between_the_least_samples_neighbours() {
+        let a = dmatrix![0.0, 1.0; -9.0, -0.12];
+        let sys =
+            StateSpace::new(a, dmatrix![0.0; 1.0], dmatrix![0.0, -0.5], dmatrix![1.0]).unwrap();
+        let supply = SupplyRate::new(DMatrix::zeros(1, 1), dmatrix![0.5], dmatrix![1.0]).unwrap();
+        let ev = Evaluator::new(&sys);
+        let (mut samples, _) = scan(&ev, &supply).unwrap();
+        let rel = |s: &Sample| s.eigenvalue / s.magnitude;
+        samples.sort_by(|a, b| rel(a).total_cmp(&rel(b)));
+        let best = samples[0].omega;
+        let (mut below, mut above) = (0.0_f64, f64::INFINITY);
+        for w in samples.iter().map(|s| s.omega) {
+            if w < best && w > below {
+                below = w;
+            }
+            if w > best && w < above {
+                above = w;
+            }
+        }
+        assert!(below > 0.0 && above.is_finite(), "{below} {best} {above}");
+        let (w, v) = refined_minimum(&ev, &supply, &samples).unwrap().unwrap();
+        assert!(below < w && w < above, "{below} < {w} < {above}");
+        assert!(v <= rel(&samples[0]), "{v:e} vs {:e}", rel(&samples[0]));
+    }
 }
