@@ -67,11 +67,12 @@ pub const RICCATI_DEFINITE_RTOL: f64 = 1e-13;
 pub const RICCATI_NEWTON_RTOL: f64 = 1e-15;
 
 /// The Newton refinement of a Riccati candidate also stops once the residual $E$ of the
-/// tightened equation satisfies $\|E\|_F(1 + \|K\|_F)^2 \le$
-/// `RICCATI_NEWTON_MARGIN_FRACTION`$\cdot\eta$ ($K$ the gain): since
-/// $M(P) + \eta I = L\operatorname{diag}(E, -(\hat R - \eta I))L^\top$ with
-/// $L = \begin{bmatrix} I & -K^\top \\ 0 & I\end{bmatrix}$, the LMI then keeps all but this share
-/// of its margin $\eta$, and further steps cannot change whether the candidate is accepted.
+/// tightened equation satisfies $\|E\|_F \le$ `RICCATI_NEWTON_MARGIN_FRACTION`$\cdot\eta$:
+/// since $M(P) + \eta I = L\operatorname{diag}(E, -(\hat R - \eta I))L^\top$ with
+/// $L = \begin{bmatrix} I & -K^\top \\ 0 & I\end{bmatrix}$ ($K$ the gain) and
+/// $L\operatorname{diag}(E, 0)L^\top = \operatorname{diag}(E, 0)$, $M(P) + \eta I \preceq
+/// \operatorname{diag}(E, 0)$: the LMI then keeps all but this share of its margin $\eta$, and
+/// further steps cannot change whether the candidate is accepted.
 pub const RICCATI_NEWTON_MARGIN_FRACTION: f64 = 1e-2;
 
 /// Scale a base tolerance by the data's norm and dimension.

@@ -153,6 +153,49 @@ fn lossless_system_isp_index_is_the_feedthrough() {
     ));
 }
 
+/// A non-minimal realisation of $1/(s + 1)$ with a decoupled integrator or a decoupled
+/// oscillator (poles on the axis, neither controllable nor observable) has the finite
+/// $\mathcal L_2$ gain 1, certified by a storage $P \succ 0$ (the decoupled modes cost nothing
+/// in $A^\top P + PA$): not "no finite index". A controllable and observable integrator or
+/// oscillator has none.
+#[test]
+fn a_decoupled_mode_on_the_axis_does_not_hide_a_finite_gain() {
+    let lag_with = |a0: DMatrix<f64>| {
+        let k = a0.nrows();
+        let mut a = DMatrix::zeros(k + 1, k + 1);
+        a.view_mut((0, 0), (k, k)).copy_from(&a0);
+        a[(k, k)] = -1.0;
+        let mut b = DMatrix::zeros(k + 1, 1);
+        b[(k, 0)] = 1.0;
+        ss(a, b.clone(), b.transpose(), dmatrix![0.0])
+    };
+    for a0 in [dmatrix![0.0], dmatrix![0.0, 1.0; -1.0, 0.0]] {
+        let sys = lag_with(a0.clone());
+        let b = match index(&sys, &IndexKind::L2Gain, &KypSettings::default()).unwrap() {
+            IndexAnswer::Certified(b) => b,
+            other => panic!("{a0}: expected a certified gain, got {other:?}"),
+        };
+        assert!(b.lower <= 1.0 + 1e-12 && b.upper >= 1.0 - 1e-12, "{b:?}");
+        assert!(b.upper - b.lower <= 1e-6, "{b:?}");
+        let k = a0.nrows();
+        let coupled = ss(
+            a0,
+            DMatrix::from_element(k, 1, 1.0),
+            DMatrix::from_element(1, k, 1.0),
+            dmatrix![0.0],
+        );
+        assert!(
+            matches!(
+                index(&coupled, &IndexKind::L2Gain, &KypSettings::default()),
+                Ok(IndexAnswer::NoFiniteIndex(
+                    NoFiniteIndex::ImaginaryAxisPoles { .. }
+                ))
+            ),
+            "{coupled:?}"
+        );
+    }
+}
+
 #[test]
 fn non_square_l2_gain() {
     let s = KypSettings::default();

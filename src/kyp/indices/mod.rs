@@ -300,30 +300,62 @@ pub fn index(
 ) -> Result<IndexAnswer, KypError> {
     settings.validate()?;
     let f = family(sys, kind)?;
+    // Unless a computed pole is clearly right of the axis, the search goes first: a certified
+    // side is a proof whatever A's stability (so an uncontrollable and unobservable mode on the
+    // axis, as in a non-minimal realisation, does not hide a finite gain), and the Hurwitz
+    // certificate (a Lyapunov solve) is needed only to explain a search that certifies nothing.
+    let a_scale = crate::linalg::max_abs(sys.a()).max(f64::MIN_POSITIVE);
+    if sys.spectral_abscissa() <= UNSTABLE_RTOL * a_scale {
+        let found = certified_bracket(sys, kind, &f, settings);
+        if let Ok(IndexAnswer::Certified(_)) = found {
+            return found;
+        }
+        return Ok(match stability_exit(sys, kind) {
+            Some(no) => IndexAnswer::NoFiniteIndex(no),
+            None => found?,
+        });
+    }
+    if let Some(no) = stability_exit(sys, kind) {
+        return Ok(IndexAnswer::NoFiniteIndex(no));
+    }
+    certified_bracket(sys, kind, &f, settings)
+}
+
+/// "No finite index" from the stability of $A$ (decided by [`StateSpace::is_hurwitz`]'s
+/// certificate): an eigenvalue right of the axis while every $Q(\theta) \preceq 0$, or, for the
+/// $\mathcal L_2$ gain and the conic radius, any $A$ that is not proved Hurwitz.
+fn stability_exit(sys: &StateSpace, kind: &IndexKind) -> Option<NoFiniteIndex> {
+    if sys.is_hurwitz() {
+        return None;
+    }
     let abscissa = sys.spectral_abscissa();
     let a_scale = crate::linalg::max_abs(sys.a()).max(f64::MIN_POSITIVE);
-    let hurwitz = sys.is_hurwitz();
-    if !hurwitz && family_has_nonpositive_q(kind) && abscissa > UNSTABLE_RTOL * a_scale {
-        return Ok(IndexAnswer::NoFiniteIndex(NoFiniteIndex::Unstable {
+    if family_has_nonpositive_q(kind) && abscissa > UNSTABLE_RTOL * a_scale {
+        return Some(NoFiniteIndex::Unstable {
             spectral_abscissa: abscissa,
-        }));
+        });
     }
     let needs_stability = matches!(kind, IndexKind::L2Gain | IndexKind::Conic { .. });
-    if needs_stability && !hurwitz {
-        return Ok(IndexAnswer::NoFiniteIndex(
-            NoFiniteIndex::ImaginaryAxisPoles {
-                spectral_abscissa: abscissa,
-            },
-        ));
-    }
-    let (freq, th, cert, omega) = match frequency_side(sys, kind, &f, settings)? {
+    needs_stability.then_some(NoFiniteIndex::ImaginaryAxisPoles {
+        spectral_abscissa: abscissa,
+    })
+}
+
+/// The level set's bracket and the certificate of its certified side, as an answer.
+fn certified_bracket(
+    sys: &StateSpace,
+    kind: &IndexKind,
+    f: &Family,
+    settings: &KypSettings,
+) -> Result<IndexAnswer, KypError> {
+    let (freq, th, cert, omega) = match frequency_side(sys, kind, f, settings)? {
         FrequencySide::Bracket {
             freq,
             theta_start,
             omega,
             offered,
         } => {
-            let (th, cert) = certify_near(sys, kind, &f, theta_start, omega, settings, offered)?;
+            let (th, cert) = certify_near(sys, kind, f, theta_start, omega, settings, offered)?;
             (freq, th, cert, omega)
         }
         FrequencySide::NoFiniteIndex(answer) => return Ok(IndexAnswer::NoFiniteIndex(answer)),

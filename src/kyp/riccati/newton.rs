@@ -45,8 +45,8 @@ pub(super) fn refine(
         return Ok((p, f64::INFINITY));
     };
     for _ in 0..NEWTON_STEPS {
-        let margin_kept =
-            res.norm() * (1.0 + k.norm()).powi(2) <= RICCATI_NEWTON_MARGIN_FRACTION * eta;
+        // M(P) + ηI ⪯ diag(E, 0) (see `RICCATI_NEWTON_MARGIN_FRACTION`): the gain K drops out.
+        let margin_kept = res.norm() <= RICCATI_NEWTON_MARGIN_FRACTION * eta;
         if rel <= RICCATI_NEWTON_RTOL || margin_kept {
             break;
         }
@@ -95,55 +95,80 @@ mod tests {
         (data, 0.1, (7.8 - 43.68f64.sqrt()) / 2.0)
     }
 
-    /// $\|E\|_F(1 + \|K\|_F)^2$ for the candidate $p$.
+    /// $\|E\|_F$ for the candidate $p$.
     fn bound(data: &Data, eta: f64, p: f64) -> f64 {
-        let (res, k, _) = riccati_terms(data, eta, &DMatrix::from_element(1, 1, p)).unwrap();
-        res.norm() * (1.0 + k.norm()).powi(2)
+        let (res, _, _) = riccati_terms(data, eta, &DMatrix::from_element(1, 1, p)).unwrap();
+        res.norm()
     }
 
     /// A candidate whose residual keeps all but [`RICCATI_NEWTON_MARGIN_FRACTION`] of the margin
-    /// is returned as given; one whose residual eats more (a hundredth of η here, between the
-    /// fraction of η and the fraction divided by η) is refined onto the root.
+    /// is returned as given, also where $\|E\|(1 + \|K\|)^2$ is above it (the gain does not enter
+    /// the bound); one whose residual eats more (between the fraction of η and the fraction
+    /// divided by η) is refined onto the root.
     #[test]
     fn newton_steps_only_while_the_residual_eats_the_margin() {
         let (data, eta, root) = scalar();
-        let near = root + 4.4e-5;
-        let b = bound(&data, eta, near);
-        assert!(
-            b < RICCATI_NEWTON_MARGIN_FRACTION * eta
-                && b > 1e-2 * RICCATI_NEWTON_MARGIN_FRACTION * eta,
-            "{b:e}"
-        );
-        let (p, _) = refine(&data, eta, DMatrix::from_element(1, 1, near)).unwrap();
-        assert_eq!(p[(0, 0)], near, "no step when the margin is kept");
+        let thr = RICCATI_NEWTON_MARGIN_FRACTION * eta;
+        for near in [root + 4.4e-5, root + 5.9e-4] {
+            let b = bound(&data, eta, near);
+            assert!(b < thr && b > 1e-2 * thr, "{b:e}");
+            let (p, _) = refine(&data, eta, DMatrix::from_element(1, 1, near)).unwrap();
+            assert_eq!(
+                p[(0, 0)].to_bits(),
+                near.to_bits(),
+                "no step when the margin is kept"
+            );
+        }
+        let (_, k, _) =
+            riccati_terms(&data, eta, &DMatrix::from_element(1, 1, root + 5.9e-4)).unwrap();
+        assert!(bound(&data, eta, root + 5.9e-4) * (1.0 + k.norm()).powi(2) > thr);
         let far = root + 4.4e-3;
         let b = bound(&data, eta, far);
-        assert!(
-            b > RICCATI_NEWTON_MARGIN_FRACTION * eta && b < RICCATI_NEWTON_MARGIN_FRACTION / eta,
-            "{b:e}"
-        );
+        assert!(b > thr && b < RICCATI_NEWTON_MARGIN_FRACTION / eta, "{b:e}");
         let (p, rel) = refine(&data, eta, DMatrix::from_element(1, 1, far)).unwrap();
         assert!(
             (p[(0, 0)] - root).abs() < 1e-2 * 4.4e-3,
             "{} vs {root}",
             p[(0, 0)]
         );
-        assert!(bound(&data, eta, p[(0, 0)]) <= RICCATI_NEWTON_MARGIN_FRACTION * eta && rel < 1e-5);
-        // Between the fraction of η over (1 + |K|)² and times it: ‖E‖ itself is below the
-        // threshold, the bound is not, so a step is taken.
-        let mid = root + 5.9e-4;
-        let (res, _, _) = riccati_terms(&data, eta, &DMatrix::from_element(1, 1, mid)).unwrap();
-        let thr = RICCATI_NEWTON_MARGIN_FRACTION * eta;
-        assert!(
-            res.norm() < thr && bound(&data, eta, mid) > thr,
-            "{:e}",
-            res.norm()
-        );
-        let (p, _) = refine(&data, eta, DMatrix::from_element(1, 1, mid)).unwrap();
-        assert!(
-            (p[(0, 0)] - root).abs() < 1e-2 * 5.9e-4,
-            "{} vs {root}",
-            p[(0, 0)]
-        );
+        assert!(bound(&data, eta, p[(0, 0)]) <= thr && rel < 1e-5);
+    }
+
+    /// The stopping rule's bound: for every symmetric $P$ (here random, with random data and
+    /// $\hat R - \eta I \succ 0$), $M_\eta(P) = M(P) + \eta I \preceq \operatorname{diag}(E, 0)$
+    /// with $E$ the tightened Riccati residual, so
+    /// $\lambda_{\max}(M(P)) \le \max(\lambda_{\max}(E), 0) - \eta$, whatever the gain $K$.
+    #[test]
+    fn the_tightened_lmi_is_below_its_riccati_residual() {
+        let mut rng = crate::generators::instances::rng(77);
+        for (n, m) in [(1, 1), (3, 2), (6, 3)] {
+            let rn = |rng: &mut _, r, c| crate::generators::instances::randn(rng, r, c);
+            let sym = |x: DMatrix<f64>| symmetrize(&x);
+            let rh = crate::generators::instances::spd(&mut rng, m, 0.5);
+            let data = Data {
+                a: rn(&mut rng, n, n),
+                b: rn(&mut rng, n, m),
+                qh: sym(rn(&mut rng, n, n)),
+                sh: rn(&mut rng, n, m),
+                rh,
+            };
+            let eta = 0.25 * crate::linalg::lambda_min(&data.rh);
+            for _ in 0..20 {
+                let p = sym(rn(&mut rng, n, n) * 3.0);
+                let (res, k, _) = riccati_terms(&data, eta, &p).unwrap();
+                let atp = data.a.transpose() * &p;
+                let mut lmi = DMatrix::zeros(n + m, n + m);
+                let top = &atp + atp.transpose() - &data.qh;
+                lmi.view_mut((0, 0), (n, n)).copy_from(&top);
+                let off = &p * &data.b - &data.sh;
+                lmi.view_mut((0, n), (n, m)).copy_from(&off);
+                lmi.view_mut((n, 0), (m, n)).copy_from(&off.transpose());
+                lmi.view_mut((n, n), (m, m)).copy_from(&(-&data.rh));
+                let lhs = crate::linalg::lambda_max(&lmi);
+                let rhs = crate::linalg::lambda_max(&res).max(0.0) - eta;
+                let scale = lmi.norm() + res.norm() + k.norm() * off.norm();
+                assert!(lhs <= rhs + 1e-12 * scale, "n = {n}: {lhs:e} > {rhs:e}");
+            }
+        }
     }
 }
