@@ -236,3 +236,26 @@ fn singular_case_needs_its_hypotheses() {
         assert!(singular_case(sys, supply, &c.p, &eval).is_none());
     }
 }
+
+/// The proof's lower bound on $\lambda_{\min}(\tilde P + \Delta)$ pays the whole correction: for
+/// a correction of norm up to $\delta$ (a millionth and a thousandth of $\lambda_{\min}(\tilde P)$,
+/// both proved) it is at most $\lambda_{\min}(\tilde P) - \delta$ (Weyl), and with $\delta$
+/// beyond $\lambda_{\min}(\tilde P)$ nothing is proved.
+#[test]
+fn the_correction_is_paid_in_full_by_the_lower_bound() {
+    let c = case(0);
+    let eval = kyp_with_error(&c.sys, &c.supply, &c.p);
+    let lmin = crate::linalg::lambda_min(&c.p);
+    for frac in [1e-6, 1e-3] {
+        let delta = frac * lmin;
+        let pr = reduced_block_proof(&c.sys, &c.p, &eval, delta).expect("a small correction");
+        assert!(
+            pr.p_lower <= lmin - delta,
+            "{} > {} − {delta}",
+            pr.p_lower,
+            lmin
+        );
+        assert!(pr.correction.to_bits() == delta.to_bits());
+    }
+    assert!(reduced_block_proof(&c.sys, &c.p, &eval, 1.5 * lmin).is_none());
+}

@@ -472,11 +472,10 @@ impl Problem {
         Ok(())
     }
 
-    /// $E_{ij} \ge$ `bound` entrywise.
+    /// $E_{ij} \ge$ `bound` entrywise (any shape; a scalar bound for a $1\times1$ expression).
     ///
     /// # Errors
-    /// [`LmiError`] for an expression that is not $1\times1$, of another problem, or a non-finite
-    /// bound.
+    /// [`LmiError`] for an expression of another problem, or a non-finite bound.
     pub fn scalar_ge(&mut self, name: &str, expr: AffExpr, bound: f64) -> Result<(), LmiError> {
         self.check_expr(name, &expr)?;
         if !bound.is_finite() {

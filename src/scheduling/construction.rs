@@ -161,7 +161,9 @@ fn concat_cols(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
     out
 }
 
-/// Validate user factors against $S$: orthogonality and $S = U\,\mathrm{diag}(\Sigma_1,0)V^\top$.
+/// Validate user factors against $S$: orthogonality (entrywise
+/// $|U^\top U - I| \le 10\,$[`RANK_RTOL`]$\max(n_u, n_y)$, the same for $V$) and
+/// $S = U\,\mathrm{diag}(\Sigma_1,0)V^\top$.
 fn check_factors(s: &DMatrix<f64>, f: &SvdFactors) -> Result<(), ScheduleError> {
     let (ny, nu) = (s.nrows(), s.ncols());
     if f.u.nrows() != ny || f.u.ncols() != ny {

@@ -135,6 +135,9 @@ fn lossless_system_isp_index_is_the_feedthrough() {
     // within η (Π_δ ≡ 0 at δ = d, and every storage has M(P) singular in the lossless mode).
     let isp = within(&sys, &IndexKind::Isp);
     assert!(bracket_contains(isp.lower, isp.upper, 0.3), "{isp:?}");
+    // Every back-off is provable only within η; the one reported is the smallest (1e-9 of δ*,
+    // tried first), not one of the larger steps tried after it.
+    assert!((isp.value - 0.3).abs() <= 2e-9 * 0.3, "{isp:?}");
     // It is passive, but no storage makes M(P) ⪯ 0 provable in floating point in the
     // oscillator's lossless directions: the honest answer is `dissipative_within` a tiny η.
     match verify(&sys, &SupplyRate::passive(1).unwrap(), &s).unwrap() {

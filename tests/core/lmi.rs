@@ -182,6 +182,32 @@ fn block_matrices_need_matching_blocks() {
     assert_eq!(ok.unwrap().shape(), (3, 3));
 }
 
+/// `scalar_ge` on a matrix expression is entrywise: minimising $\langle W, X\rangle$ over a
+/// $2\times 3$ matrix variable with $X_{ij} \ge$ 1 (the weights $W > 0$ all different) has the
+/// optimum $X = \mathbf 1\mathbf 1^\top$ with value $\sum W_{ij}$; shifted by $X - B$ with a
+/// constant $B$ it is $X = B + \mathbf 1\mathbf 1^\top$.
+#[test]
+fn a_matrix_lower_bound_holds_entrywise() {
+    let w = dmatrix![1.0, 2.0, 3.0; 4.0, 5.0, 6.0];
+    let b = dmatrix![0.5, -1.0, 2.0; 0.0, 3.0, -2.5];
+    for shift in [DMatrix::zeros(2, 3), b.clone()] {
+        let mut p = Problem::new();
+        let x = p.matrix(2, 3);
+        p.scalar_ge("X - B ≥ 1", x.expr().add_constant(&-&shift).unwrap(), 1.0)
+            .unwrap();
+        p.minimize(&x.expr().inner(&w).unwrap()).unwrap();
+        let sol = p.solve(&LmiSettings::default()).unwrap();
+        let want = shift.add_scalar(1.0);
+        assert!(
+            relative_eq!(sol.mat(&x), want, epsilon = 1e-6, max_relative = 1e-6),
+            "{}",
+            sol.mat(&x)
+        );
+        let value: f64 = w.component_mul(&want).sum();
+        assert!(relative_eq!(sol.objective, value, max_relative = 1e-6));
+    }
+}
+
 #[test]
 fn infeasible_status_is_carried_through() {
     // X ⪰ I and X ⪯ 0 cannot both hold.
@@ -236,6 +262,28 @@ fn bad_constraints_are_errors() {
         })
     ));
     assert_eq!(p.constraint_names(), Vec::<&str>::new());
+}
+
+/// The KKT solver is `"qdldl"` or, in a build with the crate feature `faer`, `"faer"`; anything
+/// else (or `"faer"` without the feature) is refused naming `direct_solve_method`.
+#[test]
+fn the_kkt_solver_is_one_the_build_has() {
+    let with = |m: &'static str| LmiSettings {
+        direct_solve_method: m,
+        ..LmiSettings::default()
+    };
+    let refused = |m| {
+        matches!(
+            with(m).validate(),
+            Err(LmiError::Settings {
+                field: "direct_solve_method",
+                ..
+            })
+        )
+    };
+    assert!(with("qdldl").validate().is_ok());
+    assert!(refused("ldl") && refused(""));
+    assert_eq!(refused("faer"), !cfg!(feature = "faer"));
 }
 
 /// `constraint_names` lists every accepted constraint's name in the order added, whatever its

@@ -189,6 +189,21 @@ fn s_of_the_wrong_shape_is_refused_naming_the_accepted_shape() {
     assert!(ok.exact && ok.holds);
 }
 
+/// Where both schedules vanish the pair commutes exactly (residual and tolerance both 0) and
+/// is never the worst: schedules that are 0 on $[0, 1)$ and fail to pseudo-commute on $[1, 2)$
+/// report their worst pair at $t = 1$.
+#[test]
+fn a_vanishing_pair_is_never_the_worst() {
+    let s = DMatrix::from_row_slice(2, 2, &[1.0, 0.5, 0.0, 2.0]);
+    let phi = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.3, 1.0]);
+    let sch = Schedule::Sampled(
+        SampledSchedule::new(vec![0.0, 1.0, 2.0], vec![DMatrix::zeros(2, 2), phi]).unwrap(),
+    );
+    let r = pseudo_commute::schedules_pseudo_commute(&sch, &sch, &s, 4).unwrap();
+    assert!(!r.holds && r.worst.residual > 0.0, "{r:?}");
+    assert!(relative_eq!(r.worst_time, 1.0), "{r:?}");
+}
+
 /// The worst pair is reported at the first time it occurs: constant schedules give the same
 /// pair at every time examined, and it is reported at the start of the horizon, on one sampled
 /// grid, on common polynomial break points, and off a common grid.

@@ -317,7 +317,22 @@ fn errors_name_the_argument() {
     )
     .unwrap_err();
     assert!(matches!(e, ScheduleError::NotPseudoCommuting { .. }));
-    assert!(Schedule::closure(1, 0.0, 1.0, f64::NAN, |_| DMatrix::identity(1, 1)).is_err());
+    // A Lipschitz constant must be finite and ≥ 0: NaN, ∞ and a negative value are refused by
+    // name, 0 (a constant schedule) is accepted.
+    for bad in [f64::NAN, f64::INFINITY, -1.0] {
+        let e = Schedule::closure(1, 0.0, 1.0, bad, |_| DMatrix::identity(1, 1)).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ScheduleError::Parameter {
+                    name: "lipschitz",
+                    ..
+                }
+            ),
+            "{bad}: {e:?}"
+        );
+    }
+    assert!(Schedule::closure(1, 0.0, 1.0, 0.0, |_| DMatrix::identity(1, 1)).is_ok());
 }
 
 /// $\|C\|_2$ by an SVD of the test's own (nalgebra), independent of the library's routines.
@@ -529,6 +544,23 @@ fn user_factors_must_reproduce_s_to_rounding() {
             assert_eq!(name, "factors", "{reason}");
         }
         other => panic!("factors off by 1e-6 accepted: {other:?}"),
+    }
+    // Orthogonality is required to 10·RANK_RTOL·max(n_u, n_y) entrywise in UᵀU − I: tilting
+    // U's last column (outside the rank, so S is still reproduced) by half of that passes,
+    // by twice that is refused naming factors.u.
+    let orth_tol = 10.0 * qsr_sched::tolerance::scaled(qsr_sched::tolerance::RANK_RTOL, 1.0, 3);
+    for (eps, ok) in [(0.5 * orth_tol, true), (2.0 * orth_tol, false)] {
+        let mut tilted = f.clone();
+        let col1 = tilted.u.column(1).into_owned();
+        let mut col2 = tilted.u.column_mut(2);
+        col2 += col1 * eps;
+        match construct(&s, &b, Some(&tilted)) {
+            Ok(_) => assert!(ok, "tilt {eps:e} accepted"),
+            Err(ScheduleError::Parameter { name, .. }) => {
+                assert!(!ok && name == "factors.u", "tilt {eps:e} refused as {name}")
+            }
+            Err(e) => panic!("{e:?}"),
+        }
     }
     // U must be n_y × n_y and V n_u × n_u: one wrong dimension is enough to be refused, by
     // the name of the factor and the accepted shape.

@@ -256,6 +256,58 @@ fn special_case_conic_matches_theorem1_and_the_base_case() {
     assert!(close(concl.r()[(0, 0)], r * r - c * c));
 }
 
+/// A cone about a non-zero centre is no $\mathcal L_2$ supply ($S \ne 0$), even where its
+/// $R = r^2 - c^2 > 0$: three cones about $c = 1/2$ are classified as conic, with their centres
+/// and radii, not as finite gains $\sqrt R$.
+#[test]
+fn a_cone_off_the_origin_is_not_a_finite_gain() {
+    let (times, s, n) = base_case();
+    let rs = [1.0, 2.0, 1.5];
+    let supplies = rs.map(|r| SupplyRate::conic_cr(n, 0.5, r).unwrap());
+    let sc = special_cases(&scalar_subs(supplies.to_vec(), &s, &times, n), &st()).unwrap();
+    match &sc.kind {
+        SpecialCaseKind::Conic { centres, radii } => {
+            assert!(centres.iter().all(|c| close(*c, 0.5)), "{centres:?}");
+            assert!(radii.iter().zip(rs).all(|(a, b)| close(*a, b)), "{radii:?}");
+        }
+        other => panic!("expected the conic case, got {other:?}"),
+    }
+}
+
+/// Strong activity on the samples is not enough for the strict case: ISP subsystems scheduled
+/// by the constant 1 declared as closures with a Lipschitz constant so large that the certified
+/// $\underline\nu$ is 0 are only `NonPositive` ($\delta \le 0$), consistently; the same
+/// schedules with a small constant are `Negative`.
+#[test]
+fn a_certified_zero_nu_bar_is_not_the_strict_case() {
+    let subs = |lip: f64| -> Vec<ScheduledSubsystem> {
+        [1.0, 2.0]
+            .iter()
+            .map(|d| {
+                let one = Schedule::closure(1, 0.0, 1.0, lip, |_| DMatrix::identity(1, 1));
+                ScheduledSubsystem {
+                    supply: SupplyRate::isp(1, *d).unwrap(),
+                    phi_u: one.clone().unwrap(),
+                    phi_y: one.unwrap(),
+                }
+            })
+            .collect()
+    };
+    let loose = corollary1(&subs(1e9), &st()).unwrap();
+    let nu = loose.lemma3.nu_bar_u.value;
+    assert!(
+        relative_eq!(nu, 0.0, epsilon = 0.0),
+        "{:?}",
+        loose.lemma3.nu_bar_u
+    );
+    assert_eq!(loose.case, CorollaryCase::NonPositive);
+    assert!(loose.consistent);
+    let tight = corollary1(&subs(1e-3), &st()).unwrap();
+    assert!(tight.lemma3.nu_bar_u.value > 0.0);
+    assert_eq!(tight.case, CorollaryCase::Negative);
+    assert!(tight.consistent);
+}
+
 #[test]
 fn isp_not_strongly_active_gives_delta_zero() {
     let times = vec![0.0, 1.0, 2.0];

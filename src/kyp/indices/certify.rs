@@ -216,7 +216,7 @@ pub(super) fn certify_near(
     // margin estimate of the Riccati route must see that frequency.
     let hints: Vec<f64> = [omega_star].into_iter().filter(|w| w.is_finite()).collect();
     let at = |beta: f64| backed_off(sys, f, theta_star, beta);
-    let mut within: Option<(f64, Certificate)> = None;
+    let mut within: Option<(usize, f64, Certificate)> = None;
     let mut best: Option<(f64, Certificate)> = None;
     let mut attempt_at = |k: usize| -> Result<bool, KypError> {
         let th = at(BACKOFF_STEPS[k]);
@@ -234,12 +234,11 @@ pub(super) fn certify_near(
             best = Some((th, c));
             return Ok(true);
         }
-        // The tightest `within` certificate is the one from the smallest step tried.
+        // The tightest `within` certificate is the one from the smallest step tried (the steps
+        // grow with k).
         if let Some(c) = attempt.within {
-            if within.as_ref().map_or(true, |(t, _)| {
-                (t - theta_star).abs() > (th - theta_star).abs()
-            }) {
-                within = Some((th, c));
+            if within.as_ref().map_or(true, |(kw, _, _)| k < *kw) {
+                within = Some((k, th, c));
             }
         }
         Ok(false)
@@ -258,7 +257,8 @@ pub(super) fn certify_near(
             }
         }
     }
-    best.or(within).ok_or_else(|| KypError::Numerical {
+    best.or(within.map(|(_, th, c)| (th, c)))
+        .ok_or_else(|| KypError::Numerical {
         step: "index certification",
         reason: format!(
             "the optimum θ* = {theta_star:e} of '{}' could not be certified after backing off by up to 1e-3",

@@ -243,3 +243,26 @@ pub(super) fn graph_solution(basis: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let pt = u1t.lu().solve(&u2t)?;
     crate::linalg::all_finite(&pt).then(|| symmetrize(&pt))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A reordering that does not split the spectrum $n/n$ gives no basis: the pencil
+    /// $(\operatorname{diag}(-1, -2, -3, 4), I)$ has three stable eigenvalues of four. With two
+    /// of each the stable basis spans the first two coordinates.
+    #[test]
+    fn an_uneven_split_gives_no_basis() {
+        let diag = |v: [f64; 4]| DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&v));
+        let uneven = qz(diag([-1.0, -2.0, -3.0, 4.0]), DMatrix::identity(4, 4)).unwrap();
+        assert!(uneven.ordered_basis(true).unwrap().is_none());
+        assert!(uneven.ordered_basis(false).unwrap().is_none());
+        let even = qz(diag([-1.0, 3.0, -2.0, 4.0]), DMatrix::identity(4, 4)).unwrap();
+        let basis = even.ordered_basis(true).unwrap().expect("a 2/2 split");
+        assert_eq!(basis.shape(), (4, 2));
+        for (i, want) in [(0, 1.0), (1, 0.0), (2, 1.0), (3, 0.0)] {
+            let row = basis.row(i).norm();
+            assert!((row - want).abs() < 1e-12, "row {i}: {row}");
+        }
+    }
+}
