@@ -3,6 +3,8 @@
 //! $\theta$, or an imaginary-axis pole near which $\lambda_{\min}(\Pi_0)$ diverges while the
 //! $\theta$-part of $\Pi$ is constant.
 
+use nalgebra::Complex;
+
 use super::{lmi, sample, Family, KypError};
 use crate::linalg::{lambda_max, max_abs};
 use crate::tolerance::{scaled, IMAG_AXIS_RTOL, RANK_RTOL};
@@ -21,23 +23,26 @@ pub(super) fn structural_unbounded(f: &Family) -> Result<Option<String>, KypErro
     let (qh1, sh1, _) = lmi::hats(sys, &f.q1, &f.s1, &f.r1);
     let q_fixed = max_abs(&qh1) == 0.0;
     let q_nsd = lambda_max(&qh0) <= scaled(RANK_RTOL, max_abs(&qh0), qh0.nrows());
+    let abscissa = sys.spectral_abscissa();
+    let a_scale = max_abs(sys.a()).max(f64::MIN_POSITIVE);
+    let unstable = q_fixed && q_nsd && abscissa > scaled(IMAG_AXIS_RTOL, max_abs(sys.a()), 1);
+    let on_axis =
+        |p: &Complex<f64>| p.re.abs() <= scaled(IMAG_AXIS_RTOL, a_scale, 1) && p.im >= 0.0;
+    let axis_poles: Vec<Complex<f64>> = if q_fixed && max_abs(&sh1) == 0.0 {
+        sys.poles().into_iter().filter(on_axis).collect()
+    } else {
+        Vec::new()
+    };
     // The robust Hurwitz test (a Lyapunov certificate) overrides eigenvalue estimates: a stiff
-    // stable pole such as −1e-8 beside −1e8 is neither unstable nor on the axis.
-    if sys.is_hurwitz() {
+    // stable pole such as −1e-8 beside −1e8 is neither unstable nor on the axis. Only needed
+    // when the estimates would make a claim.
+    if (!unstable && axis_poles.is_empty()) || sys.is_hurwitz() {
         return Ok(None);
     }
-    let abscissa = sys.spectral_abscissa();
-    if q_fixed && q_nsd && abscissa > scaled(IMAG_AXIS_RTOL, max_abs(sys.a()), 1) {
+    if unstable {
         return Ok(Some(format!("A has an eigenvalue with real part {abscissa:e} > 0 while Q̂ = CᵀQC ⪯ 0 for every θ: AᵀP + PA ⪯ Q̂ ⪯ 0 has no solution P ≻ 0")));
     }
-    if !(q_fixed && max_abs(&sh1) == 0.0) {
-        return Ok(None);
-    }
-    let a_scale = max_abs(sys.a()).max(f64::MIN_POSITIVE);
-    for p in sys.poles() {
-        if !(p.re.abs() <= scaled(IMAG_AXIS_RTOL, a_scale, 1) && p.im >= 0.0) {
-            continue;
-        }
+    for p in axis_poles {
         for side in [1.0, -1.0] {
             let at = |eta: f64| {
                 if p.im > 0.0 {
