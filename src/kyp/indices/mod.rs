@@ -304,8 +304,7 @@ pub fn index(
     // side is a proof whatever A's stability (so an uncontrollable and unobservable mode on the
     // axis, as in a non-minimal realisation, does not hide a finite gain), and the Hurwitz
     // certificate (a Lyapunov solve) is needed only to explain a search that certifies nothing.
-    let a_scale = crate::linalg::max_abs(sys.a()).max(f64::MIN_POSITIVE);
-    if sys.spectral_abscissa() <= UNSTABLE_RTOL * a_scale {
+    if !(sys.spectral_abscissa().is_nan() || clearly_unstable(sys)) {
         let found = certified_bracket(sys, kind, &f, settings);
         if let Ok(IndexAnswer::Certified(_)) = found {
             return found;
@@ -329,8 +328,7 @@ fn stability_exit(sys: &StateSpace, kind: &IndexKind) -> Option<NoFiniteIndex> {
         return None;
     }
     let abscissa = sys.spectral_abscissa();
-    let a_scale = crate::linalg::max_abs(sys.a()).max(f64::MIN_POSITIVE);
-    if family_has_nonpositive_q(kind) && abscissa > UNSTABLE_RTOL * a_scale {
+    if family_has_nonpositive_q(kind) && clearly_unstable(sys) {
         return Some(NoFiniteIndex::Unstable {
             spectral_abscissa: abscissa,
         });
@@ -339,6 +337,12 @@ fn stability_exit(sys: &StateSpace, kind: &IndexKind) -> Option<NoFiniteIndex> {
     needs_stability.then_some(NoFiniteIndex::ImaginaryAxisPoles {
         spectral_abscissa: abscissa,
     })
+}
+
+/// A computed pole right of the axis by more than [`UNSTABLE_RTOL`] (relative to $\|A\|$).
+fn clearly_unstable(sys: &StateSpace) -> bool {
+    let a_scale = crate::linalg::max_abs(sys.a()).max(f64::MIN_POSITIVE);
+    sys.spectral_abscissa() > UNSTABLE_RTOL * a_scale
 }
 
 /// The level set's bracket and the certificate of its certified side, as an answer.
