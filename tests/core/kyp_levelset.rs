@@ -9,6 +9,21 @@ use qsr_sched::{StateSpace, SupplyRate};
 
 use super::kyp_pencil::{assert_witness, dense_min, resonance, ss};
 
+/// The level set of the SISO $\mathcal L_2$ family ($Q = -1$, $S = 0$, $R = \theta$) at the
+/// relative width $10^{-9}$: `(feasible, infeasible, ω)` (panics unless it is a bracket).
+fn l2_bracket(sys: &StateSpace) -> (f64, f64, f64) {
+    let z = dmatrix![0.0];
+    let (q0, r1) = (dmatrix![-1.0], dmatrix![1.0]);
+    match level_set_index(sys, &q0, &z, &z, &z, &z, &r1, false, 1e-9).unwrap() {
+        LevelSet::Bracket {
+            feasible,
+            infeasible,
+            omega,
+        } => (feasible, infeasible, omega),
+        ls => panic!("{ls:?}"),
+    }
+}
+
 /// python-control's example tf([1, 1, 5, 0.1], [1, 2, 3, 4]) in controllable canonical form.
 fn python_control_example() -> StateSpace {
     // num − den = −s² + 2s − 3.9, so D = 1 and C = [−3.9, 2, −1].
@@ -121,27 +136,7 @@ fn ill_scaled_fast_poles() {
         dmatrix![0.5],
     );
     let exact = 0.49;
-    let z = dmatrix![0.0];
-    let ls = level_set_index(
-        &sys,
-        &dmatrix![-1.0],
-        &z,
-        &z,
-        &z,
-        &z,
-        &dmatrix![1.0],
-        false,
-        1e-9,
-    )
-    .unwrap();
-    let LevelSet::Bracket {
-        feasible,
-        infeasible,
-        omega,
-    } = ls
-    else {
-        panic!("{ls:?}")
-    };
+    let (feasible, infeasible, omega) = l2_bracket(&sys);
     assert!(
         infeasible <= exact && feasible >= exact * (1.0 - 1e-12),
         "[{infeasible}, {feasible}] vs {exact}"
@@ -175,27 +170,7 @@ fn l2_level_set_of_lightly_damped_resonance() {
     let (zeta, w0) = (1e-4, 10.0);
     let sys = resonance(zeta, w0);
     let exact = 1.0 / (1.0 - zeta * zeta);
-    let z = dmatrix![0.0];
-    let ls = level_set_index(
-        &sys,
-        &dmatrix![-1.0],
-        &z,
-        &z,
-        &z,
-        &z,
-        &dmatrix![1.0],
-        false,
-        1e-9,
-    )
-    .unwrap();
-    let LevelSet::Bracket {
-        feasible,
-        infeasible,
-        omega,
-    } = ls
-    else {
-        panic!("{ls:?}")
-    };
+    let (feasible, infeasible, omega) = l2_bracket(&sys);
     assert!(
         infeasible <= exact && feasible >= exact * (1.0 - 1e-12),
         "[{infeasible}, {feasible}] vs {exact}"
