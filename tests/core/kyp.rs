@@ -199,42 +199,6 @@ fn a_decoupled_mode_on_the_axis_does_not_hide_a_finite_gain() {
     }
 }
 
-/// OSP of $1/(s + 1)^2$ and of $1/(s^2 + 1)$ (companion form: $D = 0$, $CB = 0$ exactly) has no
-/// finite index: $\operatorname{Re}G/|G|^2 \to -\infty$ as $\omega \to \infty$, and no storage
-/// $P \succ 0$ exists for any $\varepsilon$ ($\hat R = 0$ forces $PB = \tfrac12 C^\top$, so
-/// $B^\top PB = \tfrac12 (CB)^\top = 0$). An answer, not an error; $1/(s + 1)$ keeps its index 1.
-#[test]
-fn osp_of_relative_degree_two_has_no_finite_index() {
-    for a in [
-        dmatrix![-1.0, 1.0; 0.0, -1.0],
-        dmatrix![0.0, 1.0; -1.0, 0.0],
-    ] {
-        let sys = ss(a, dmatrix![0.0; 1.0], dmatrix![1.0, 0.0], dmatrix![0.0]);
-        let answer = index(&sys, &IndexKind::Osp, &KypSettings::default()).unwrap();
-        assert!(
-            matches!(
-                answer,
-                IndexAnswer::NoFiniteIndex(NoFiniteIndex::NoValue { .. })
-            ),
-            "{answer:?}"
-        );
-    }
-    let b = certified(&first_order_lag(), &IndexKind::Osp);
-    assert!(bracket_contains(b.lower, b.upper, 1.0), "{b:?}");
-    // With a feedthrough 1/2 the OSP index of 1/(s + 1)² + 1/2 is finite (Re G/|G|² → 2).
-    let with_d = ss(
-        dmatrix![-1.0, 1.0; 0.0, -1.0],
-        dmatrix![0.0; 1.0],
-        dmatrix![1.0, 0.0],
-        dmatrix![0.5],
-    );
-    let answer = index(&with_d, &IndexKind::Osp, &KypSettings::default()).unwrap();
-    assert!(
-        !matches!(answer, IndexAnswer::NoFiniteIndex(_)),
-        "{answer:?}"
-    );
-}
-
 #[test]
 fn non_square_l2_gain() {
     let s = KypSettings::default();

@@ -1,8 +1,7 @@
 //! "No finite index" from structure (the module documentation of [`super`]):
 //! $A$ with an eigenvalue in the open right half plane while $\hat Q_\theta \preceq 0$ for every
 //! $\theta$, or an imaginary-axis pole near which $\lambda_{\min}(\Pi_0)$ diverges while the
-//! $\theta$-part of $\Pi$ is constant, or $D = 0$ and $R(\theta) \equiv 0$ with $CB = 0$
-//! exactly (a relative degree of two or more: no storage for any $\theta$).
+//! $\theta$-part of $\Pi$ is constant.
 
 use nalgebra::Complex;
 
@@ -19,9 +18,6 @@ const DIVERGENCE_GROWTH: f64 = 100.0;
 
 /// Structural reasons for "no finite index" (module documentation).
 pub(super) fn structural_unbounded(f: &Family) -> Result<Option<String>, KypError> {
-    if let Some(reason) = relative_degree_excludes_storage(f) {
-        return Ok(Some(reason));
-    }
     let sys = f.sys;
     let (qh0, _, _) = lmi::hats(sys, &f.q0, &f.s0, &f.r0);
     let (qh1, sh1, _) = lmi::hats(sys, &f.q1, &f.s1, &f.r1);
@@ -69,21 +65,4 @@ pub(super) fn structural_unbounded(f: &Family) -> Result<Option<String>, KypErro
         }
     }
     Ok(None)
-}
-
-/// $D = 0$, $R(\theta) \equiv 0$, $B \ne 0$ and $CB = 0$ with every product $c_{ik}b_{kj}$
-/// zero (so exactly, not by cancellation): then $\hat R(\theta) = 0$, the KYP LMI forces
-/// $PB = \hat S(\theta) = C^\top S(\theta)$, hence $B^\top PB = (CB)^\top S(\theta) = 0$, which
-/// no $P \succ 0$ satisfies. A relative degree of two or more rules out every supply of such a
-/// family: e.g. OSP of $1/(s + 1)^2$, whose $\operatorname{Re}G/|G|^2 \to -\infty$.
-fn relative_degree_excludes_storage(f: &Family) -> Option<String> {
-    let (b, c) = (f.sys.b(), f.sys.c());
-    let r_zero = [f.sys.d(), &f.r0, &f.r1].iter().all(|m| max_abs(m) == 0.0);
-    if !r_zero || max_abs(b) == 0.0 {
-        return None;
-    }
-    let disjoint = (0..c.nrows()).all(|i| {
-        (0..b.ncols()).all(|j| (0..b.nrows()).all(|k| c[(i, k)] == 0.0 || b[(k, j)] == 0.0))
-    });
-    disjoint.then(|| "D = 0, R = 0 for every θ and CB = 0 exactly (relative degree ≥ 2): R̂ = 0 forces PB = Ŝ = CᵀS, so BᵀPB = (CB)ᵀS = 0, which no P ≻ 0 satisfies while B ≠ 0".to_string())
 }
