@@ -218,7 +218,7 @@ fn sdp_certificate(
 /// solver-free check, so the last finite iterate of a solve that stopped on a numerical
 /// difficulty is checked too (badly scaled, stiff systems such as the robot's subcontrollers end
 /// that way within a small gap of the optimum); a point the solver calls infeasible is not.
-fn worth_checking(status: crate::lmi::SolveStatus, x: &[f64]) -> bool {
+pub(crate) fn worth_checking(status: crate::lmi::SolveStatus, x: &[f64]) -> bool {
     status.has_solution() || (!status.is_infeasible() && x.iter().all(|v| v.is_finite()))
 }
 

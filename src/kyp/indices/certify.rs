@@ -18,7 +18,7 @@ use super::family::Family;
 use super::{frequency_bound, supply_at, IndexKind, NoFiniteIndex};
 use crate::kyp::levelset::LevelSet;
 use crate::kyp::lmi::build;
-use crate::kyp::primal::{primal_rest, riccati_first_attempt, FirstAttempt};
+use crate::kyp::primal::{primal_rest, riccati_first_attempt, worth_checking, FirstAttempt};
 use crate::kyp::{Certificate, KypError, KypSettings};
 use crate::lmi::Problem;
 use crate::lti::StateSpace;
@@ -178,9 +178,7 @@ fn sdp_optimum(
     let sol = prob.solve(&settings.lmi)?;
     // Certification is independent of the solver, so a finite last iterate of a solve that
     // stopped on a numerical difficulty is as good a starting point as a converged one.
-    let usable = sol.status.has_solution()
-        || (!sol.status.is_infeasible() && sol.x.iter().all(|v| v.is_finite()));
-    if !usable {
+    if !worth_checking(sol.status, &sol.x) {
         return Err(KypError::Numerical {
             step: "index SDP",
             reason: format!(
