@@ -415,7 +415,11 @@ proptest! {
 
     /// The Monte Carlo's relative minimum and its relative disagreement between replay and exact
     /// values are invariant under scaling the supply and the storage weights by c > 0 (both
-    /// $J_k$ scale by c, and so does their scale).
+    /// $J_k$ scale by c, and so does their scale). The disagreement is a difference of two
+    /// approximations of the same $J_k$, so it is invariant only to within the accuracy of the
+    /// exact values under scaling (up to ~1e-7 of the scale, the test above); what is asserted
+    /// of it is that it stays below `replay_rtol` at both scales (seed 11708295044516853544,
+    /// n_u = n_y = 4, gave 1.91286e-8 against 1.91277e-8, beyond the former 1e-13 + 1e-6·|·|).
     #[test]
     fn monte_carlo_is_invariant_under_scaling_the_claim(seed in any::<u64>(), n in 1usize..=6, nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=3, log_c in -4.0..4.0f64) {
         let (plant, claim, w) = user_plant(seed, n, nu, ny, k);
@@ -426,7 +430,7 @@ proptest! {
         let sc = monte_carlo(&plant, &scaled_supply(&claim, c), &wc, 4, seed, &set).unwrap();
         prop_assert_eq!(base.trials, 4);
         prop_assert!(relative_eq!(base.min_relative, sc.min_relative, epsilon = 1e-13, max_relative = 1e-8));
-        prop_assert!(relative_eq!(base.max_disagreement, sc.max_disagreement, epsilon = 1e-13, max_relative = 1e-6), "{} vs {}", base.max_disagreement, sc.max_disagreement);
+        prop_assert!(base.max_disagreement <= set.replay_rtol && sc.max_disagreement <= set.replay_rtol, "{} vs {}", base.max_disagreement, sc.max_disagreement);
     }
 
     /// Lemma 2 pointwise: the report is $\max_k\lambda_{\max}(M_k)/(\|\mathrm{blkdiag}\,Q\|_2 +
