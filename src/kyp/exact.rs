@@ -96,16 +96,7 @@ pub(crate) fn btcts_is_symmetric(
     if 4 * n * p > MAX_TERMS {
         return None;
     }
-    // W = CB exactly (p × m).
-    let mut w = vec![Expansion::default(); p * m];
-    for k in 0..p {
-        for l in 0..m {
-            let e = &mut w[k * m + l];
-            for i in 0..n {
-                e.add_product(c[(k, i)], b[(i, l)]);
-            }
-        }
-    }
+    let w = exact_product(c, b);
     // X = WᵀS: X_ij = Σ_k W_ki S_kj; test X_ij − X_ji = 0 exactly.
     for i in 0..m {
         for j in i + 1..m {
@@ -120,6 +111,37 @@ pub(crate) fn btcts_is_symmetric(
         }
     }
     Some(true)
+}
+
+/// $CB$ exactly, entry $(k, l)$ at index $k m + l$ (the caller checks the safe range).
+fn exact_product(c: &DMatrix<f64>, b: &DMatrix<f64>) -> Vec<Expansion> {
+    let (n, m, p) = (b.nrows(), b.ncols(), c.nrows());
+    let mut w = vec![Expansion::default(); p * m];
+    for k in 0..p {
+        for l in 0..m {
+            let e = &mut w[k * m + l];
+            for i in 0..n {
+                e.add_product(c[(k, i)], b[(i, l)]);
+            }
+        }
+    }
+    w
+}
+
+/// For each column $l$ of $CB$, whether it is exactly zero for the floats as given (`None`:
+/// undecided, because an entry is outside the safe range, the shapes do not fit, or the
+/// computation would be too large).
+pub(crate) fn product_zero_columns(c: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<Vec<bool>> {
+    let (n, m, p) = (b.nrows(), b.ncols(), c.nrows());
+    if !safe(b) || !safe(c) || c.ncols() != n || 2 * n > MAX_TERMS {
+        return None;
+    }
+    let w = exact_product(c, b);
+    Some(
+        (0..m)
+            .map(|l| (0..p).all(|k| w[k * m + l].is_zero()))
+            .collect(),
+    )
 }
 
 /// Whether $C^\top S - PB$ is exactly zero for the floats as given (`None`: undecided).

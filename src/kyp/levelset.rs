@@ -39,7 +39,10 @@
 //! error). "No finite index" is decided from structure, never from a failed search: $A$ with
 //! an eigenvalue in the open right half plane while $\hat Q_\theta \preceq 0$ for every
 //! $\theta$ ($A^\top P + PA \preceq \hat Q \preceq 0$ has no $P \succ 0$), or an imaginary-axis
-//! pole near which $\lambda_{\min}(\Pi_0)$ diverges to $-\infty$ while $\Pi_1$ is constant.
+//! pole near which $\lambda_{\min}(\Pi_0)$ diverges to $-\infty$ while $\Pi_1$ is constant, or an
+//! input $l$ with $D = 0$, $\hat R_\theta e_l \equiv 0$, $CBe_l = 0$ and $C^\top S e_l \ne 0$, for
+//! which the KYP LMI forces an indefinite $P$ whatever $\theta$ (so the frequency test, which
+//! admits indefinite $P$, may pass while no storage $P \succeq 0$ exists).
 //!
 //! References: N. A. Bruinsma and M. Steinbuch, Systems & Control Letters 14 (1990);
 //! S. Boyd, V. Balakrishnan and P. Kabamba, Math. Control Signals Systems 2 (1989);
@@ -88,7 +91,8 @@ pub enum LevelSet {
         infeasible: f64,
         omega: f64,
     },
-    /// No finite index: no $\theta$ is dissipative (with $P \succ 0$), for the reason given.
+    /// No finite index: no $\theta$ is dissipative with a storage $P \succeq 0$ (the paper's
+    /// $V \ge 0$), for the reason given.
     Unbounded { reason: String },
     /// No $\theta$ fails the frequency test, as far as the search went: the index is $+\infty$
     /// for a maximum, $-\infty$ for a minimum.

@@ -199,6 +199,98 @@ fn a_decoupled_mode_on_the_axis_does_not_hide_a_finite_gain() {
     }
 }
 
+/// The OSP supply $(-\varepsilon I, \tfrac12 I, 0)$ at any $\varepsilon$.
+fn osp_supply(n: usize, epsilon: f64) -> SupplyRate {
+    let eye = DMatrix::<f64>::identity(n, n);
+    SupplyRate::new(&eye * -epsilon, &eye * 0.5, DMatrix::zeros(n, n)).unwrap()
+}
+
+/// OSP of a strictly proper system with a zero column of $CB$ has no value, whatever its sign:
+/// $D = 0$ and $R = 0$ force $PB = C^\top S$ in every storage, so $(Be_l)^\top P(Be_l) =
+/// \tfrac12(CBe_l)_l = 0$ and $P \succeq 0$ would give $PBe_l = 0 \ne \tfrac12 C^\top e_l$.
+/// Independently of that rule, `verify` certifies none of the OSP supplies tried, and for
+/// $-1/(s+1)^2$ at $\varepsilon = -2$ it proves the supply not dissipative although the
+/// frequency test passes there:
+/// $\operatorname{Re} G + 2|G|^2 = 1/(1 + \omega^2) > 0$ (only an indefinite $P$ satisfies the
+/// KYP LMI). A zero output ($C = 0$: $C^\top S = 0$) keeps its unlimited index.
+#[test]
+fn osp_with_a_zero_column_of_cb_has_no_value() {
+    let s = KypSettings::default();
+    let companion = |sign: f64| {
+        ss(
+            dmatrix![0.0, 1.0; -1.0, -2.0],
+            dmatrix![0.0; 1.0],
+            dmatrix![sign, 0.0],
+            dmatrix![0.0],
+        )
+    };
+    let mimo = ss(
+        dmatrix![0.0, 1.0, 0.0; -1.0, -2.0, 0.0; 0.0, 0.0, -1.0],
+        dmatrix![0.0, 0.0; 1.0, 0.0; 0.0, 1.0],
+        dmatrix![1.0, 0.0, 0.0; 0.0, 0.0, 1.0],
+        DMatrix::zeros(2, 2),
+    );
+    let oscillator = ss(
+        dmatrix![0.0, 1.0; -1.0, 0.0],
+        dmatrix![0.0; 1.0],
+        dmatrix![1.0, 0.0],
+        dmatrix![0.0],
+    );
+    for sys in [companion(1.0), companion(-1.0), mimo, oscillator] {
+        let answer = index(&sys, &IndexKind::Osp, &s).unwrap();
+        assert!(
+            matches!(
+                answer,
+                IndexAnswer::NoFiniteIndex(NoFiniteIndex::NoValue { .. })
+            ),
+            "{sys:?}: {answer:?}"
+        );
+        for epsilon in [-1e3, -2.0, 0.0, 1.0] {
+            let v = verify(&sys, &osp_supply(sys.n_u(), epsilon), &s).unwrap();
+            assert!(
+                v.certificate().is_none() && v.certificate_within().is_none(),
+                "ε = {epsilon}: {v:?}"
+            );
+        }
+    }
+    let negative = companion(-1.0);
+    let v = verify(&negative, &osp_supply(1, -2.0), &s).unwrap();
+    assert!(matches!(v, Verdict::NotDissipative(_)), "{v:?}");
+    for k in 0..=40 {
+        let omega = 10f64.powf(-4.0 + 0.2 * k as f64);
+        let pi = popov_matrix(&negative, &osp_supply(1, -2.0), omega).unwrap();
+        let exact = 1.0 / (1.0 + omega * omega);
+        assert!(
+            relative_eq!(pi[(0, 0)].re, exact, max_relative = 1e-9),
+            "ω = {omega}"
+        );
+    }
+    // Where R is not zero on that input the rule does not apply and the indices are finite:
+    // ISP min Re G = min (1 − ω²)/(1 + ω²)² = −1/8 (ω² = 3); the largest ε with
+    // (−ε, ½, 1/10): min (1 − x) + (1 + x)²/10 over x = ω² ≥ 0 is −1/2 (x = 4).
+    let lag2 = companion(1.0);
+    let isp = certified(&lag2, &IndexKind::Isp);
+    assert!(bracket_contains(isp.lower, isp.upper, -0.125), "{isp:?}");
+    let kind = IndexKind::MaxQ {
+        s: dmatrix![0.5],
+        r: dmatrix![0.1],
+    };
+    let max_q = certified(&lag2, &kind);
+    assert!(
+        bracket_contains(max_q.lower, max_q.upper, -0.5),
+        "{max_q:?}"
+    );
+    let zero_output = ss(dmatrix![-1.0], dmatrix![1.0], dmatrix![0.0], dmatrix![0.0]);
+    let answer = index(&zero_output, &IndexKind::Osp, &s).unwrap();
+    assert!(
+        matches!(
+            answer,
+            IndexAnswer::NoFiniteIndex(NoFiniteIndex::Unlimited { .. })
+        ),
+        "{answer:?}"
+    );
+}
+
 #[test]
 fn non_square_l2_gain() {
     let s = KypSettings::default();
@@ -481,4 +573,26 @@ fn settings_need_at_least_two_frequency_points() {
             }
         }
     }
+}
+
+/// A column of $R$ with a zero entry but a non-zero one is not a zero column: for
+/// $\operatorname{diag}(1/(s+1), 1/(s+1)^2)$ and $(-\varepsilon I, \tfrac12 I, \operatorname{diag}(0, 1))$
+/// the singular-input rule does not apply to input 1 ($R e_1 \ne 0$) nor to input 0
+/// ($CBe_0 = 1$). The channels decouple: $\operatorname{Re}(1/G_0) = 1$ and
+/// $(\operatorname{Re} G_1 + 1)/|G_1|^2 = 1 - \omega^2 + (1 + \omega^2)^2 \ge 2$, so the largest
+/// $\varepsilon$ is 1.
+#[test]
+fn a_partly_zero_column_of_r_is_not_a_singular_input() {
+    let sys = ss(
+        dmatrix![-1.0, 0.0, 0.0; 0.0, 0.0, 1.0; 0.0, -1.0, -2.0],
+        dmatrix![1.0, 0.0; 0.0, 0.0; 0.0, 1.0],
+        dmatrix![1.0, 0.0, 0.0; 0.0, 1.0, 0.0],
+        DMatrix::zeros(2, 2),
+    );
+    let kind = IndexKind::MaxQ {
+        s: DMatrix::identity(2, 2) * 0.5,
+        r: dmatrix![0.0, 0.0; 0.0, 1.0],
+    };
+    let b = certified(&sys, &kind);
+    assert!(bracket_contains(b.lower, b.upper, 1.0), "{b:?}");
 }

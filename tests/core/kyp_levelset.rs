@@ -185,3 +185,34 @@ fn l2_level_set_of_lightly_damped_resonance() {
         "ω = {omega}"
     );
 }
+
+/// The singular-input rule (no storage $P \succeq 0$ when $D = 0$, $\hat R_\theta e_l = 0$,
+/// $CBe_l = 0$, $C^\top S_\theta e_l \ne 0$) needs $S_\theta e_l$ constant in θ. Here
+/// $G = 1/(s+1)^2$ with $Q = -\theta$, $S = \tfrac12 + 10^{-13}\theta$, $R = 0$ (a θ-part that
+/// passes the family's sign check within its tolerance): at $\theta = -5\cdot10^{12}$ the supply
+/// is $5\cdot10^{12}y^2 \ge 0$ and $P = 0$ is a storage, so "no value" would be false.
+#[test]
+fn a_theta_dependent_s_column_is_not_a_singular_input() {
+    let sys = ss(
+        dmatrix![0.0, 1.0; -1.0, -2.0],
+        dmatrix![0.0; 1.0],
+        dmatrix![1.0, 0.0],
+        dmatrix![0.0],
+    );
+    let (z, one) = (dmatrix![0.0], dmatrix![1.0]);
+    let ls = level_set_index(
+        &sys,
+        &z,
+        &(-&one),
+        &dmatrix![0.5],
+        &dmatrix![1e-13],
+        &z,
+        &z,
+        true,
+        1e-9,
+    );
+    assert!(matches!(ls, Ok(LevelSet::Bracket { .. })), "{ls:?}");
+    // Without the θ-dependence the rule applies.
+    let ls = level_set_index(&sys, &z, &(-&one), &dmatrix![0.5], &z, &z, &z, true, 1e-9).unwrap();
+    assert!(matches!(ls, LevelSet::Unbounded { .. }), "{ls:?}");
+}

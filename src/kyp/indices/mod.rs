@@ -201,9 +201,10 @@ pub enum NoFiniteIndex {
     /// [`crate::tolerance::IMAG_AXIS_RTOL`]): the $\mathcal L_2$ gain and conic radius are
     /// infinite when such a mode is controllable and observable; not computed.
     ImaginaryAxisPoles { spectral_abscissa: f64 },
-    /// The frequency test admits no value of the family (decided from structure by
-    /// [`super::levelset`]: e.g. ISP of $1/(s^2+1)$, whose $\operatorname{Re} G(j\omega)$ is unbounded
-    /// below near the pole).
+    /// No value of the family admits a storage $x^\top Px$ with $P \succeq 0$ (decided from
+    /// structure by [`super::levelset`]): the frequency test fails for every value (ISP of
+    /// $1/(s^2+1)$, whose $\operatorname{Re} G(j\omega)$ is unbounded below near the pole), or the
+    /// KYP LMI forces an indefinite $P$ (OSP of $\pm1/(s+1)^2$: $D = 0$, $R = 0$ and $CB = 0$).
     NoValue { reason: String },
     /// No value of the family fails the frequency test: the index is $+\infty$ for a maximum
     /// ($-\infty$ for a minimum), e.g. OSP of $G \equiv 0$.
@@ -215,7 +216,7 @@ impl std::fmt::Display for NoFiniteIndex {
         match self {
             Self::Unstable { spectral_abscissa } => write!(f, "A has an eigenvalue with positive real part (spectral abscissa {spectral_abscissa:e}) and every supply of the family has Q ⪯ 0: no storage P ≻ 0 exists, so no finite index"),
             Self::ImaginaryAxisPoles { spectral_abscissa } => write!(f, "A has eigenvalues on the imaginary axis (spectral abscissa {spectral_abscissa:e}): the index is infinite when such a mode is controllable and observable; not computed"),
-            Self::NoValue { reason } => write!(f, "no value of the family passes the frequency test: {reason}"),
+            Self::NoValue { reason } => write!(f, "no value of the family is dissipative: {reason}"),
             Self::Unlimited { reason } => write!(f, "no value of the family fails the frequency test (the index is unlimited): {reason}"),
         }
     }

@@ -1,9 +1,25 @@
 //! "No finite index" from structure (the module documentation of [`super`]):
 //! $A$ with an eigenvalue in the open right half plane while $\hat Q_\theta \preceq 0$ for every
-//! $\theta$, or an imaginary-axis pole near which $\lambda_{\min}(\Pi_0)$ diverges while the
-//! $\theta$-part of $\Pi$ is constant.
+//! $\theta$, an imaginary-axis pole near which $\lambda_{\min}(\Pi_0)$ diverges while the
+//! $\theta$-part of $\Pi$ is constant, or an input that every storage must route through $P$
+//! in a way no $P \succeq 0$ allows.
+//!
+//! **Singular inputs.** Let $D = 0$ and let an input $l$ have $R_0e_l = R_1e_l = 0$ and
+//! $S_1e_l = 0$ (so $\hat R_\theta e_l = 0$ and $\hat S_\theta e_l = C^\top S_0e_l$ for every
+//! $\theta$), $CBe_l = 0$ and $C^\top S_0e_l \ne 0$. Then no $\theta$ admits a storage
+//! $V(x) = x^\top Px$ with $P \succeq 0$ (the paper's $V \ge 0$).
+//!
+//! *Proof.* $M(P) \preceq 0$ has the zero diagonal entry $-\hat R_{ll}$, so its column $l$
+//! vanishes: $PBe_l = \hat S_\theta e_l = C^\top S_0e_l$. Then
+//! $(Be_l)^\top P(Be_l) = (CBe_l)^\top S_0e_l = 0$, so $P \succeq 0$ gives $PBe_l = 0$, which
+//! contradicts $C^\top S_0e_l \ne 0$. E.g. OSP of $\pm1/(s+1)^2$ ($CB = 0$): for $-1/(s+1)^2$
+//! the frequency test alone passes every $\varepsilon \le -1$, yet only an indefinite $P$
+//! satisfies the KYP LMI there. Every zero test is exact for the floats as given
+//! ([`crate::kyp::exact`]), so the claim needs no tolerance.
 
 use nalgebra::Complex;
+
+use nalgebra::DMatrix;
 
 use super::{lmi, sample, Family, KypError};
 use crate::linalg::{lambda_max, max_abs};
@@ -18,6 +34,14 @@ const DIVERGENCE_GROWTH: f64 = 100.0;
 
 /// Structural reasons for "no finite index" (module documentation).
 pub(super) fn structural_unbounded(f: &Family) -> Result<Option<String>, KypError> {
+    if let Some(reason) = stability_unbounded(f)? {
+        return Ok(Some(reason));
+    }
+    Ok(singular_input(f))
+}
+
+/// An unstable $A$ with $\hat Q_\theta \preceq 0$, or a divergent imaginary-axis pole.
+fn stability_unbounded(f: &Family) -> Result<Option<String>, KypError> {
     let sys = f.sys;
     let (qh0, _, _) = lmi::hats(sys, &f.q0, &f.s0, &f.r0);
     let (qh1, sh1, _) = lmi::hats(sys, &f.q1, &f.s1, &f.r1);
@@ -65,4 +89,23 @@ pub(super) fn structural_unbounded(f: &Family) -> Result<Option<String>, KypErro
         }
     }
     Ok(None)
+}
+
+/// Singular inputs (module documentation): the first input $l$ the proof applies to.
+fn singular_input(f: &Family) -> Option<String> {
+    let sys = f.sys;
+    if max_abs(sys.d()) != 0.0 {
+        return None;
+    }
+    let column_zero = |m: &DMatrix<f64>, l: usize| m.column(l).iter().all(|v| *v == 0.0);
+    let cb_zero = crate::kyp::exact::product_zero_columns(sys.c(), sys.b())?;
+    let cts_zero = crate::kyp::exact::product_zero_columns(&sys.c().transpose(), &f.s0)?;
+    let l = (0..sys.n_u()).find(|&l| {
+        cb_zero[l]
+            && !cts_zero[l]
+            && column_zero(&f.r0, l)
+            && column_zero(&f.r1, l)
+            && column_zero(&f.s1, l)
+    })?;
+    Some(format!("D = 0 and input {l} has R e_{l} = 0 and CB e_{l} = 0 while Cᵀ S e_{l} ≠ 0 (exactly, for every θ): the KYP LMI forces P B e_{l} = Cᵀ S e_{l} and (B e_{l})ᵀ P (B e_{l}) = 0, which no storage P ⪰ 0 allows"))
 }
