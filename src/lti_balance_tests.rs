@@ -120,3 +120,16 @@ fn the_hurwitz_certificate_counts_its_rounding_bound() {
     assert!(!proved && bound > LYAPUNOV_RESIDUAL_MAX && bound / 5.0 < LYAPUNOV_RESIDUAL_MAX);
     assert!(case(8.0).0);
 }
+
+/// The complex-Schur Lyapunov solve has no solution when some $\bar\lambda_i + \lambda_j$ is
+/// exactly 0 (here $A$ is triangular with the eigenvalue 0, and with $\pm 1$): `None`, not a
+/// matrix of infinities.
+#[test]
+fn a_zero_divisor_of_the_lyapunov_solve_is_no_solution() {
+    for a in [
+        DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, -1.0]),
+        DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 0.0, -1.0]),
+    ] {
+        assert!(solve_lyapunov_complex(&a).is_none(), "{a}");
+    }
+}

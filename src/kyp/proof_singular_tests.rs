@@ -259,3 +259,23 @@ fn the_correction_is_paid_in_full_by_the_lower_bound() {
     }
     assert!(reduced_block_proof(&c.sys, &c.p, &eval, 1.5 * lmin).is_none());
 }
+
+/// The $(1,1)$ block pays $2\delta\|A\|_F$ for a correction of norm $\delta$: with $A = -I_2$,
+/// $\tilde P = 4I$ ($M_{11} = -8I$, formed exactly) the proof holds up to
+/// $\delta^\star = 8/(2\sqrt2)$ and not beyond (where $\tilde P + \Delta \succ 0$ still would).
+#[test]
+fn the_correction_costs_the_state_block_twice_its_norm_times_a() {
+    let sys = StateSpace::new(
+        -DMatrix::identity(2, 2),
+        DMatrix::from_element(2, 1, 1.0),
+        DMatrix::from_element(1, 2, 1.0),
+        DMatrix::zeros(1, 1),
+    )
+    .unwrap();
+    let supply = SupplyRate::passive(1).unwrap();
+    let p = DMatrix::identity(2, 2) * 4.0;
+    let eval = kyp_with_error(&sys, &supply, &p);
+    let star = 8.0 / (2.0 * 2f64.sqrt());
+    assert!(reduced_block_proof(&sys, &p, &eval, 0.999 * star).is_some());
+    assert!(reduced_block_proof(&sys, &p, &eval, 1.001 * star).is_none());
+}

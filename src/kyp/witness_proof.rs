@@ -66,7 +66,9 @@ pub(crate) fn prove(
         return None;
     }
     let v = DVector::from_iterator(2 * m, v_re.iter().chain(v_im).copied());
-    let (z, z_err) = if omega.is_finite() && sys.n_x() > 0 {
+    // At ω = ∞ the state part vanishes: Π(∞) = [D; I]ᵀ[Q S; Sᵀ R][D; I] (a state space has
+    // n_x ≥ 1).
+    let (z, z_err) = if omega.is_finite() {
         state_response(sys, omega, &v)?
     } else {
         (DVector::zeros(2 * sys.n_x()), 0.0)
@@ -277,6 +279,20 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
     use nalgebra::{dmatrix, dvector};
+
+    /// At $\omega = \infty$ only $D$ counts: for $D = 1$ and the supply $(1, 0, -2)$,
+    /// $\Pi(\infty) = 1 - 2 = -1$ is proved negative for $v = 1$, and for $D = 2$
+    /// ($\Pi(\infty) = 2$) it is not.
+    #[test]
+    fn a_witness_at_infinity_is_proved_from_d() {
+        let supply = SupplyRate::new(dmatrix![1.0], dmatrix![0.0], dmatrix![-2.0]).unwrap();
+        let lag = |d: f64| {
+            StateSpace::new(dmatrix![-1.0], dmatrix![1.0], dmatrix![1.0], dmatrix![d]).unwrap()
+        };
+        let v = prove(&lag(1.0), &supply, f64::INFINITY, &[1.0], &[0.0]).expect("proved");
+        assert!(v < 0.0 && v > -1.0 - 1e-12, "{v}");
+        assert!(prove(&lag(2.0), &supply, f64::INFINITY, &[1.0], &[0.0]).is_none());
+    }
 
     /// Step 3's bound is the stated formula: $d_y = 2\max_i(\sum_k|C_{ik}|\,e_z +
     /// \gamma_{n+n_u+1}(|C||\tilde x| + |D||v|)_i) + \tau$, over the real and imaginary parts,

@@ -130,18 +130,12 @@ pub fn svd_factors(s: &DMatrix<f64>) -> Result<SvdFactors, ScheduleError> {
         u1.set_column(k, &(&cu / cu.norm()));
         v1.set_column(k, &(&cv / cv.norm()));
     }
-    // Re-orthonormalize (repeated singular values): QR keeps the span of each leading block.
+    // Re-orthonormalize (repeated singular values): QR keeps the span of each leading block,
+    // and each column's orientation, since nalgebra's R has a non-negative diagonal (`QR::r`
+    // takes the moduli), so σ_k = u_kᵀSv_k stays positive.
     if r > 0 {
-        let qu = u1.clone().qr();
-        let qv = v1.clone().qr();
-        let (qu_q, qu_r) = (qu.q(), qu.r());
-        let (qv_q, qv_r) = (qv.q(), qv.r());
-        for k in 0..r {
-            let su = if qu_r[(k, k)] < 0.0 { -1.0 } else { 1.0 };
-            let sv = if qv_r[(k, k)] < 0.0 { -1.0 } else { 1.0 };
-            u1.set_column(k, &(qu_q.column(k) * su));
-            v1.set_column(k, &(qv_q.column(k) * sv));
-        }
+        u1 = u1.clone().qr().q();
+        v1 = v1.clone().qr().q();
     }
     let sigma1: Vec<f64> = (0..r)
         .map(|k| (u1.column(k).transpose() * s * v1.column(k))[(0, 0)])

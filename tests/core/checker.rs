@@ -561,3 +561,23 @@ fn exact_values_take_one_to_k_inputs() {
         );
     }
 }
+
+/// A tie reports the first interval attaining the worst value (as `PointwiseReport` states):
+/// the same violating sample at every instant, for pseudo-commutation ($\Phi_u = 2$,
+/// $\Phi_y = 1$, $S = 1$) and for Lemma 3 ($\sigma_{\max}^2(\Phi_u) = 4 > \delta = 1$).
+#[test]
+fn a_tied_worst_interval_is_the_first() {
+    use qsr_sched::checker::pointwise::{lemma3_pointwise, pseudo_commute_pointwise};
+    let times = vec![0.0, 1.0, 2.0, 3.0];
+    let constant = |v: f64| {
+        SampledSchedule::new(times.clone(), vec![DMatrix::from_element(1, 1, v); 3]).unwrap()
+    };
+    let (pu, py) = (constant(2.0), constant(1.0));
+    let s = [DMatrix::from_element(1, 1, 1.0)];
+    let rep = pseudo_commute_pointwise(&s, &[&pu], &[&py]).unwrap();
+    assert!(!rep.holds && rep.worst_relative > 0.0, "{rep:?}");
+    assert_eq!(rep.worst_interval, 0);
+    let rep = lemma3_pointwise(&s, &[&pu], 1.0).unwrap();
+    assert!(!rep.holds && rep.worst_relative > 0.0, "{rep:?}");
+    assert_eq!(rep.worst_interval, 0);
+}

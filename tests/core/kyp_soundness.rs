@@ -6,7 +6,9 @@ use nalgebra::{dmatrix, Complex, DMatrix};
 use proptest::prelude::*;
 use qsr_sched::generators::{self, families, instances::rng};
 use qsr_sched::kyp::indices::{index, IndexAnswer, IndexKind, NoFiniteIndex};
-use qsr_sched::kyp::{check_certificate, verify, Acceptance, KypSettings, Verdict, Witness};
+use qsr_sched::kyp::{
+    check_certificate, verify, Acceptance, InconclusiveReason, KypSettings, Verdict, Witness,
+};
 use qsr_sched::{StateSpace, SupplyRate};
 
 /// $G(j\omega)$ by a complex LU solve written here (not the library's `freq_response`).
@@ -399,4 +401,64 @@ fn certified_l2_side_at_sixty_states_is_above_an_independent_reference() {
             b.upper
         );
     }
+}
+
+/// `sdp_max_states` is the largest size the SDP runs at: with the Riccati route off, a
+/// two-state passive system ($G = 1/(s+1) + 1/(s+2)$, $P = \operatorname{diag}(\tfrac12, \tfrac12)$)
+/// is certified at the limit 2 and left `too_large_for_sdp` at the limit 1.
+#[test]
+fn the_sdp_runs_up_to_its_state_limit() {
+    let sys = StateSpace::new(
+        dmatrix![-1.0, 0.0; 0.0, -2.0],
+        dmatrix![1.0; 1.0],
+        dmatrix![1.0, 1.0],
+        dmatrix![0.0],
+    )
+    .unwrap();
+    let passivity = SupplyRate::passive(1).unwrap();
+    for (limit, certified) in [(2, true), (1, false)] {
+        let settings = KypSettings {
+            riccati: false,
+            sdp_max_states: limit,
+            ..KypSettings::default()
+        };
+        let v = verify(&sys, &passivity, &settings).unwrap();
+        let proved = matches!(v, Verdict::Dissipative(_) | Verdict::DissipativeWithin(_));
+        assert_eq!(proved, certified, "limit {limit}: {v:?}");
+        if !certified {
+            assert!(
+                matches!(
+                    v,
+                    Verdict::Inconclusive {
+                        reason: InconclusiveReason::TooLargeForSdp { .. },
+                        ..
+                    }
+                ),
+                "{v:?}"
+            );
+        }
+    }
+}
+
+/// A partly singular $\hat R$ ($D = \operatorname{diag}(1, 0)$ under passivity:
+/// $\hat R = \operatorname{diag}(2, 0)$), where only the SDP decides: $G =
+/// \operatorname{diag}(1 + 1/(s+1), 1/(s+1))$ is passive with $P = \operatorname{diag}(\tfrac12,
+/// \tfrac12)$, and the SDP's storage, repaired to satisfy $PBe_2 = \hat Se_2$ exactly, is
+/// proved `dissipative` (not only within η).
+#[test]
+fn a_partly_singular_r_hat_is_certified_exactly() {
+    let sys = StateSpace::new(
+        -DMatrix::identity(2, 2),
+        DMatrix::identity(2, 2),
+        DMatrix::identity(2, 2),
+        dmatrix![1.0, 0.0; 0.0, 0.0],
+    )
+    .unwrap();
+    let v = verify(
+        &sys,
+        &SupplyRate::passive(2).unwrap(),
+        &KypSettings::default(),
+    )
+    .unwrap();
+    assert!(matches!(v, Verdict::Dissipative(_)), "{v:?}");
 }

@@ -305,3 +305,31 @@ fn constraint_names_are_the_accepted_ones_in_order() {
     p.scalar_ge("t ≥ 1", t.expr(), 1.0).unwrap();
     assert_eq!(p.constraint_names(), vec!["X ⪰ 0", "X = I", "t ≥ 1"]);
 }
+
+/// A block outside the expression is refused with both extents: the expression's shape and
+/// the block's far corner $(r_0 + \text{rows}, c_0 + \text{cols})$.
+#[test]
+fn an_out_of_range_sub_block_names_its_extent() {
+    let mut p = Problem::new();
+    let x = p.symmetric(3);
+    match x.expr().sub_block(1, 2, 3, 2) {
+        Err(LmiError::Dimension { op, left, right }) => {
+            assert_eq!((op, left, right), ("sub_block", (3, 3), (4, 4)));
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// The decision variables are counted as declared: a scalar (1), a symmetric 3 × 3
+/// ($3 \cdot 4/2 = 6$) and a general 2 × 3 (6).
+#[test]
+fn the_variables_are_counted_as_declared() {
+    let mut p = Problem::new();
+    assert_eq!(p.n_vars(), 0);
+    let _ = p.scalar();
+    assert_eq!(p.n_vars(), 1);
+    let _ = p.symmetric(3);
+    assert_eq!(p.n_vars(), 7);
+    let _ = p.matrix(2, 3);
+    assert_eq!(p.n_vars(), 13);
+}

@@ -155,3 +155,16 @@ fn zoh_refuses_a_zero_step() {
     }
     assert!(sys.zoh(f64::MIN_POSITIVE).is_ok());
 }
+
+/// The data scale is the largest absolute entry of $A$, $B$, $C$ and $D$, wherever it is.
+#[test]
+fn the_scale_is_the_largest_entry() {
+    let m = |x: f64| DMatrix::from_element(1, 1, x);
+    let mats = [m(-1.0), m(2.0), m(0.5), m(-3.0)];
+    for k in 0..4 {
+        let mut d = mats.clone();
+        d[k] = m(-7.5);
+        let sys = StateSpace::new(d[0].clone(), d[1].clone(), d[2].clone(), d[3].clone()).unwrap();
+        assert_eq!(sys.scale().to_bits(), 7.5f64.to_bits(), "entry {k}");
+    }
+}

@@ -382,6 +382,20 @@ proptest! {
         prop_assert!(sb.value - sb.certified_margin <= sup + 1e-12);
     }
 
+    /// The same on the second piece of a two-piece schedule whose first piece is a small
+    /// constant: each cell's margin is its own piece's stated derivative bound,
+    /// $\bar\sigma = \max(\|C\|_2, \text{end points} + \tfrac h2 L_2)$.
+    #[test]
+    fn a_later_piece_has_its_own_derivative_margin(seed in any::<u64>(), n in 1usize..=3, deg in 1usize..=4, h in 0.2..2.0f64) {
+        let mut g = rng(seed);
+        let coeffs: Vec<DMatrix<f64>> = (0..=deg).map(|j| randn(&mut g, n, n) * 1.5f64.powi(-(j as i32))).collect();
+        let small = DMatrix::identity(n, n) * 1e-3;
+        let p = PolySchedule::new(vec![0.0, 1.0, 1.0 + h], vec![vec![small.clone()], coeffs.clone()]).unwrap();
+        let sb = sigma_bar(&Schedule::Polynomial(p.clone()), &BoundSettings { cells_per_piece: 1 }).unwrap();
+        let second = spec(&p.eval(1.0)).max(spec(&p.eval(1.0 + h))) + 0.5 * h * stated_lipschitz(&coeffs, h);
+        prop_assert!(relative_eq!(sb.value, second.max(spec(&small)), epsilon = 1e-12, max_relative = 1e-10), "{} vs {}", sb.value, second);
+    }
+
     /// The certified ν̄ of one polynomial cell is $\max(0, \min$ end-point $\sigma_{\min} -
     /// \tfrac h2 L)$ with the stated $L$, hence ≤ inf σ_min(Φ(t)).
     #[test]
@@ -603,4 +617,23 @@ fn nu_bar_sum_margin_is_measured_from_the_attained_infimum() {
         );
         assert!(s.certified_margin <= 400.0 / cells as f64, "{s:?}");
     }
+}
+
+/// The sampled σ̄_Ψ's pruning never drops a sample that raises the maximum, however little:
+/// $\Phi_1 = (1, 1 + 4\cdot10^{-11})$, $\Phi_2 = 0$ on two intervals (a diagonal Gram matrix,
+/// whose Gershgorin bound is exact) gives $1 + 4\cdot10^{-11}$, not the first sample's 1.
+#[test]
+fn sampled_sigma_bar_psi_keeps_a_slightly_larger_sample() {
+    let times = vec![0.0, 1.0, 2.0];
+    let one = |v: f64| DMatrix::from_element(1, 1, v);
+    let top = 1.0 + 4e-11;
+    let phi1 =
+        Schedule::Sampled(SampledSchedule::new(times.clone(), vec![one(1.0), one(top)]).unwrap());
+    let phi2 = Schedule::Sampled(SampledSchedule::new(times, vec![one(0.0), one(0.0)]).unwrap());
+    let b = sigma_bar_psi(&[&phi1, &phi2], &BoundSettings::default()).unwrap();
+    assert!(
+        relative_eq!(b.value, top, epsilon = 0.0, max_relative = 1e-15),
+        "{}",
+        b.value
+    );
 }

@@ -94,3 +94,24 @@ fn interior_extrema_are_refined() {
         );
     }
 }
+
+/// `supply_at` is the affine family at θ in every block, including an $S$ that depends on θ
+/// (no `IndexKind` builds one, so only this test sees that block's θ-part).
+#[test]
+fn the_supply_at_theta_is_affine_in_every_block() {
+    let fam = SupplyFamily {
+        q0: dmatrix![1.0],
+        q1: dmatrix![-2.0],
+        s0: dmatrix![0.5],
+        s1: dmatrix![0.25],
+        r0: dmatrix![3.0],
+        r1: dmatrix![-1.0],
+    };
+    let s = supply_at(&fam, 2.0).expect("a supply");
+    for (got, want) in [(s.q(), -3.0), (s.s(), 1.0), (s.r(), 1.0)] {
+        assert!(
+            approx::relative_eq!(got[(0, 0)], want, epsilon = 0.0),
+            "{got} vs {want}"
+        );
+    }
+}

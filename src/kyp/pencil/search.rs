@@ -222,6 +222,41 @@ mod tests {
         assert!(pole_minima(&Evaluator::new(&resonator(0.3)), &supply).is_empty());
     }
 
+    /// On resonances of several frequencies and dampings the minimum found is the least value
+    /// of a 20 001-point scan of the whole bracket, wherever it falls between the coarse
+    /// samples (left or right of the least one).
+    #[test]
+    fn pole_minima_finds_the_bracket_minimum_on_either_side() {
+        let supply = SupplyRate::new(DMatrix::zeros(1, 1), dmatrix![0.5], dmatrix![0.0]).unwrap();
+        for (wn, zeta) in [
+            (1.0, 3e-3),
+            (1.37, 1e-3),
+            (2.9, 0.02),
+            (0.61, 0.011),
+            (5.3, 4e-4),
+        ] {
+            let a = dmatrix![0.0, 1.0; -wn * wn, -2.0 * zeta * wn];
+            let sys =
+                StateSpace::new(a, dmatrix![0.0; 1.0], dmatrix![1.0, -0.5], dmatrix![0.2]).unwrap();
+            let ev = Evaluator::new(&sys);
+            let found = pole_minima(&ev, &supply);
+            assert_eq!(found.len(), 1, "{found:?}");
+            let (_, v) = found[0];
+            let z = sys.poles().into_iter().find(|z| z.im > 0.0).unwrap();
+            let half = POLE_BRACKET_WIDTHS * z.re.abs();
+            let (lo, hi) = ((z.im - half).ln(), (z.im + half).ln());
+            let scan: Vec<f64> = (0..=20_000)
+                .map(|k| relative_at(&ev, &supply, lo + (hi - lo) * k as f64 / 20_000.0).unwrap())
+                .collect();
+            let least = scan.iter().copied().fold(f64::INFINITY, f64::min);
+            let range = scan.iter().copied().fold(f64::NEG_INFINITY, f64::max) - least;
+            assert!(
+                v <= least + 1e-9 * range,
+                "ω_n = {wn}, ζ = {zeta}: {v:e} vs scan {least:e}"
+            );
+        }
+    }
+
     /// The least sample's refinement lies strictly between its neighbouring sample frequencies
     /// and is no larger than that sample (a resonance at $\omega = 3$, $\zeta = 0.02$, whose
     /// minimum falls between samples; the neighbours are found here by a plain pass).

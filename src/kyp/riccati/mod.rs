@@ -471,6 +471,21 @@ mod tests {
         StateSpace::new(dmatrix![a], dmatrix![1.0], dmatrix![1.0], dmatrix![0.0]).expect("valid")
     }
 
+    /// Definiteness of $\hat R$ does not depend on the inputs' units: $D\hat RD$ with
+    /// $D = \operatorname{diag}(10^{-6}, 10^6)$ is judged as $\hat R$ is, for a definite and a
+    /// singular $\hat R$.
+    #[test]
+    fn r_hat_definiteness_ignores_the_inputs_units() {
+        let d = dmatrix![1e-6, 0.0; 0.0, 1e6];
+        for (rh, definite) in [
+            (dmatrix![1.0, 0.5; 0.5, 1.0], true),
+            (dmatrix![1.0, 1.0; 1.0, 1.0], false),
+        ] {
+            assert_eq!(r_hat_definite(&rh), definite);
+            assert_eq!(r_hat_definite(&(&d * &rh * &d)), definite, "{rh}");
+        }
+    }
+
     /// Scalar L2 gain: $2aP + P^2/\gamma^2 + 1 = 0$, $P = \gamma^2(-a \mp \sqrt{a^2 - \gamma^{-2}})$.
     #[test]
     fn scalar_closed_form_and_signs() {
