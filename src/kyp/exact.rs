@@ -75,6 +75,19 @@ impl Expansion {
     fn is_zero(&self) -> bool {
         self.0.iter().all(|v| *v == 0.0)
     }
+    /// The sign of the exact sum: Grow-Expansion keeps the components non-overlapping and in
+    /// increasing magnitude (Shewchuk, Theorem 10), so the last non-zero one outweighs the
+    /// sum of the others.
+    fn sign(&self) -> std::cmp::Ordering {
+        let last = self
+            .0
+            .iter()
+            .rev()
+            .find(|v| **v != 0.0)
+            .copied()
+            .unwrap_or(0.0);
+        last.partial_cmp(&0.0).unwrap_or(std::cmp::Ordering::Equal)
+    }
 }
 
 fn safe(m: &DMatrix<f64>) -> bool {
@@ -142,6 +155,31 @@ pub(crate) fn product_zero_columns(c: &DMatrix<f64>, b: &DMatrix<f64>) -> Option
             .map(|l| (0..p).all(|k| w[k * m + l].is_zero()))
             .collect(),
     )
+}
+
+/// For each input $l$, the exact sign of $(B^\top C^\top S)_{ll} = (CBe_l)^\top Se_l$ (`None`:
+/// undecided, as for [`product_zero_columns`]).
+pub(crate) fn btcts_diagonal_signs(
+    b: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    s: &DMatrix<f64>,
+) -> Option<Vec<std::cmp::Ordering>> {
+    let (n, m, p) = (b.nrows(), b.ncols(), c.nrows());
+    if !safe(b) || !safe(c) || !safe(s) || s.nrows() != p || s.ncols() != m || c.ncols() != n {
+        return None;
+    }
+    if 4 * n * p > MAX_TERMS {
+        return None;
+    }
+    let w = exact_product(c, b);
+    let signs = (0..m).map(|l| {
+        let mut d = Expansion::default();
+        for k in 0..p {
+            d.add_scaled(&w[k * m + l], s[(k, l)]);
+        }
+        d.sign()
+    });
+    Some(signs.collect())
 }
 
 /// Whether $C^\top S - PB$ is exactly zero for the floats as given (`None`: undecided).

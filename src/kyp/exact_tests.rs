@@ -207,3 +207,31 @@ fn ps_hat_equality_is_decided_exactly() {
         assert_eq!(cts_minus_pb_is_zero(&c, &s3, &p, &b), None);
     }
 }
+
+/// The diagonal signs of $B^\top C^\top S$ are exact where floating point loses them: with
+/// $C = (1, 2^{-60}, -1)$, $B = (1, 1, 1)^\top$ the float sum $1 + 2^{-60} - 1$ is 0 but
+/// $CB = 2^{-60} > 0$; negated, $-2^{-60} < 0$; and $(1, -1)\cdot(1, 1)$ is exactly 0. With
+/// $S = (\tfrac12, -3)$ on two inputs the second sign flips.
+#[test]
+fn diagonal_signs_are_exact() {
+    use std::cmp::Ordering::{Equal, Greater, Less};
+    let t = 2f64.powi(-60);
+    let b = DMatrix::from_element(3, 1, 1.0);
+    for (c, want) in [
+        ([1.0, t, -1.0], Greater),
+        ([-1.0, -t, 1.0], Less),
+        ([1.0, -t, 0.0], Greater),
+        ([-1.0, t, 0.0], Less),
+        ([1.0, 0.0, -1.0], Equal),
+    ] {
+        let c = DMatrix::from_row_slice(1, 3, &c);
+        assert_eq!(
+            btcts_diagonal_signs(&b, &c, &DMatrix::from_element(1, 1, 0.5)),
+            Some(vec![want])
+        );
+    }
+    let b2 = DMatrix::from_element(3, 2, 1.0);
+    let c = DMatrix::from_row_slice(1, 3, &[1.0, t, -1.0]);
+    let s = DMatrix::from_row_slice(1, 2, &[0.5, -3.0]);
+    assert_eq!(btcts_diagonal_signs(&b2, &c, &s), Some(vec![Greater, Less]));
+}

@@ -205,7 +205,8 @@ fn osp_supply(n: usize, epsilon: f64) -> SupplyRate {
     SupplyRate::new(&eye * -epsilon, &eye * 0.5, DMatrix::zeros(n, n)).unwrap()
 }
 
-/// OSP of a strictly proper system with a zero column of $CB$ has no value, whatever its sign:
+/// OSP of a strictly proper system with a zero column of $CB$ has no value, whatever its sign
+/// (and likewise with a negative diagonal entry of $CB$, or a $CB$ that is not symmetric):
 /// $D = 0$ and $R = 0$ force $PB = C^\top S$ in every storage, so $(Be_l)^\top P(Be_l) =
 /// \tfrac12(CBe_l)_l = 0$ and $P \succeq 0$ would give $PBe_l = 0 \ne \tfrac12 C^\top e_l$.
 /// Independently of that rule, `verify` certifies none of the OSP supplies tried, and for
@@ -236,7 +237,23 @@ fn osp_with_a_zero_column_of_cb_has_no_value() {
         dmatrix![1.0, 0.0],
         dmatrix![0.0],
     );
-    for sys in [companion(1.0), companion(-1.0), mimo, oscillator] {
+    // Two more necessary conditions of PB = CᵀS: (CBe_l)ᵀSe_l = (Be_l)ᵀP(Be_l) ≥ 0 fails for
+    // −1/(s+1), and BᵀCᵀS = BᵀPB symmetric fails for a MIMO CB that is not symmetric.
+    let negative_lag = ss(dmatrix![-1.0], dmatrix![1.0], dmatrix![-1.0], dmatrix![0.0]);
+    let skew_cb = ss(
+        -DMatrix::identity(2, 2),
+        DMatrix::identity(2, 2),
+        dmatrix![1.0, 1.0; 0.0, 1.0],
+        DMatrix::zeros(2, 2),
+    );
+    for sys in [
+        companion(1.0),
+        companion(-1.0),
+        mimo,
+        oscillator,
+        negative_lag,
+        skew_cb,
+    ] {
         let answer = index(&sys, &IndexKind::Osp, &s).unwrap();
         assert!(
             matches!(

@@ -12,7 +12,10 @@
 //! *Proof.* $M(P) \preceq 0$ has the zero diagonal entry $-\hat R_{ll}$, so its column $l$
 //! vanishes: $PBe_l = \hat S_\theta e_l = C^\top S_0e_l$. Then
 //! $(Be_l)^\top P(Be_l) = (CBe_l)^\top S_0e_l = 0$, so $P \succeq 0$ gives $PBe_l = 0$, which
-//! contradicts $C^\top S_0e_l \ne 0$. E.g. OSP of $\pm1/(s+1)^2$ ($CB = 0$): for $-1/(s+1)^2$
+//! contradicts $C^\top S_0e_l \ne 0$. Two more necessary conditions follow from the same
+//! equality and are tested exactly too: $(CBe_l)^\top S_0e_l = (Be_l)^\top P(Be_l) \ge 0$ (OSP
+//! of $-1/(s+1)$: $CB = -1$), and, when every input is singular, $B^\top C^\top S_0 = B^\top PB$
+//! symmetric (for any symmetric $P$: a MIMO $CB$ that is not symmetric admits no storage). E.g. OSP of $\pm1/(s+1)^2$ ($CB = 0$): for $-1/(s+1)^2$
 //! the frequency test alone passes every $\varepsilon \le -1$, yet only an indefinite $P$
 //! satisfies the KYP LMI there. Every zero test is exact for the floats as given
 //! ([`crate::kyp::exact`]), so the claim needs no tolerance.
@@ -91,21 +94,34 @@ fn stability_unbounded(f: &Family) -> Result<Option<String>, KypError> {
     Ok(None)
 }
 
-/// Singular inputs (module documentation): the first input $l$ the proof applies to.
+/// Singular inputs (module documentation): the first violated necessary condition.
 fn singular_input(f: &Family) -> Option<String> {
+    use crate::kyp::exact::{btcts_diagonal_signs, btcts_is_symmetric, product_zero_columns};
     let sys = f.sys;
     if max_abs(sys.d()) != 0.0 {
         return None;
     }
     let column_zero = |m: &DMatrix<f64>, l: usize| m.column(l).iter().all(|v| *v == 0.0);
-    let cb_zero = crate::kyp::exact::product_zero_columns(sys.c(), sys.b())?;
-    let cts_zero = crate::kyp::exact::product_zero_columns(&sys.c().transpose(), &f.s0)?;
-    let l = (0..sys.n_u()).find(|&l| {
-        cb_zero[l]
-            && !cts_zero[l]
-            && column_zero(&f.r0, l)
-            && column_zero(&f.r1, l)
-            && column_zero(&f.s1, l)
-    })?;
-    Some(format!("D = 0 and input {l} has R e_{l} = 0 and CB e_{l} = 0 while Cᵀ S e_{l} ≠ 0 (exactly, for every θ): the KYP LMI forces P B e_{l} = Cᵀ S e_{l} and (B e_{l})ᵀ P (B e_{l}) = 0, which no storage P ⪰ 0 allows"))
+    let singular: Vec<usize> = (0..sys.n_u())
+        .filter(|&l| column_zero(&f.r0, l) && column_zero(&f.r1, l) && column_zero(&f.s1, l))
+        .collect();
+    if singular.is_empty() {
+        return None;
+    }
+    let (b, c) = (sys.b(), sys.c());
+    if singular.len() == sys.n_u() && btcts_is_symmetric(b, c, &f.s0) == Some(false) {
+        return Some("D = 0 and R̂ = 0 for every θ, and BᵀCᵀS is not symmetric (exactly): the KYP LMI forces PB = CᵀS, so BᵀPB = BᵀCᵀS would have to be symmetric; no storage exists".into());
+    }
+    let cb_zero = product_zero_columns(c, b)?;
+    let cts_zero = product_zero_columns(&c.transpose(), &f.s0)?;
+    let signs = btcts_diagonal_signs(b, c, &f.s0)?;
+    for l in singular {
+        if cb_zero[l] && !cts_zero[l] {
+            return Some(format!("D = 0 and input {l} has R e_{l} = 0 and CB e_{l} = 0 while Cᵀ S e_{l} ≠ 0 (exactly, for every θ): the KYP LMI forces P B e_{l} = Cᵀ S e_{l} and (B e_{l})ᵀ P (B e_{l}) = 0, which no storage P ⪰ 0 allows"));
+        }
+        if signs[l] == std::cmp::Ordering::Less {
+            return Some(format!("D = 0 and input {l} has R e_{l} = 0 (for every θ) while (CB e_{l})ᵀ S e_{l} < 0 (exactly): the KYP LMI forces P B e_{l} = Cᵀ S e_{l}, so (B e_{l})ᵀ P (B e_{l}) < 0, which no storage P ⪰ 0 allows"));
+        }
+    }
+    None
 }
