@@ -95,13 +95,9 @@ fn safe(m: &DMatrix<f64>) -> bool {
         .all(|v| *v == 0.0 || (v.abs() >= SAFE_MIN && v.abs() <= SAFE_MAX))
 }
 
-/// Whether $B^\top C^\top S$ is exactly symmetric for the floats as given (`None`: undecided,
-/// because an entry is outside the safe range or the computation would be too large).
-pub(crate) fn btcts_is_symmetric(
-    b: &DMatrix<f64>,
-    c: &DMatrix<f64>,
-    s: &DMatrix<f64>,
-) -> Option<bool> {
+/// $W = CB$ exactly for the tests of $B^\top C^\top S = W^\top S$ (`None`: an entry outside the
+/// safe range, shapes that do not fit, or a computation too large).
+fn cb_for_btcts(b: &DMatrix<f64>, c: &DMatrix<f64>, s: &DMatrix<f64>) -> Option<Vec<Expansion>> {
     let (n, m, p) = (b.nrows(), b.ncols(), c.nrows());
     if !safe(b) || !safe(c) || !safe(s) || s.nrows() != p || s.ncols() != m || c.ncols() != n {
         return None;
@@ -109,7 +105,18 @@ pub(crate) fn btcts_is_symmetric(
     if 4 * n * p > MAX_TERMS {
         return None;
     }
-    let w = exact_product(c, b);
+    Some(exact_product(c, b))
+}
+
+/// Whether $B^\top C^\top S$ is exactly symmetric for the floats as given (`None`: undecided,
+/// because an entry is outside the safe range or the computation would be too large).
+pub(crate) fn btcts_is_symmetric(
+    b: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    s: &DMatrix<f64>,
+) -> Option<bool> {
+    let (m, p) = (b.ncols(), c.nrows());
+    let w = cb_for_btcts(b, c, s)?;
     // X = WᵀS: X_ij = Σ_k W_ki S_kj; test X_ij − X_ji = 0 exactly.
     for i in 0..m {
         for j in i + 1..m {
@@ -164,14 +171,8 @@ pub(crate) fn btcts_diagonal_signs(
     c: &DMatrix<f64>,
     s: &DMatrix<f64>,
 ) -> Option<Vec<std::cmp::Ordering>> {
-    let (n, m, p) = (b.nrows(), b.ncols(), c.nrows());
-    if !safe(b) || !safe(c) || !safe(s) || s.nrows() != p || s.ncols() != m || c.ncols() != n {
-        return None;
-    }
-    if 4 * n * p > MAX_TERMS {
-        return None;
-    }
-    let w = exact_product(c, b);
+    let (m, p) = (b.ncols(), c.nrows());
+    let w = cb_for_btcts(b, c, s)?;
     let signs = (0..m).map(|l| {
         let mut d = Expansion::default();
         for k in 0..p {

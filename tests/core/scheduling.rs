@@ -59,6 +59,7 @@ proptest! {
         prop_assert_eq!(f.rank(), rank);
         let b = free_blocks(&mut g, nu, ny, rank, 1.0);
         prop_assert_eq!(b.len(), free_entry_count(nu, ny, rank));
+        prop_assert_eq!(b.is_empty(), b.len() == 0);
         let (pu, py) = construct(&s, &b, Some(&f)).unwrap();
         prop_assert!(pseudo_commutes(&pu, &py, &s).unwrap().holds);
         let back = recover(&s, &pu, &py, Some(&f)).unwrap();
@@ -572,6 +573,20 @@ fn user_factors_must_reproduce_s_to_rounding() {
             Ok(_) => assert!(ok, "tilt {eps:e} accepted"),
             Err(ScheduleError::Parameter { name, .. }) => {
                 assert!(!ok && name == "factors.u", "tilt {eps:e} refused as {name}")
+            }
+            Err(e) => panic!("{e:?}"),
+        }
+    }
+    // The same for V (2 × 2, its column 1 outside the rank), refused naming factors.v.
+    for (eps, ok) in [(0.5 * orth_tol, true), (2.0 * orth_tol, false)] {
+        let mut tilted = f.clone();
+        let col0 = tilted.v.column(0).into_owned();
+        let mut col1 = tilted.v.column_mut(1);
+        col1 += col0 * eps;
+        match construct(&s, &b, Some(&tilted)) {
+            Ok(_) => assert!(ok, "tilt {eps:e} of V accepted"),
+            Err(ScheduleError::Parameter { name, .. }) => {
+                assert!(!ok && name == "factors.v", "tilt {eps:e} refused as {name}")
             }
             Err(e) => panic!("{e:?}"),
         }
