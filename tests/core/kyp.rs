@@ -273,6 +273,7 @@ fn osp_with_a_zero_column_of_cb_has_no_value() {
     let negative = companion(-1.0);
     let v = verify(&negative, &osp_supply(1, -2.0), &s).unwrap();
     assert!(matches!(v, Verdict::NotDissipative(_)), "{v:?}");
+    assert_eq!(v.name(), "not_dissipative");
     for k in 0..=40 {
         let omega = 10f64.powf(-4.0 + 0.2 * k as f64);
         let pi = popov_matrix(&negative, &osp_supply(1, -2.0), omega).unwrap();

@@ -425,6 +425,7 @@ fn the_sdp_runs_up_to_its_state_limit() {
         let v = verify(&sys, &passivity, &settings).unwrap();
         let proved = matches!(v, Verdict::Dissipative(_) | Verdict::DissipativeWithin(_));
         assert_eq!(proved, certified, "limit {limit}: {v:?}");
+        assert_eq!(v.name().starts_with("dissipative"), certified);
         if !certified {
             assert!(
                 matches!(
@@ -436,6 +437,7 @@ fn the_sdp_runs_up_to_its_state_limit() {
                 ),
                 "{v:?}"
             );
+            assert_eq!(v.name(), "inconclusive");
         }
     }
 }
