@@ -10,7 +10,10 @@ use nalgebra::{Complex, DMatrix};
 mod inverse;
 mod schur;
 pub(crate) use inverse::inverse;
-pub(crate) use schur::{eigenvalues_dgeev, lyapunov, real_schur, with_workspace, LyapunovSolver};
+pub(crate) use schur::{
+    eigenvalues_dgeev, invariant_subspace_right_of, lyapunov, real_schur, with_workspace,
+    LyapunovSolver,
+};
 
 pub(crate) type CMatrix = DMatrix<Complex<f64>>;
 

@@ -593,6 +593,7 @@ pub mod testing {
 
 mod unbounded;
 use unbounded::structural_unbounded;
+pub(crate) use unbounded::supply_sees_unstable_modes;
 
 #[cfg(test)]
 #[path = "levelset_tests.rs"]

@@ -132,6 +132,64 @@ pub(crate) fn real_schur(a: &DMatrix<f64>) -> Result<RealSchur, LapackFailure> {
     Ok(RealSchur { t, u, wr, wi })
 }
 
+/// An orthonormal basis of $A$'s invariant subspace for its eigenvalues with
+/// $\operatorname{Re}\lambda >$ `threshold` (`dgees`, then `dtrsen` moves them to the top of the
+/// Schur form; a complex pair is selected whole). $n \times 0$ when there are none; `None` when
+/// the reordering fails (eigenvalues too close to swap).
+pub(crate) fn invariant_subspace_right_of(
+    a: &DMatrix<f64>,
+    threshold: f64,
+) -> Result<Option<DMatrix<f64>>, LapackFailure> {
+    const ROUTINE: &str = "dtrsen";
+    let RealSchur {
+        mut t,
+        mut u,
+        mut wr,
+        mut wi,
+    } = real_schur(a)?;
+    let n = a.nrows();
+    let ni = dim(n, ROUTINE)?;
+    let select: Vec<i32> = wr.iter().map(|&re| i32::from(re > threshold)).collect();
+    if select.iter().all(|&s| s == 0) {
+        return Ok(Some(DMatrix::zeros(n, 0)));
+    }
+    let (mut m, mut sv, mut sep, mut info) = (0, [0.0; 1], [0.0; 1], 0);
+    let mut work = vec![0.0; n.max(1)];
+    let mut iwork = [0; 1];
+    // SAFETY: JOB = 'N', COMPQ = 'V'; T, Q are n × n with LDT = LDQ = n; SELECT, WR, WI have
+    // length n; LWORK = n ≥ max(1, n) and LIWORK = 1, the minima for JOB = 'N'.
+    unsafe {
+        lapack::dtrsen(
+            b'N',
+            b'V',
+            &select,
+            ni,
+            t.as_mut_slice(),
+            ni,
+            u.as_mut_slice(),
+            ni,
+            &mut wr,
+            &mut wi,
+            &mut m,
+            &mut sv,
+            &mut sep,
+            &mut work,
+            ni.max(1),
+            &mut iwork,
+            1,
+            &mut info,
+        );
+    }
+    match info {
+        0 => Ok(Some(u.columns(0, m as usize).into_owned())),
+        1 => Ok(None),
+        _ => Err(LapackFailure {
+            routine: ROUTINE,
+            info,
+        }),
+    }
+}
+
 /// The Lyapunov operator $X \mapsto A^\top X + XA$ of one $A$, factored once
 /// (`dgees`; an upper-triangular $A$ is its own Schur form, $U = I$, so that no rotation blurs
 /// a stiff triangular system), for solves with several right-hand sides.
@@ -256,6 +314,40 @@ mod tests {
         assert_eq!(
             lyapunov(&a, &DMatrix::identity(2, 2)).expect("LAPACK"),
             None
+        );
+    }
+
+    /// The invariant subspace right of 0 of a matrix with eigenvalues $2$, $-1$ and $1 \pm j$
+    /// (a similarity of a block-diagonal form) has dimension 3, is orthonormal and invariant:
+    /// $AV = V(V^\top AV)$ to rounding; right of 5 it is empty.
+    #[test]
+    fn the_unstable_subspace_is_invariant() {
+        let d = DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                2.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, -1.0, 1.0,
+            ],
+        );
+        let t = DMatrix::from_fn(4, 4, |i, j| {
+            if i == j {
+                1.0
+            } else {
+                0.3 * (i as f64 - j as f64)
+            }
+        });
+        let a = &t * d * t.clone().try_inverse().unwrap();
+        let v = invariant_subspace_right_of(&a, 0.0).unwrap().unwrap();
+        assert_eq!(v.ncols(), 3);
+        assert!((v.transpose() * &v - DMatrix::identity(3, 3)).norm() < 1e-13);
+        let av = &a * &v;
+        assert!((&av - &v * (v.transpose() * &av)).norm() < 1e-12 * a.norm());
+        assert_eq!(
+            invariant_subspace_right_of(&a, 5.0)
+                .unwrap()
+                .unwrap()
+                .ncols(),
+            0
         );
     }
 

@@ -199,6 +199,43 @@ fn a_decoupled_mode_on_the_axis_does_not_hide_a_finite_gain() {
     }
 }
 
+/// An unstable mode the supply does not see is no proof of "no finite index" (the paper's
+/// storages are $V \ge 0$): for $A = \operatorname{diag}(1, -1)$, $B = (0, 1)^\top$,
+/// $C = (0, 1)$ ($G = 1/(s+1)$ beside a hidden unstable mode) $P = \operatorname{diag}(0, p)$
+/// serves, so neither the $\mathcal L_2$ gain nor ISP is answered `unstable` (nor certified:
+/// no $P \succ 0$ exists). With $C = (1, 1)$ the mode is seen and both are `unstable`.
+#[test]
+fn a_hidden_unstable_mode_is_no_proof_of_no_index() {
+    let with_c = |c: DMatrix<f64>| {
+        ss(
+            dmatrix![1.0, 0.0; 0.0, -1.0],
+            dmatrix![0.0; 1.0],
+            c,
+            dmatrix![0.0],
+        )
+    };
+    let (hidden, seen) = (with_c(dmatrix![0.0, 1.0]), with_c(dmatrix![1.0, 1.0]));
+    for kind in [IndexKind::L2Gain, IndexKind::Isp] {
+        let answer = index(&hidden, &kind, &KypSettings::default());
+        assert!(
+            !matches!(
+                answer,
+                Ok(IndexAnswer::NoFiniteIndex(NoFiniteIndex::Unstable { .. })
+                    | IndexAnswer::Certified(_))
+            ),
+            "{kind:?}: {answer:?}"
+        );
+        let answer = index(&seen, &kind, &KypSettings::default());
+        assert!(
+            matches!(
+                answer,
+                Ok(IndexAnswer::NoFiniteIndex(NoFiniteIndex::Unstable { .. }))
+            ),
+            "{kind:?}: {answer:?}"
+        );
+    }
+}
+
 /// The OSP supply $(-\varepsilon I, \tfrac12 I, 0)$ at any $\varepsilon$.
 fn osp_supply(n: usize, epsilon: f64) -> SupplyRate {
     let eye = DMatrix::<f64>::identity(n, n);

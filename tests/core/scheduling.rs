@@ -59,7 +59,7 @@ proptest! {
         prop_assert_eq!(f.rank(), rank);
         let b = free_blocks(&mut g, nu, ny, rank, 1.0);
         prop_assert_eq!(b.len(), free_entry_count(nu, ny, rank));
-        prop_assert_eq!(b.is_empty(), b.len() == 0);
+        prop_assert_eq!(b.is_empty(), free_entry_count(nu, ny, rank) == 0);
         let (pu, py) = construct(&s, &b, Some(&f)).unwrap();
         prop_assert!(pseudo_commutes(&pu, &py, &s).unwrap().holds);
         let back = recover(&s, &pu, &py, Some(&f)).unwrap();

@@ -192,10 +192,11 @@ fn frequency_bound(sys: &StateSpace, f: &Family, points: usize) -> Result<(f64, 
 #[serde(tag = "kind", rename_all = "snake_case")]
 #[non_exhaustive]
 pub enum NoFiniteIndex {
-    /// $A$ has an eigenvalue with $\operatorname{Re}\lambda > 0$ while every supply of the
-    /// family has $Q \preceq 0$: the $(1,1)$ block $A^\top P + PA \preceq \hat Q \preceq 0$ of the
-    /// KYP LMI rules out every $P \succ 0$ (for an eigenvector $x$,
-    /// $2\operatorname{Re}\lambda\, x^*Px \le 0$).
+    /// $A$ has an eigenvalue with $\operatorname{Re}\lambda > 0$ that the supply sees while every
+    /// supply of the family has $Q \preceq 0$: the $(1,1)$ block $A^\top P + PA \preceq \hat Q
+    /// \preceq 0$ of the KYP LMI forces $Px = 0$ on an unstable eigenvector $x$ (from
+    /// $2\operatorname{Re}\lambda\, x^*Px \le 0$), which $\hat Qx \ne 0$ or $\hat S^\top x \ne 0$
+    /// contradicts: no storage $P \succeq 0$.
     Unstable { spectral_abscissa: f64 },
     /// $A$ has eigenvalues on the imaginary axis (within
     /// [`crate::tolerance::IMAG_AXIS_RTOL`]): the $\mathcal L_2$ gain and conic radius are
@@ -214,7 +215,7 @@ pub enum NoFiniteIndex {
 impl std::fmt::Display for NoFiniteIndex {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Self::Unstable { spectral_abscissa } => write!(f, "A has an eigenvalue with positive real part (spectral abscissa {spectral_abscissa:e}) and every supply of the family has Q ⪯ 0: no storage P ≻ 0 exists, so no finite index"),
+            Self::Unstable { spectral_abscissa } => write!(f, "A has an eigenvalue with positive real part (spectral abscissa {spectral_abscissa:e}) that the supply sees, and every supply of the family has Q ⪯ 0: no storage P ⪰ 0 exists, so no finite index"),
             Self::ImaginaryAxisPoles { spectral_abscissa } => write!(f, "A has eigenvalues on the imaginary axis (spectral abscissa {spectral_abscissa:e}): the index is infinite when such a mode is controllable and observable; not computed"),
             Self::NoValue { reason } => write!(f, "no value of the family is dissipative: {reason}"),
             Self::Unlimited { reason } => write!(f, "no value of the family fails the frequency test (the index is unlimited): {reason}"),
@@ -310,29 +311,36 @@ pub fn index(
         if let Ok(IndexAnswer::Certified(_)) = found {
             return found;
         }
-        return Ok(match stability_exit(sys, kind) {
+        return Ok(match stability_exit(sys, kind, &f) {
             Some(no) => IndexAnswer::NoFiniteIndex(no),
             None => found?,
         });
     }
-    if let Some(no) = stability_exit(sys, kind) {
+    if let Some(no) = stability_exit(sys, kind, &f) {
         return Ok(IndexAnswer::NoFiniteIndex(no));
     }
     certified_bracket(sys, kind, &f, settings)
 }
 
 /// "No finite index" from the stability of $A$ (decided by [`StateSpace::is_hurwitz`]'s
-/// certificate): an eigenvalue right of the axis while every $Q(\theta) \preceq 0$, or, for the
-/// $\mathcal L_2$ gain and the conic radius, any $A$ that is not proved Hurwitz.
-fn stability_exit(sys: &StateSpace, kind: &IndexKind) -> Option<NoFiniteIndex> {
+/// certificate): an eigenvalue right of the axis that the supply sees while every
+/// $Q(\theta) \preceq 0$ ([`super::levelset::supply_sees_unstable_modes`]; an unstable mode it
+/// does not see makes no claim), or, for the $\mathcal L_2$ gain and the conic radius, any
+/// other $A$ that is not proved Hurwitz.
+fn stability_exit(sys: &StateSpace, kind: &IndexKind, f: &Family) -> Option<NoFiniteIndex> {
     if sys.is_hurwitz() {
         return None;
     }
     let abscissa = sys.spectral_abscissa();
     if family_has_nonpositive_q(kind) && clearly_unstable(sys) {
-        return Some(NoFiniteIndex::Unstable {
-            spectral_abscissa: abscissa,
-        });
+        // These families have Q and S fixed (θ enters R only).
+        let (qh, sh, _) = super::lmi::hats(sys, &f.fam.q0, &f.fam.s0, &f.fam.r0);
+        let threshold = UNSTABLE_RTOL * crate::linalg::max_abs(sys.a());
+        return super::levelset::supply_sees_unstable_modes(sys, &qh, &sh, threshold).then_some(
+            NoFiniteIndex::Unstable {
+                spectral_abscissa: abscissa,
+            },
+        );
     }
     let needs_stability = matches!(kind, IndexKind::L2Gain | IndexKind::Conic { .. });
     needs_stability.then_some(NoFiniteIndex::ImaginaryAxisPoles {

@@ -35,6 +35,29 @@ const POLE_PROBES: [f64; 2] = [1e-4, 1e-7];
 /// (a bounded function does not grow by this factor over three decades).
 const DIVERGENCE_GROWTH: f64 = 100.0;
 
+/// Whether the supply sees an unstable mode of $A$: for $V$ an orthonormal basis of the
+/// invariant subspace of the eigenvalues with $\operatorname{Re}\lambda >$ `threshold`,
+/// $\hat QV \ne 0$ or $\hat S^\top V \ne 0$ (beyond [`RANK_RTOL`] of their norms).
+///
+/// Only then does $\hat Q \preceq 0$ rule out every storage $P \succeq 0$: on an unstable
+/// eigenvector $x$, $2\operatorname{Re}\lambda\,x^*Px = x^*(A^\top P + PA)x \le x^*\hat Qx \le 0$
+/// forces $Px = 0$, and then $[x; 0]$ is in the kernel of $-M(P) \succeq 0$, so
+/// $M(P)[x; 0] = -[\hat Qx; \hat S^\top x] = 0$ (by induction along Jordan chains, on all of the
+/// subspace). A mode the supply does not see costs a storage nothing (e.g. $P = 0$ on it).
+/// `false` when the subspace cannot be computed (no claim is made then).
+pub(crate) fn supply_sees_unstable_modes(
+    sys: &crate::lti::StateSpace,
+    qh: &DMatrix<f64>,
+    sh: &DMatrix<f64>,
+    threshold: f64,
+) -> bool {
+    let Ok(Some(v)) = crate::linalg::invariant_subspace_right_of(sys.a(), threshold) else {
+        return false;
+    };
+    let seen = |m: &DMatrix<f64>| (m * &v).norm() > scaled(RANK_RTOL, m.norm(), m.nrows());
+    v.ncols() > 0 && (seen(qh) || seen(&sh.transpose()))
+}
+
 /// Structural reasons for "no finite index" (module documentation).
 pub(super) fn structural_unbounded(f: &Family) -> Result<Option<String>, KypError> {
     if let Some(reason) = stability_unbounded(f)? {
@@ -46,13 +69,19 @@ pub(super) fn structural_unbounded(f: &Family) -> Result<Option<String>, KypErro
 /// An unstable $A$ with $\hat Q_\theta \preceq 0$, or a divergent imaginary-axis pole.
 fn stability_unbounded(f: &Family) -> Result<Option<String>, KypError> {
     let sys = f.sys;
-    let (qh0, _, _) = lmi::hats(sys, &f.q0, &f.s0, &f.r0);
+    let (qh0, sh0, _) = lmi::hats(sys, &f.q0, &f.s0, &f.r0);
     let (qh1, sh1, _) = lmi::hats(sys, &f.q1, &f.s1, &f.r1);
     let q_fixed = max_abs(&qh1) == 0.0;
     let q_nsd = lambda_max(&qh0) <= scaled(RANK_RTOL, max_abs(&qh0), qh0.nrows());
     let abscissa = sys.spectral_abscissa();
     let a_scale = max_abs(sys.a()).max(f64::MIN_POSITIVE);
-    let unstable = q_fixed && q_nsd && abscissa > scaled(IMAG_AXIS_RTOL, max_abs(sys.a()), 1);
+    let right = scaled(IMAG_AXIS_RTOL, max_abs(sys.a()), 1);
+    // Ŝ_θ is constant only when its θ-part vanishes; otherwise only Q̂ may be relied on.
+    let sh_fixed = if max_abs(&sh1) == 0.0 { sh0 } else { sh0 * 0.0 };
+    let unstable = q_fixed
+        && q_nsd
+        && abscissa > right
+        && supply_sees_unstable_modes(sys, &qh0, &sh_fixed, right);
     let on_axis =
         |p: &Complex<f64>| p.re.abs() <= scaled(IMAG_AXIS_RTOL, a_scale, 1) && p.im >= 0.0;
     let axis_poles: Vec<Complex<f64>> = if q_fixed && max_abs(&sh1) == 0.0 {
@@ -67,7 +96,7 @@ fn stability_unbounded(f: &Family) -> Result<Option<String>, KypError> {
         return Ok(None);
     }
     if unstable {
-        return Ok(Some(format!("A has an eigenvalue with real part {abscissa:e} > 0 while Q̂ = CᵀQC ⪯ 0 for every θ: AᵀP + PA ⪯ Q̂ ⪯ 0 has no solution P ≻ 0")));
+        return Ok(Some(format!("A has an eigenvalue with real part {abscissa:e} > 0 that the supply sees (Q̂V ≠ 0 or ŜᵀV ≠ 0 on its invariant subspace V) while Q̂ = CᵀQC ⪯ 0 for every θ: AᵀP + PA ⪯ Q̂ ⪯ 0 has no solution P ⪰ 0")));
     }
     for p in axis_poles {
         for side in [1.0, -1.0] {
