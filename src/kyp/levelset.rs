@@ -41,7 +41,8 @@
 //! $\theta$ ($A^\top P + PA \preceq \hat Q \preceq 0$ has no $P \succ 0$), or an imaginary-axis
 //! pole near which $\lambda_{\min}(\Pi_0)$ diverges to $-\infty$ while $\Pi_1$ is constant, or an
 //! input $l$ with $D = 0$, $\hat R_\theta e_l \equiv 0$, $CBe_l = 0$ and $C^\top S e_l \ne 0$, for
-//! which the KYP LMI forces an indefinite $P$ whatever $\theta$ (so the frequency test, which
+//! which the KYP LMI forces an indefinite $P$ whatever $\theta$ (likewise a negative
+//! $(CBe_l)^\top Se_l$, or a $B^\top C^\top S$ that is not symmetric; the frequency test, which
 //! admits indefinite $P$, may pass while no storage $P \succeq 0$ exists).
 //!
 //! References: N. A. Bruinsma and M. Steinbuch, Systems & Control Letters 14 (1990);

@@ -560,35 +560,28 @@ fn user_factors_must_reproduce_s_to_rounding() {
         }
         other => panic!("factors off by 1e-6 accepted: {other:?}"),
     }
-    // Orthogonality is required to 10·RANK_RTOL·max(n_u, n_y) entrywise in UᵀU − I: tilting
-    // U's last column (outside the rank, so S is still reproduced) by half of that passes,
-    // by twice that is refused naming factors.u.
+    // Orthogonality is required to 10·RANK_RTOL·max(n_u, n_y) entrywise in UᵀU − I and VᵀV − I:
+    // tilting a column outside the rank (U's last, V's column 1, so S is still reproduced) by a
+    // neighbour times half of that passes, by twice that is refused naming the factor.
     let orth_tol = 10.0 * qsr_sched::tolerance::scaled(qsr_sched::tolerance::RANK_RTOL, 1.0, 3);
-    for (eps, ok) in [(0.5 * orth_tol, true), (2.0 * orth_tol, false)] {
-        let mut tilted = f.clone();
-        let col1 = tilted.u.column(1).into_owned();
-        let mut col2 = tilted.u.column_mut(2);
-        col2 += col1 * eps;
-        match construct(&s, &b, Some(&tilted)) {
-            Ok(_) => assert!(ok, "tilt {eps:e} accepted"),
-            Err(ScheduleError::Parameter { name, .. }) => {
-                assert!(!ok && name == "factors.u", "tilt {eps:e} refused as {name}")
+    for (name_want, from, to) in [("factors.u", 1, 2), ("factors.v", 0, 1)] {
+        for (eps, ok) in [(0.5 * orth_tol, true), (2.0 * orth_tol, false)] {
+            let mut tilted = f.clone();
+            let m = if name_want == "factors.u" {
+                &mut tilted.u
+            } else {
+                &mut tilted.v
+            };
+            let neighbour = m.column(from).into_owned();
+            let mut col = m.column_mut(to);
+            col += neighbour * eps;
+            match construct(&s, &b, Some(&tilted)) {
+                Ok(_) => assert!(ok, "{name_want}: tilt {eps:e} accepted"),
+                Err(ScheduleError::Parameter { name, .. }) => {
+                    assert!(!ok && name == name_want, "tilt {eps:e} refused as {name}")
+                }
+                Err(e) => panic!("{e:?}"),
             }
-            Err(e) => panic!("{e:?}"),
-        }
-    }
-    // The same for V (2 × 2, its column 1 outside the rank), refused naming factors.v.
-    for (eps, ok) in [(0.5 * orth_tol, true), (2.0 * orth_tol, false)] {
-        let mut tilted = f.clone();
-        let col0 = tilted.v.column(0).into_owned();
-        let mut col1 = tilted.v.column_mut(1);
-        col1 += col0 * eps;
-        match construct(&s, &b, Some(&tilted)) {
-            Ok(_) => assert!(ok, "tilt {eps:e} of V accepted"),
-            Err(ScheduleError::Parameter { name, .. }) => {
-                assert!(!ok && name == "factors.v", "tilt {eps:e} refused as {name}")
-            }
-            Err(e) => panic!("{e:?}"),
         }
     }
     // U must be n_y × n_y and V n_u × n_u: one wrong dimension is enough to be refused, by

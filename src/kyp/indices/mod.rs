@@ -335,7 +335,7 @@ fn stability_exit(sys: &StateSpace, kind: &IndexKind, f: &Family) -> Option<NoFi
     if family_has_nonpositive_q(kind) && clearly_unstable(sys) {
         // These families have Q and S fixed (θ enters R only).
         let (qh, sh, _) = super::lmi::hats(sys, &f.fam.q0, &f.fam.s0, &f.fam.r0);
-        let threshold = UNSTABLE_RTOL * crate::linalg::max_abs(sys.a());
+        let threshold = unstable_threshold(sys);
         return super::levelset::supply_sees_unstable_modes(sys, &qh, &sh, threshold).then_some(
             NoFiniteIndex::Unstable {
                 spectral_abscissa: abscissa,
@@ -348,10 +348,14 @@ fn stability_exit(sys: &StateSpace, kind: &IndexKind, f: &Family) -> Option<NoFi
     })
 }
 
-/// A computed pole right of the axis by more than [`UNSTABLE_RTOL`] (relative to $\|A\|$).
+/// [`UNSTABLE_RTOL`] relative to $\|A\|$: how far right of the axis a pole counts as unstable.
+fn unstable_threshold(sys: &StateSpace) -> f64 {
+    UNSTABLE_RTOL * crate::linalg::max_abs(sys.a()).max(f64::MIN_POSITIVE)
+}
+
+/// A computed pole right of the axis by more than [`unstable_threshold`].
 fn clearly_unstable(sys: &StateSpace) -> bool {
-    let a_scale = crate::linalg::max_abs(sys.a()).max(f64::MIN_POSITIVE);
-    sys.spectral_abscissa() > UNSTABLE_RTOL * a_scale
+    sys.spectral_abscissa() > unstable_threshold(sys)
 }
 
 /// The level set's bracket and the certificate of its certified side, as an answer.

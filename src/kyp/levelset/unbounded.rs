@@ -15,14 +15,12 @@
 //! contradicts $C^\top S_0e_l \ne 0$. Two more necessary conditions follow from the same
 //! equality and are tested exactly too: $(CBe_l)^\top S_0e_l = (Be_l)^\top P(Be_l) \ge 0$ (OSP
 //! of $-1/(s+1)$: $CB = -1$), and, when every input is singular, $B^\top C^\top S_0 = B^\top PB$
-//! symmetric (for any symmetric $P$: a MIMO $CB$ that is not symmetric admits no storage). E.g. OSP of $\pm1/(s+1)^2$ ($CB = 0$): for $-1/(s+1)^2$
-//! the frequency test alone passes every $\varepsilon \le -1$, yet only an indefinite $P$
-//! satisfies the KYP LMI there. Every zero test is exact for the floats as given
+//! symmetric (for any symmetric $P$: a MIMO $CB$ that is not symmetric admits no storage).
+//! E.g. OSP of $\pm1/(s+1)^2$ ($CB = 0$): for $-1/(s+1)^2$ the frequency test alone passes
+//! every $\varepsilon \le -1$, yet only an indefinite $P$ satisfies the KYP LMI there. Every zero test is exact for the floats as given
 //! ([`crate::kyp::exact`]), so the claim needs no tolerance.
 
-use nalgebra::Complex;
-
-use nalgebra::DMatrix;
+use nalgebra::{Complex, DMatrix};
 
 use super::{lmi, sample, Family, KypError};
 use crate::linalg::{lambda_max, max_abs};
@@ -77,7 +75,11 @@ fn stability_unbounded(f: &Family) -> Result<Option<String>, KypError> {
     let a_scale = max_abs(sys.a()).max(f64::MIN_POSITIVE);
     let right = scaled(IMAG_AXIS_RTOL, max_abs(sys.a()), 1);
     // Ŝ_θ is constant only when its θ-part vanishes; otherwise only Q̂ may be relied on.
-    let sh_fixed = if max_abs(&sh1) == 0.0 { sh0 } else { sh0 * 0.0 };
+    let sh_fixed = if max_abs(&sh1) == 0.0 {
+        sh0
+    } else {
+        DMatrix::zeros(sh0.nrows(), sh0.ncols())
+    };
     let unstable = q_fixed
         && q_nsd
         && abscissa > right
