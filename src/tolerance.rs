@@ -37,6 +37,17 @@ pub const G_ROUNDING_ALLOWANCE: f64 = 16.0;
 /// counts as imaginary, and a pole counts as marginal.
 pub const IMAG_AXIS_RTOL: f64 = 1e-8;
 
+/// Relative margin on the spectral abscissa above which a matrix counts as unstable for a
+/// "no finite index" answer that no Lyapunov certificate can overturn (wide enough for the
+/// eigenvalue perturbation of a Jordan block of size two, $\sqrt{u}\|A\|$).
+pub const UNSTABLE_RTOL: f64 = 1e-6;
+
+/// Least $\sigma_{\min}(D)/\sigma_{\max}(D)$ at which $D$ is inverted to form the inverse
+/// system $G^{-1}$, whose unstable poles (the zeros of $G$) rule out storages $P \succeq 0$
+/// ([`crate::kyp::indices`]'s "no value"); below it the zeros are not computed and no claim is
+/// made.
+pub const INVERSE_RCOND_MIN: f64 = 1e-8;
+
 /// Relative distance to the imaginary axis below which an eigenvalue $\alpha/\beta$ of the
 /// compressed Riccati pencil counts as imaginary: $|\operatorname{Re}\alpha| \le$
 /// `RICCATI_AXIS_RTOL`$\cdot\|(\mathcal M_c, \mathcal E_c)\|_{\max}\cdot 2n\cdot|\beta|$ (a few

@@ -43,7 +43,9 @@
 //! input $l$ with $D = 0$, $\hat R_\theta e_l \equiv 0$, $CBe_l = 0$ and $C^\top S e_l \ne 0$, for
 //! which the KYP LMI forces an indefinite $P$ whatever $\theta$ (likewise a negative
 //! $(CBe_l)^\top Se_l$, or a $B^\top C^\top S$ that is not symmetric; the frequency test, which
-//! admits indefinite $P$, may pass while no storage $P \succeq 0$ exists).
+//! admits indefinite $P$, may pass while no storage $P \succeq 0$ exists), or, with $S$ and $R$
+//! fixed, a zero of $G$ in the open right half plane that the supply sees (the same argument on
+//! the inverse system when $D$ is invertible, on the zero dynamics when $D = 0$ and $CB$ is).
 //!
 //! References: N. A. Bruinsma and M. Steinbuch, Systems & Control Letters 14 (1990);
 //! S. Boyd, V. Balakrishnan and P. Kabamba, Math. Control Signals Systems 2 (1989);

@@ -16,7 +16,7 @@ use qsr_sched::{StateSpace, SupplyRate};
 /// Relative agreement demanded of an index against its closed form.
 const INDEX_RTOL: f64 = 1e-6;
 
-fn ss(a: DMatrix<f64>, b: DMatrix<f64>, c: DMatrix<f64>, d: DMatrix<f64>) -> StateSpace {
+pub(crate) fn ss(a: DMatrix<f64>, b: DMatrix<f64>, c: DMatrix<f64>, d: DMatrix<f64>) -> StateSpace {
     StateSpace::new(a, b, c, d).unwrap()
 }
 
@@ -57,7 +57,7 @@ fn non_square() -> StateSpace {
 }
 
 /// The bracket of an index whose certified side is proved exactly (panics otherwise).
-fn certified(sys: &StateSpace, kind: &IndexKind) -> IndexBracket {
+pub(crate) fn certified(sys: &StateSpace, kind: &IndexKind) -> IndexBracket {
     match index(sys, kind, &KypSettings::default()).unwrap() {
         IndexAnswer::Certified(b) => b,
         other => panic!("expected an exactly certified {kind:?} index, got {other:?}"),
@@ -72,7 +72,7 @@ fn within(sys: &StateSpace, kind: &IndexKind) -> IndexBracket {
     }
 }
 
-fn bracket_contains(lower: f64, upper: f64, exact: f64) -> bool {
+pub(crate) fn bracket_contains(lower: f64, upper: f64, exact: f64) -> bool {
     let tol = INDEX_RTOL * exact.abs().max(1e-12);
     lower <= exact + tol && upper >= exact - tol && (upper - lower) <= 2.0 * tol + 1e-12
 }
@@ -197,153 +197,6 @@ fn a_decoupled_mode_on_the_axis_does_not_hide_a_finite_gain() {
             "{coupled:?}"
         );
     }
-}
-
-/// An unstable mode the supply does not see is no proof of "no finite index" (the paper's
-/// storages are $V \ge 0$): for $A = \operatorname{diag}(1, -1)$, $B = (0, 1)^\top$,
-/// $C = (0, 1)$ ($G = 1/(s+1)$ beside a hidden unstable mode) $P = \operatorname{diag}(0, p)$
-/// serves, so neither the $\mathcal L_2$ gain nor ISP is answered `unstable` (nor certified:
-/// no $P \succ 0$ exists). With $C = (1, 1)$ the mode is seen and both are `unstable`.
-#[test]
-fn a_hidden_unstable_mode_is_no_proof_of_no_index() {
-    let with_c = |c: DMatrix<f64>| {
-        ss(
-            dmatrix![1.0, 0.0; 0.0, -1.0],
-            dmatrix![0.0; 1.0],
-            c,
-            dmatrix![0.0],
-        )
-    };
-    let (hidden, seen) = (with_c(dmatrix![0.0, 1.0]), with_c(dmatrix![1.0, 1.0]));
-    for kind in [IndexKind::L2Gain, IndexKind::Isp] {
-        let answer = index(&hidden, &kind, &KypSettings::default());
-        assert!(
-            !matches!(
-                answer,
-                Ok(IndexAnswer::NoFiniteIndex(NoFiniteIndex::Unstable { .. })
-                    | IndexAnswer::Certified(_))
-            ),
-            "{kind:?}: {answer:?}"
-        );
-        let answer = index(&seen, &kind, &KypSettings::default());
-        assert!(
-            matches!(
-                answer,
-                Ok(IndexAnswer::NoFiniteIndex(NoFiniteIndex::Unstable { .. }))
-            ),
-            "{kind:?}: {answer:?}"
-        );
-    }
-}
-
-/// The OSP supply $(-\varepsilon I, \tfrac12 I, 0)$ at any $\varepsilon$.
-fn osp_supply(n: usize, epsilon: f64) -> SupplyRate {
-    let eye = DMatrix::<f64>::identity(n, n);
-    SupplyRate::new(&eye * -epsilon, &eye * 0.5, DMatrix::zeros(n, n)).unwrap()
-}
-
-/// OSP of a strictly proper system with a zero column of $CB$ has no value, whatever its sign
-/// (and likewise with a negative diagonal entry of $CB$, or a $CB$ that is not symmetric):
-/// $D = 0$ and $R = 0$ force $PB = C^\top S$ in every storage, so $(Be_l)^\top P(Be_l) =
-/// \tfrac12(CBe_l)_l = 0$ and $P \succeq 0$ would give $PBe_l = 0 \ne \tfrac12 C^\top e_l$.
-/// Independently of that rule, `verify` certifies none of the OSP supplies tried, and for
-/// $-1/(s+1)^2$ at $\varepsilon = -2$ it proves the supply not dissipative although the
-/// frequency test passes there:
-/// $\operatorname{Re} G + 2|G|^2 = 1/(1 + \omega^2) > 0$ (only an indefinite $P$ satisfies the
-/// KYP LMI). A zero output ($C = 0$: $C^\top S = 0$) keeps its unlimited index.
-#[test]
-fn osp_with_a_zero_column_of_cb_has_no_value() {
-    let s = KypSettings::default();
-    let companion = |sign: f64| {
-        ss(
-            dmatrix![0.0, 1.0; -1.0, -2.0],
-            dmatrix![0.0; 1.0],
-            dmatrix![sign, 0.0],
-            dmatrix![0.0],
-        )
-    };
-    let mimo = ss(
-        dmatrix![0.0, 1.0, 0.0; -1.0, -2.0, 0.0; 0.0, 0.0, -1.0],
-        dmatrix![0.0, 0.0; 1.0, 0.0; 0.0, 1.0],
-        dmatrix![1.0, 0.0, 0.0; 0.0, 0.0, 1.0],
-        DMatrix::zeros(2, 2),
-    );
-    let oscillator = ss(
-        dmatrix![0.0, 1.0; -1.0, 0.0],
-        dmatrix![0.0; 1.0],
-        dmatrix![1.0, 0.0],
-        dmatrix![0.0],
-    );
-    // Two more necessary conditions of PB = CᵀS: (CBe_l)ᵀSe_l = (Be_l)ᵀP(Be_l) ≥ 0 fails for
-    // −1/(s+1), and BᵀCᵀS = BᵀPB symmetric fails for a MIMO CB that is not symmetric.
-    let negative_lag = ss(dmatrix![-1.0], dmatrix![1.0], dmatrix![-1.0], dmatrix![0.0]);
-    let skew_cb = ss(
-        -DMatrix::identity(2, 2),
-        DMatrix::identity(2, 2),
-        dmatrix![1.0, 1.0; 0.0, 1.0],
-        DMatrix::zeros(2, 2),
-    );
-    for sys in [
-        companion(1.0),
-        companion(-1.0),
-        mimo,
-        oscillator,
-        negative_lag,
-        skew_cb,
-    ] {
-        let answer = index(&sys, &IndexKind::Osp, &s).unwrap();
-        assert!(
-            matches!(
-                answer,
-                IndexAnswer::NoFiniteIndex(NoFiniteIndex::NoValue { .. })
-            ),
-            "{sys:?}: {answer:?}"
-        );
-        for epsilon in [-1e3, -2.0, 0.0, 1.0] {
-            let v = verify(&sys, &osp_supply(sys.n_u(), epsilon), &s).unwrap();
-            assert!(
-                v.certificate().is_none() && v.certificate_within().is_none(),
-                "ε = {epsilon}: {v:?}"
-            );
-        }
-    }
-    let negative = companion(-1.0);
-    let v = verify(&negative, &osp_supply(1, -2.0), &s).unwrap();
-    assert!(matches!(v, Verdict::NotDissipative(_)), "{v:?}");
-    assert_eq!(v.name(), "not_dissipative");
-    for k in 0..=40 {
-        let omega = 10f64.powf(-4.0 + 0.2 * k as f64);
-        let pi = popov_matrix(&negative, &osp_supply(1, -2.0), omega).unwrap();
-        let exact = 1.0 / (1.0 + omega * omega);
-        assert!(
-            relative_eq!(pi[(0, 0)].re, exact, max_relative = 1e-9),
-            "ω = {omega}"
-        );
-    }
-    // Where R is not zero on that input the rule does not apply and the indices are finite:
-    // ISP min Re G = min (1 − ω²)/(1 + ω²)² = −1/8 (ω² = 3); the largest ε with
-    // (−ε, ½, 1/10): min (1 − x) + (1 + x)²/10 over x = ω² ≥ 0 is −1/2 (x = 4).
-    let lag2 = companion(1.0);
-    let isp = certified(&lag2, &IndexKind::Isp);
-    assert!(bracket_contains(isp.lower, isp.upper, -0.125), "{isp:?}");
-    let kind = IndexKind::MaxQ {
-        s: dmatrix![0.5],
-        r: dmatrix![0.1],
-    };
-    let max_q = certified(&lag2, &kind);
-    assert!(
-        bracket_contains(max_q.lower, max_q.upper, -0.5),
-        "{max_q:?}"
-    );
-    let zero_output = ss(dmatrix![-1.0], dmatrix![1.0], dmatrix![0.0], dmatrix![0.0]);
-    let answer = index(&zero_output, &IndexKind::Osp, &s).unwrap();
-    assert!(
-        matches!(
-            answer,
-            IndexAnswer::NoFiniteIndex(NoFiniteIndex::Unlimited { .. })
-        ),
-        "{answer:?}"
-    );
 }
 
 #[test]

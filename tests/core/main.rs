@@ -12,6 +12,7 @@ mod checker;
 mod checker_reference;
 mod kyp;
 mod kyp_levelset;
+mod kyp_no_value;
 mod kyp_pencil;
 mod kyp_riccati;
 mod kyp_soundness;

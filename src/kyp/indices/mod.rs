@@ -205,7 +205,8 @@ pub enum NoFiniteIndex {
     /// No value of the family admits a storage $x^\top Px$ with $P \succeq 0$ (decided from
     /// structure by [`super::levelset`]): the frequency test fails for every value (ISP of
     /// $1/(s^2+1)$, whose $\operatorname{Re} G(j\omega)$ is unbounded below near the pole), or the
-    /// KYP LMI forces an indefinite $P$ (OSP of $\pm1/(s+1)^2$: $D = 0$, $R = 0$ and $CB = 0$).
+    /// KYP LMI forces an indefinite $P$ (OSP of $\pm1/(s+1)^2$: $D = 0$, $R = 0$ and $CB = 0$;
+    /// OSP of a system with a zero in the open right half plane, such as $(s - 1)/(s + 1)$).
     NoValue { reason: String },
     /// No value of the family fails the frequency test: the index is $+\infty$ for a maximum
     /// ($-\infty$ for a minimum), e.g. OSP of $G \equiv 0$.
@@ -256,11 +257,6 @@ impl IndexAnswer {
         }
     }
 }
-
-/// Relative margin on the spectral abscissa above which $A$ counts as unstable for
-/// [`NoFiniteIndex::Unstable`] (wide enough for the eigenvalue perturbation of a Jordan block of
-/// size two, $\sqrt{u}\|A\|$).
-const UNSTABLE_RTOL: f64 = 1e-6;
 
 /// Whether every supply of the family has $Q(\theta) \preceq 0$ over the values the index
 /// ranges over (then an unstable $A$ admits no storage).
@@ -348,9 +344,9 @@ fn stability_exit(sys: &StateSpace, kind: &IndexKind, f: &Family) -> Option<NoFi
     })
 }
 
-/// [`UNSTABLE_RTOL`] relative to $\|A\|$: how far right of the axis a pole counts as unstable.
+/// [`crate::tolerance::UNSTABLE_RTOL`] relative to $\|A\|$: how far right of the axis a pole counts as unstable.
 fn unstable_threshold(sys: &StateSpace) -> f64 {
-    UNSTABLE_RTOL * crate::linalg::max_abs(sys.a()).max(f64::MIN_POSITIVE)
+    crate::tolerance::UNSTABLE_RTOL * crate::linalg::max_abs(sys.a()).max(f64::MIN_POSITIVE)
 }
 
 /// A computed pole right of the axis by more than [`unstable_threshold`].

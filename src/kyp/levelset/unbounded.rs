@@ -1,8 +1,9 @@
 //! "No finite index" from structure (the module documentation of [`super`]):
 //! $A$ with an eigenvalue in the open right half plane while $\hat Q_\theta \preceq 0$ for every
 //! $\theta$, an imaginary-axis pole near which $\lambda_{\min}(\Pi_0)$ diverges while the
-//! $\theta$-part of $\Pi$ is constant, or an input that every storage must route through $P$
-//! in a way no $P \succeq 0$ allows.
+//! $\theta$-part of $\Pi$ is constant, an input that every storage must route through $P$
+//! in a way no $P \succeq 0$ allows, or a zero of $G$ in the open right half plane that the
+//! supply sees (through the inverse system, or the zero dynamics of relative degree one).
 //!
 //! **Singular inputs.** Let $D = 0$ and let an input $l$ have $R_0e_l = R_1e_l = 0$ and
 //! $S_1e_l = 0$ (so $\hat R_\theta e_l = 0$ and $\hat S_\theta e_l = C^\top S_0e_l$ for every
@@ -19,12 +20,34 @@
 //! E.g. OSP of $\pm1/(s+1)^2$ ($CB = 0$): for $-1/(s+1)^2$ the frequency test alone passes
 //! every $\varepsilon \le -1$, yet only an indefinite $P$ satisfies the KYP LMI there. Every zero test is exact for the floats as given
 //! ([`crate::kyp::exact`]), so the claim needs no tolerance.
+//!
+//! **Inverse system.** Let $S$ and $R$ not depend on $\theta$ and $D$ be invertible. The change
+//! of variables $u = D^{-1}(y - Cx)$ is the congruence
+//! $T = \begin{bmatrix} I & 0 \\ -D^{-1}C & D^{-1}\end{bmatrix}$ of the KYP matrix:
+//! $T^\top M_G(P)T = M_{G^{-1}}(P)$ for the inverse system
+//! $G^{-1} = (A - BD^{-1}C,\ BD^{-1},\ -D^{-1}C,\ D^{-1})$ (input $y$, output $u$) with the
+//! supply $(R, S^\top, Q_\theta)$. So the storages of $G$ are exactly those of $G^{-1}$, whose
+//! $\hat Q = (D^{-1}C)^\top R(D^{-1}C)$ and $\hat S$ do not depend on $\theta$. When that
+//! $\hat Q \preceq 0$ and the poles of $G^{-1}$ (the zeros of $G$) include one in the open right
+//! half plane that this supply sees, the argument of [`supply_sees_unstable_modes`] applied to
+//! $G^{-1}$ leaves no storage $P \succeq 0$ for any $\theta$. E.g. OSP ($R = 0$) of the all-pass
+//! $(s - 1)/(s + 1)$: the frequency test passes every $\varepsilon \le -1$, with $P = -1$.
+//!
+//! **Relative degree one.** Let $D = 0$, $\hat R_\theta \equiv 0$ on every input (so every
+//! storage has $PB = C^\top S_0$) and $CB$ invertible, and let $V$ span an invariant subspace of
+//! $A_0 = A - B(CB)^{-1}CA$ for eigenvalues $\Lambda$ in the open right half plane (zeros of
+//! $G$; $CA_0 = 0$ puts $V$ in $\ker C$, so $\hat Q_\theta V = 0$). *Proof* that
+//! $C^\top S_0(CB)^{-1}CAV \ne 0$ rules out every $P \succeq 0$: with $U = -(CB)^{-1}CAV$,
+//! $AV = V\Lambda - BU$ and $V^*PBU = V^*C^\top S_0U = 0$, so the state block of $M(P) \preceq 0$
+//! gives $X\Lambda + \Lambda^*X \preceq 0$ for $X = V^*PV \succeq 0$, hence $X = 0$ ($-\Lambda$ is
+//! Hurwitz) and $PV = 0$; then the block is zero on $V$, so it annihilates $V$:
+//! $PAV - \hat QV = -PBU = -C^\top S_0U = 0$, a contradiction.
 
 use nalgebra::{Complex, DMatrix};
 
 use super::{lmi, sample, Family, KypError};
 use crate::linalg::{lambda_max, max_abs};
-use crate::tolerance::{scaled, IMAG_AXIS_RTOL, RANK_RTOL};
+use crate::tolerance::{scaled, IMAG_AXIS_RTOL, INVERSE_RCOND_MIN, RANK_RTOL, UNSTABLE_RTOL};
 
 /// Relative distances to an imaginary-axis pole at which divergence of $\Pi_0$ is tested.
 const POLE_PROBES: [f64; 2] = [1e-4, 1e-7];
@@ -56,12 +79,70 @@ pub(crate) fn supply_sees_unstable_modes(
     v.ncols() > 0 && (seen(qh) || seen(&sh.transpose()))
 }
 
+/// $\hat Q \preceq 0$ (to [`RANK_RTOL`] of its scale), an eigenvalue of $A$ right of the axis
+/// by more than [`IMAG_AXIS_RTOL`]$\cdot\|A\|$, and the supply sees its invariant subspace
+/// ([`supply_sees_unstable_modes`]): then no storage $P \succeq 0$ exists, unless $A$ is proved
+/// Hurwitz after all (the caller's check, only needed when this holds).
+fn unstable_modes_seen_under_nsd_q(
+    sys: &crate::lti::StateSpace,
+    qh: &DMatrix<f64>,
+    sh: &DMatrix<f64>,
+) -> bool {
+    let q_nsd = lambda_max(qh) <= scaled(RANK_RTOL, max_abs(qh), qh.nrows());
+    let right = scaled(IMAG_AXIS_RTOL, max_abs(sys.a()), 1);
+    q_nsd && sys.spectral_abscissa() > right && supply_sees_unstable_modes(sys, qh, sh, right)
+}
+
 /// Structural reasons for "no finite index" (module documentation).
 pub(super) fn structural_unbounded(f: &Family) -> Result<Option<String>, KypError> {
     if let Some(reason) = stability_unbounded(f)? {
         return Ok(Some(reason));
     }
-    Ok(singular_input(f))
+    // The exact tests first: they need no tolerance.
+    if let Some(reason) = singular_input(f) {
+        return Ok(Some(reason));
+    }
+    Ok(zero_dynamics_unbounded(f).or_else(|| relative_degree_one_zero_dynamics(f)))
+}
+
+/// The inverse of a square matrix with $\sigma_{\min} >$ [`INVERSE_RCOND_MIN`]$\cdot\sigma_{\max}$.
+fn well_conditioned_inverse(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    if m.nrows() != m.ncols() || m.nrows() == 0 {
+        return None;
+    }
+    let sv = m.singular_values();
+    let well_conditioned = sv.min() > INVERSE_RCOND_MIN * sv.max();
+    if !well_conditioned {
+        return None;
+    }
+    m.clone().try_inverse()
+}
+
+/// The inverse system $G^{-1} = (A - BD^{-1}C,\ BD^{-1},\ -D^{-1}C,\ D^{-1})$, when $D$ is
+/// square and $\sigma_{\min}(D) >$ [`INVERSE_RCOND_MIN`]$\cdot\sigma_{\max}(D)$.
+fn inverse_system(sys: &crate::lti::StateSpace) -> Option<crate::lti::StateSpace> {
+    let d_inv = well_conditioned_inverse(sys.d())?;
+    let b_di = sys.b() * &d_inv;
+    let a_z = sys.a() - &b_di * sys.c();
+    let c_i = -(&d_inv * sys.c());
+    crate::lti::StateSpace::new(a_z, b_di, c_i, d_inv).ok()
+}
+
+/// Unstable zero dynamics that the supply sees (module documentation of [`super`],
+/// *inverse system*): $S$ and $R$ fixed, $D$ invertible, and the inverse system with the supply
+/// $(R, S^\top, Q_\theta)$ meets [`unstable_modes_seen_under_nsd_q`] (its $\hat Q$ and $\hat S$
+/// do not depend on $\theta$, which enters its $R$ only).
+fn zero_dynamics_unbounded(f: &Family) -> Option<String> {
+    if max_abs(&f.s1) != 0.0 || max_abs(&f.r1) != 0.0 {
+        return None;
+    }
+    let inv = inverse_system(f.sys)?;
+    let (qh, sh, _) = lmi::hats(&inv, &f.r0, &f.s0.transpose(), &f.q0);
+    if !unstable_modes_seen_under_nsd_q(&inv, &qh, &sh) || inv.is_hurwitz() {
+        return None;
+    }
+    let abscissa = inv.spectral_abscissa();
+    Some(format!("D is invertible and the zero dynamics A − BD⁻¹C have an eigenvalue with real part {abscissa:e} > 0 that the supply sees: the storages of G for (Q, S, R) are those of its inverse G⁻¹ = (A − BD⁻¹C, BD⁻¹, −D⁻¹C, D⁻¹) for (R, Sᵀ, Q) (a congruence of the KYP LMI), whose Q̂ = (D⁻¹C)ᵀR(D⁻¹C) ⪯ 0 for every θ, so no storage P ⪰ 0 exists"))
 }
 
 /// An unstable $A$ with $\hat Q_\theta \preceq 0$, or a divergent imaginary-axis pole.
@@ -70,20 +151,15 @@ fn stability_unbounded(f: &Family) -> Result<Option<String>, KypError> {
     let (qh0, sh0, _) = lmi::hats(sys, &f.q0, &f.s0, &f.r0);
     let (qh1, sh1, _) = lmi::hats(sys, &f.q1, &f.s1, &f.r1);
     let q_fixed = max_abs(&qh1) == 0.0;
-    let q_nsd = lambda_max(&qh0) <= scaled(RANK_RTOL, max_abs(&qh0), qh0.nrows());
     let abscissa = sys.spectral_abscissa();
     let a_scale = max_abs(sys.a()).max(f64::MIN_POSITIVE);
-    let right = scaled(IMAG_AXIS_RTOL, max_abs(sys.a()), 1);
     // Ŝ_θ is constant only when its θ-part vanishes; otherwise only Q̂ may be relied on.
     let sh_fixed = if max_abs(&sh1) == 0.0 {
         sh0
     } else {
         DMatrix::zeros(sh0.nrows(), sh0.ncols())
     };
-    let unstable = q_fixed
-        && q_nsd
-        && abscissa > right
-        && supply_sees_unstable_modes(sys, &qh0, &sh_fixed, right);
+    let unstable = q_fixed && unstable_modes_seen_under_nsd_q(sys, &qh0, &sh_fixed);
     let on_axis =
         |p: &Complex<f64>| p.re.abs() <= scaled(IMAG_AXIS_RTOL, a_scale, 1) && p.im >= 0.0;
     let axis_poles: Vec<Complex<f64>> = if q_fixed && max_abs(&sh1) == 0.0 {
@@ -125,6 +201,35 @@ fn stability_unbounded(f: &Family) -> Result<Option<String>, KypError> {
     Ok(None)
 }
 
+/// Unstable zero dynamics of a strictly proper system of relative degree one that the supply
+/// sees (module documentation of [`super`], *relative degree one*): $D = 0$, $\hat R_\theta
+/// \equiv 0$ on every input, $CB$ invertible, and $A_0 = A - B(CB)^{-1}CA$ with an eigenvalue
+/// right of the axis by more than [`UNSTABLE_RTOL`]$\cdot\|A_0\|$ whose invariant subspace $V$
+/// has $C^\top S_0(CB)^{-1}CAV \ne 0$ (beyond [`RANK_RTOL`]).
+fn relative_degree_one_zero_dynamics(f: &Family) -> Option<String> {
+    let sys = f.sys;
+    let all_singular = max_abs(&f.r0) == 0.0 && max_abs(&f.r1) == 0.0 && max_abs(&f.s1) == 0.0;
+    if max_abs(sys.d()) != 0.0 || !all_singular {
+        return None;
+    }
+    let (a, b, c) = (sys.a(), sys.b(), sys.c());
+    let cb_inv = well_conditioned_inverse(&(c * b))?;
+    let gain = &cb_inv * (c * a);
+    let a0 = a - b * &gain;
+    let right = UNSTABLE_RTOL * max_abs(&a0).max(max_abs(a)).max(f64::MIN_POSITIVE);
+    let v = crate::linalg::invariant_subspace_right_of(&a0, right).ok()??;
+    let m = c.transpose() * &f.s0 * &gain;
+    let seen = (&m * &v).norm() > scaled(RANK_RTOL, m.norm(), m.nrows());
+    if !seen {
+        return None;
+    }
+    let abscissa = a0
+        .complex_eigenvalues()
+        .iter()
+        .fold(f64::NEG_INFINITY, |m, z| m.max(z.re));
+    Some(format!("D = 0 and R̂ = 0 for every θ with CB invertible, and the zero dynamics A₀ = A − B(CB)⁻¹CA have an eigenvalue with real part {abscissa:e} > 0 that the supply sees: on its invariant subspace V (CV = 0) the KYP LMI forces PV = 0 for P ⪰ 0 and then CᵀS(CB)⁻¹CAV = 0, which fails; no storage P ⪰ 0 exists"))
+}
+
 /// Singular inputs (module documentation): the first violated necessary condition.
 fn singular_input(f: &Family) -> Option<String> {
     use crate::kyp::exact::{btcts_diagonal_signs, btcts_is_symmetric, product_zero_columns};
@@ -155,4 +260,40 @@ fn singular_input(f: &Family) -> Option<String> {
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lti::StateSpace;
+    use nalgebra::dmatrix;
+
+    /// The inverse system inverts the transfer function, $G(j\omega)G^{-1}(j\omega) = I$, and
+    /// exists only for a square $D$ with $\sigma_{\min}(D) > 10^{-8}\sigma_{\max}(D)$: for
+    /// $D = \operatorname{diag}(10^4, 10^{-3})$ (ratio $10^{-7}$), not for
+    /// $\operatorname{diag}(10^4, 10^{-5})$ (ratio $10^{-9}$), a singular $D$ or a tall one.
+    #[test]
+    fn the_inverse_system_inverts_g() {
+        let a = dmatrix![-1.0, 2.0; 0.0, -3.0];
+        let b = dmatrix![1.0, 0.0; 0.5, 1.0];
+        let c = dmatrix![1.0, -1.0; 0.0, 2.0];
+        let sys = |d| StateSpace::new(a.clone(), b.clone(), c.clone(), d).unwrap();
+        let g = sys(dmatrix![2.0, 0.3; -0.1, 1.0]);
+        let inv = inverse_system(&g).unwrap();
+        for omega in [0.0, 0.3, 1.0, 7.0] {
+            let prod = g.freq_response(omega).unwrap() * inv.freq_response(omega).unwrap();
+            let eye = nalgebra::DMatrix::<nalgebra::Complex<f64>>::identity(2, 2);
+            assert!((prod - eye).norm() < 1e-12, "ω = {omega}");
+        }
+        assert!(inverse_system(&sys(dmatrix![1e4, 0.0; 0.0, 1e-3])).is_some());
+        assert!(inverse_system(&sys(dmatrix![1e4, 0.0; 0.0, 1e-5])).is_none());
+        assert!(inverse_system(&sys(dmatrix![1.0, 2.0; 2.0, 4.0])).is_none());
+        let tall = StateSpace::new(
+            a.clone(),
+            b.columns(0, 1).into(),
+            c.clone(),
+            dmatrix![1.0; 0.0],
+        );
+        assert!(inverse_system(&tall.unwrap()).is_none());
+    }
 }
