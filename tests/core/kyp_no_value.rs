@@ -410,3 +410,40 @@ fn osp_of_a_relative_degree_one_system_with_an_unstable_zero_has_no_value() {
         "{answer:?}"
     );
 }
+
+/// How close to the index the certified side gets beside a boundary where the best storage is
+/// $P = 0$: the Riccati route's smallest tightening bounds it (measured: $5.4\cdot10^{-5}$).
+const STORAGE_SIDE_RTOL: f64 = 1e-4;
+
+/// Where the frequency optimum admits only indefinite storages, the certified side is the best
+/// value with a storage $P \succ 0$, searched below it. For the all-pass $(s - 1)/(s + 1)$ and
+/// the supply $(-\varepsilon, \tfrac12, \tfrac1{10})$ the frequency test gives
+/// $\varepsilon \le \min\operatorname{Re}G + \tfrac1{10} = -\tfrac9{10}$, but at a scalar
+/// $p \ge 0$, $\det M(p) = (2p - 4\varepsilon)(\tfrac{11}{10} - \varepsilon) - (p - 2\varepsilon + 1)^2$
+/// is $-\tfrac25\varepsilon - 1$ at $p = 0$ and decreases in $p$ for $\varepsilon < -\tfrac1{10}$,
+/// so storages $p \ge 0$ exist exactly for $\varepsilon \le -\tfrac52$ (and $p > 0$ for
+/// $\varepsilon < -\tfrac52$): the index is $-\tfrac52$, bracketed by the certified side just
+/// below it and the frequency side $-\tfrac9{10}$. `verify` agrees either side of $-\tfrac52$.
+#[test]
+fn the_certified_side_is_searched_below_an_indefinite_frequency_optimum() {
+    let s = KypSettings::default();
+    let all_pass = ss(dmatrix![-1.0], dmatrix![1.0], dmatrix![-2.0], dmatrix![1.0]);
+    let kind = IndexKind::MaxQ {
+        s: dmatrix![0.5],
+        r: dmatrix![0.1],
+    };
+    let b = certified(&all_pass, &kind);
+    assert!(
+        b.lower <= -2.5
+            && b.lower >= -2.5 * (1.0 + STORAGE_SIDE_RTOL)
+            && b.value.to_bits() == b.lower.to_bits(),
+        "{b:?}"
+    );
+    assert!(relative_eq!(b.upper, -0.9, max_relative = 1e-6), "{b:?}");
+    let supply =
+        |epsilon: f64| SupplyRate::new(dmatrix![-epsilon], dmatrix![0.5], dmatrix![0.1]).unwrap();
+    let above = verify(&all_pass, &supply(-2.5 + 1e-3), &s).unwrap();
+    assert!(above.certificate().is_none(), "{above:?}");
+    let below = verify(&all_pass, &supply(-2.5 - 1e-3), &s).unwrap();
+    assert!(below.certificate().is_some(), "{below:?}");
+}

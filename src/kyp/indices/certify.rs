@@ -31,6 +31,16 @@ const LEVEL_SET_RTOL: f64 = 1e-10;
 /// when certifying the index.
 const BACKOFF_STEPS: [f64; 7] = [1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3];
 
+/// Relative back-offs beyond [`BACKOFF_STEPS`], tried when none of those proves a storage: where
+/// the frequency optimum admits only indefinite storages (a family with $Q \not\preceq 0$, such
+/// as OSP or the largest $\varepsilon$), the best $\theta$ with a storage $P \succeq 0$ lies
+/// further from it.
+const STORAGE_BACKOFF_STEPS: [f64; 9] = [1e-2, 3e-2, 1e-1, 3e-1, 1.0, 3.0, 10.0, 1e2, 1e3];
+
+/// Bisection steps at most between the largest of those back-offs that failed and the first that
+/// proved (each halves the gap; the search stops at [`LEVEL_SET_RTOL`] relative width).
+const STORAGE_BISECTION_STEPS: usize = 40;
+
 /// Relative slack of the frequency-bound cap that keeps the index SDP bounded.
 const CAP_SLACK: f64 = 0.1;
 
@@ -255,14 +265,63 @@ pub(super) fn certify_near(
             }
         }
     }
+    if best.is_none() && within.is_none() {
+        best = beyond_the_backoffs(sys, f, theta_star, settings, &hints)?;
+    }
     best.or(within.map(|(_, th, c)| (th, c)))
         .ok_or_else(|| KypError::Numerical {
         step: "index certification",
         reason: format!(
-            "the optimum θ* = {theta_star:e} of '{}' could not be certified after backing off by up to 1e-3",
-            kind.name()
+            "the optimum θ* = {theta_star:e} of '{}' could not be certified: no storage passed the rigorous check at relative back-offs up to {:e}",
+            kind.name(),
+            STORAGE_BACKOFF_STEPS[STORAGE_BACKOFF_STEPS.len() - 1]
         ),
     })
+}
+
+/// When no back-off up to $10^{-3}$ proves a storage: the larger back-offs of
+/// [`STORAGE_BACKOFF_STEPS`] (Riccati and regularised storages only, each through the rigorous
+/// check), then bisection between the last that failed and the first that proved, so that the
+/// certified side approaches the best $\theta$ with a storage the check accepts. `None` when
+/// none proves.
+fn beyond_the_backoffs(
+    sys: &StateSpace,
+    f: &Family,
+    theta_star: f64,
+    settings: &KypSettings,
+    hints: &[f64],
+) -> Result<Option<(f64, Certificate)>, KypError> {
+    // The SDP (n⁶) is not solved for each of up to 49 values; its size limit of zero skips it.
+    let riccati_only = KypSettings {
+        sdp_max_states: 0,
+        ..settings.clone()
+    };
+    let proved = |th: f64| -> Result<Option<Certificate>, KypError> {
+        let supply = supply_at(&f.fam, th)?;
+        Ok(crate::kyp::primal_certificate(sys, &supply, &riccati_only, hints)?.certificate)
+    };
+    let last = BACKOFF_STEPS[BACKOFF_STEPS.len() - 1];
+    let mut failed = backed_off(sys, f, theta_star, last);
+    for beta in STORAGE_BACKOFF_STEPS {
+        let th = backed_off(sys, f, theta_star, beta);
+        let Some(mut cert) = proved(th)? else {
+            failed = th;
+            continue;
+        };
+        let mut good = th;
+        for _ in 0..STORAGE_BISECTION_STEPS {
+            if (good - failed).abs() <= LEVEL_SET_RTOL * (good.abs() + failed.abs()) {
+                break;
+            }
+            let mid = 0.5 * (failed + good);
+            match proved(mid)? {
+                Some(c) => (good, cert) = (mid, c),
+                None => failed = mid,
+            }
+        }
+        return Ok(Some((good, cert)));
+    }
+    Ok(None)
 }
 
 #[cfg(test)]
