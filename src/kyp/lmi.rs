@@ -157,6 +157,11 @@ fn null_space_with_scale(m: &DMatrix<f64>, rtol: f64, scale: f64) -> DMatrix<f64
     out
 }
 
+/// Eigenvalues of $LL^\top$ (squared singular values of the repair's linear map) below this
+/// fraction of the largest count as zero: directions in which no symmetric $\Delta P$ moves
+/// $\Delta P\,BW$ are left alone rather than divided by rounding.
+const EQUALITY_REPAIR_EIG_RTOL: f64 = 1e-12;
+
 /// Least-norm symmetric correction making $P B W = \hat S W$ hold to rounding: the solver's
 /// point satisfies the equality only to its own tolerance, and an exactly zero block is what
 /// makes the full $M(P)$ negative semidefinite rather than nearly so.
@@ -201,7 +206,7 @@ pub(crate) fn repair_equality(
     let top = vals.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
     let mut y = nalgebra::DVector::zeros(n * k);
     for (i, &lam) in vals.iter().enumerate() {
-        if lam > 1e-12 * top {
+        if lam > EQUALITY_REPAIR_EIG_RTOL * top {
             let q = vecs.column(i);
             y += q * (q.dot(&rhs) / lam);
         }
@@ -216,4 +221,28 @@ pub(crate) fn repair_equality(
         }
     }
     p + dp
+}
+
+#[cfg(test)]
+mod tests {
+    use super::repair_equality;
+    use nalgebra::{dmatrix, DMatrix};
+
+    /// The repair solves $P'BW = T$ for a target reachable by a symmetric $P_0$ ($T = P_0BW$),
+    /// keeps $P'$ symmetric, moves $P$ no further than $P_0$ is (least norm), and leaves $P$
+    /// as it is when $BW = 0$ (nothing can be corrected).
+    #[test]
+    fn the_equality_repair_is_the_least_norm_symmetric_solution() {
+        let p = dmatrix![2.0, 0.5, -0.3; 0.5, 1.0, 0.2; -0.3, 0.2, 3.0];
+        let p0 = dmatrix![1.0, -0.4, 0.1; -0.4, 2.5, 0.6; 0.1, 0.6, 0.7];
+        let bw = dmatrix![1.0, 0.0; 0.5, 2.0; -1.0, 0.3];
+        let target = &p0 * &bw;
+        let repaired = repair_equality(&p, &bw, &target);
+        assert!((&repaired * &bw - &target).amax() < 1e-13, "{repaired}");
+        assert!(approx::relative_eq!(repaired, repaired.transpose(), epsilon = 0.0));
+        assert!((&repaired - &p).norm() <= (&p0 - &p).norm() + 1e-13);
+        let zero = DMatrix::zeros(3, 2);
+        let same = repair_equality(&p, &zero, &zero);
+        assert!(same.iter().zip(p.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
+    }
 }

@@ -510,24 +510,34 @@ fn horizon_is_the_first_and_last_time() {
     assert!(poly.sample_midpoints(&[-1.0, 0.0, 2.0]).is_ok());
 }
 
+/// The scalar schedule $f$ on $[0, 1]$ with Lipschitz constant `l`.
+fn scalar(f: fn(f64) -> f64, l: f64) -> Schedule {
+    Schedule::closure(1, 0.0, 1.0, l, move |t| DMatrix::from_element(1, 1, f(t))).unwrap()
+}
+
 /// The scalar schedules $\Phi_1(t) = 3(1 + t)$ and $\Phi_2(t) = 2 - t$ on $[0, 1]$, with their
 /// Lipschitz constants 3 and 1.
 fn linear_pair() -> (Schedule, Schedule) {
-    let one = |f: fn(f64) -> f64, l: f64| {
-        Schedule::closure(1, 0.0, 1.0, l, move |t| DMatrix::from_element(1, 1, f(t))).unwrap()
-    };
-    (one(|t| 3.0 * (1.0 + t), 3.0), one(|t| 2.0 - t, 1.0))
+    (scalar(|t| 3.0 * (1.0 + t), 3.0), scalar(|t| 2.0 - t, 1.0))
+}
+
+/// [`linear_pair`] mirrored, $t \mapsto 1 - t$: the supremum 37 is at $t = 0$, the left end of
+/// the first cell.
+fn mirrored_linear_pair() -> (Schedule, Schedule) {
+    (scalar(|t| 3.0 * (2.0 - t), 3.0), scalar(|t| 1.0 + t, 1.0))
 }
 
 /// The certified margin of $\bar\sigma$ sums is measured from an attained value: for
 /// $\Phi_1(t) = 3(1 + t)$, $\Phi_2(t) = 2 - t$ on $[0, 1]$, $\sum_i\sigma_{\max}^2(\Phi_i(t)) =
 /// 9(1 + t)^2 + (2 - t)^2$ is largest at $t = 1$, an evaluation point, so `value` −
 /// `certified_margin` is that supremum, 37, and `value` ≥ 37 with a margin that shrinks with the
-/// cells (about $1/m$).
+/// cells (about $1/m$); likewise for the mirrored pair, largest at $t = 0$.
 #[test]
 fn sigma_bar_sum_margin_is_measured_from_the_attained_supremum() {
-    let (a, b) = linear_pair();
-    for cells in [16, 256] {
+    for ((a, b), cells) in [linear_pair(), mirrored_linear_pair()]
+        .into_iter()
+        .flat_map(|pair| [(pair.clone(), 16), (pair, 256)])
+    {
         let set = BoundSettings {
             cells_per_piece: cells,
         };

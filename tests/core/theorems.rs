@@ -47,7 +47,7 @@ proptest! {
     }
 
     /// Theorem 2's $(-\varepsilon\mathbf 1, S, \delta\mathbf 1)$ holds; Lemmas 2, 3 hold pointwise;
-    /// Lemma 2's $\varepsilon = \varepsilon_{\min}/\bar\sigma_\Psi^2$.
+    /// Lemma 2's $\varepsilon = \varepsilon_{\min}/\bar\sigma_\Psi^2$ and $Q = -\varepsilon I$.
     #[test]
     fn theorem2_conclusion_and_pointwise_lemmas(seed in any::<u64>(), n in 1usize..=4, nu in 1usize..=4, ny in 1usize..=4, k in 1usize..=5) {
         let inst = theorem2_instance(seed, n, nu, ny, k, true, true);
@@ -74,6 +74,9 @@ proptest! {
             sigma = sigma.max(row.singular_values().max());
         }
         prop_assert!(relative_eq!(th.lemma2.epsilon, eps_min / (sigma * sigma), epsilon = 1e-14, max_relative = 1e-9), "ε = {} vs {eps_min}/{sigma}²", th.lemma2.epsilon);
+        // Its conclusion is Q = −εI exactly.
+        let q = th.lemma2.q.clone().unwrap();
+        prop_assert!(relative_eq!(q, DMatrix::identity(ny, ny) * -th.lemma2.epsilon, epsilon = 0.0), "{q}");
     }
 }
 
