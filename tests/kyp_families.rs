@@ -25,6 +25,7 @@ mod kyp_reference;
 
 use kyp_evaluation::*;
 use kyp_reference::*;
+use nalgebra::DMatrix;
 use qsr_sched::generators;
 use qsr_sched::kyp::indices::{index, IndexAnswer, IndexKind};
 use qsr_sched::kyp::{verify, KypSettings, Verdict, Witness};
@@ -406,4 +407,122 @@ fn regression_lightly_damped_isp_proved_1e6_inside_the_index() {
             v.name()
         );
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// OSP on the families.
+
+/// Relative agreement of a certified OSP side with the attained frequency bound where the two
+/// must meet (a minimum-phase $G$ with $D$ invertible).
+const OSP_RTOL: f64 = 1e-6;
+
+/// The OSP frequency bound at ω, computed here: the largest ε with
+/// $\operatorname{He}G - \varepsilon G^*G \succeq 0$, $\lambda_{\min}(L^{-1}\operatorname{He}G\,L^{-*})$
+/// for $G^*G = LL^*$ (ω = ∞: $G = D$); `+∞` where $G^*G$ is not definite (no bound from ω).
+fn osp_bound_at(sys: &StateSpace, omega: f64) -> f64 {
+    let g = if omega.is_infinite() {
+        Some(sys.d().map(|v| C::new(v, 0.0)))
+    } else {
+        g_at(sys, omega)
+    };
+    let Some(g) = g else { return f64::INFINITY };
+    let he = (&g + g.adjoint()) * C::new(0.5, 0.0);
+    let Some(chol) = (g.adjoint() * &g).cholesky() else {
+        return f64::INFINITY;
+    };
+    let l = chol.l();
+    let left = l.solve_lower_triangular(&he).unwrap();
+    let both = l.solve_lower_triangular(&left.adjoint()).unwrap();
+    let sym = (&both + both.adjoint()) * C::new(0.5, 0.0);
+    sym.symmetric_eigen()
+        .eigenvalues
+        .iter()
+        .fold(f64::INFINITY, |a, v| a.min(*v))
+}
+
+/// Largest real part of the eigenvalues of `m` (nalgebra's Schur form, not the library's LAPACK).
+fn abscissa(m: DMatrix<f64>) -> f64 {
+    schur_eigenvalues(m)
+        .unwrap()
+        .iter()
+        .fold(f64::NEG_INFINITY, |a, z| a.max(z.re))
+}
+
+/// The zeros' abscissa, computed here: of $A - BD^{-1}C$ for an invertible $D$, of
+/// $A - B(CB)^{-1}CA$ (its nonzero eigenvalues) for $D = 0$ and an invertible $CB$.
+fn zero_abscissa(sys: &StateSpace) -> Option<f64> {
+    let (a, b, c, d) = (sys.a(), sys.b(), sys.c(), sys.d());
+    let invertible = |m: &DMatrix<f64>| {
+        let sv = m.singular_values();
+        (sv.min() > 1e-6 * sv.max())
+            .then(|| m.clone().try_inverse())
+            .flatten()
+    };
+    if d.amax() != 0.0 {
+        return invertible(d).map(|di| abscissa(a - b * di * c));
+    }
+    invertible(&(c * b)).map(|cbi| abscissa(a - b * cbi * (c * a)))
+}
+
+/// OSP on the first 400 systems of the families (the square ones): `index` never fails; a
+/// bracket's certified side is never above the frequency bound attained here (the index is at
+/// most that), and its certificate passes the check again; a "no value" from a right-half-plane zero has one by
+/// the zeros computed here; and every minimum-phase system with $D$ invertible (where
+/// $G^{-1}$ is stable, so its ISP storages, which are $G$'s OSP storages, are all
+/// $P \succeq 0$ and the index is the frequency bound) is certified to [`OSP_RTOL`] of it.
+#[test]
+fn osp_on_the_families_never_fails_and_meets_its_references() {
+    let s = KypSettings::default();
+    let (mut certified, mut meets) = (0, 0);
+    for id in 0..400 {
+        let (_, sys) = system(id);
+        if sys.n_u() != sys.n_y() {
+            continue;
+        }
+        let answer =
+            index(&sys, &IndexKind::Osp, &s).unwrap_or_else(|e| panic!("system {id}: {e}"));
+        let (_, neg) = attained_max(&sys, &|w| -osp_bound_at(&sys, w));
+        let sampled = -neg;
+        let zeros = zero_abscissa(&sys);
+        let min_phase = sys.d().amax() != 0.0 && zeros.is_some_and(|z| z < 0.0);
+        match &answer {
+            IndexAnswer::Certified(b) | IndexAnswer::Within(b) => {
+                let tol = OSP_RTOL * sampled.abs().max(1.0);
+                assert!(
+                    b.lower <= b.upper && b.lower <= sampled + tol,
+                    "system {id}: {b:?} vs {sampled}"
+                );
+                if let IndexAnswer::Certified(b) = &answer {
+                    let supply = osp_supply(sys.n_u(), b.lower);
+                    let chk =
+                        qsr_sched::kyp::check_certificate(&sys, &supply, &b.certificate.p).unwrap();
+                    assert!(chk.accepted, "system {id}: {chk:?}");
+                    certified += 1;
+                    if min_phase && b.lower >= sampled - tol {
+                        meets += 1;
+                    }
+                }
+            }
+            IndexAnswer::NoFiniteIndex(no) => {
+                let reason = no.to_string();
+                if reason.contains("zero dynamics") {
+                    assert!(zeros.is_some_and(|z| z > 0.0), "system {id}: {reason}");
+                }
+                assert!(!min_phase, "system {id}: {reason}");
+            }
+            other => panic!("system {id}: {other:?}"),
+        }
+    }
+    let min_phase_count = (0..400)
+        .map(system)
+        .filter(|(_, sys)| sys.n_u() == sys.n_y() && sys.d().amax() != 0.0)
+        .filter(|(_, sys)| zero_abscissa(sys).is_some_and(|z| z < 0.0))
+        .count();
+    assert!(min_phase_count > 0 && meets == min_phase_count, "{meets} of {min_phase_count} minimum-phase systems certified at the frequency bound ({certified} certified)");
+}
+
+/// The OSP supply $(-\varepsilon I, \tfrac12 I, 0)$.
+fn osp_supply(n: usize, epsilon: f64) -> qsr_sched::SupplyRate {
+    let eye = DMatrix::<f64>::identity(n, n);
+    qsr_sched::SupplyRate::new(&eye * -epsilon, &eye * 0.5, DMatrix::zeros(n, n)).unwrap()
 }
