@@ -1,4 +1,4 @@
-//! The Monte Carlo's normal samples (Box–Muller).
+//! The Monte Carlo: its normal samples (Box–Muller) and its invariance under shifting time.
 
 use super::rand_distr_free::standard_normal;
 
@@ -19,4 +19,43 @@ fn box_muller_samples_are_standard_normal() {
     assert!((var - 1.0).abs() < 0.04, "variance {var}");
     assert!((m4 - 3.0).abs() < 0.2, "fourth moment {m4}");
     assert!((inside - 0.682_689).abs() < 0.01, "P(|X| < 1) = {inside}");
+}
+
+/// The Monte Carlo depends on the grid's durations only: on $1/(s + 1)$ with storage
+/// $\tfrac12x^2$, the passive supply and a grid shifted by 8 (dyadic times, so the durations
+/// are the same floats), the relative minimum and the disagreement are the same, since the scale
+/// uses the horizon $t_K - t_0$.
+#[test]
+fn the_monte_carlo_is_invariant_under_shifting_time() {
+    use crate::checker::{monte_carlo, CheckerSettings, LtiSubsystem, ScheduledLti};
+    use crate::scheduling::SampledSchedule;
+    use crate::{StateSpace, SupplyRate};
+    use nalgebra::DMatrix;
+    let m = |x: f64| DMatrix::from_element(1, 1, x);
+    let plant = |t0: f64| {
+        let times: Vec<f64> = [0.0, 0.25, 1.0, 2.0].iter().map(|t| t + t0).collect();
+        let one = SampledSchedule::constant(times, m(1.0)).unwrap();
+        let system = StateSpace::new(m(-1.0), m(1.0), m(1.0), m(0.0)).unwrap();
+        let sub = LtiSubsystem {
+            system,
+            storage: m(0.5),
+        };
+        ScheduledLti::new(vec![sub], vec![one.clone()], vec![one]).unwrap()
+    };
+    let supply = SupplyRate::passive(1).unwrap();
+    let set = CheckerSettings::default();
+    let at = |t0| monte_carlo(&plant(t0), &supply, &[1.0], 6, 11, &set).unwrap();
+    let (base, shifted) = (at(0.0), at(8.0));
+    assert!(base.min_relative > 0.0);
+    assert!(approx::relative_eq!(
+        base.min_relative,
+        shifted.min_relative,
+        max_relative = 1e-12
+    ));
+    assert!(approx::relative_eq!(
+        base.max_disagreement,
+        shifted.max_disagreement,
+        epsilon = 1e-15,
+        max_relative = 1e-6
+    ));
 }

@@ -239,10 +239,17 @@ mod tests {
         let target = &p0 * &bw;
         let repaired = repair_equality(&p, &bw, &target);
         assert!((&repaired * &bw - &target).amax() < 1e-13, "{repaired}");
-        assert!(approx::relative_eq!(repaired, repaired.transpose(), epsilon = 0.0));
+        assert!(approx::relative_eq!(
+            repaired,
+            repaired.transpose(),
+            epsilon = 0.0
+        ));
         assert!((&repaired - &p).norm() <= (&p0 - &p).norm() + 1e-13);
         let zero = DMatrix::zeros(3, 2);
         let same = repair_equality(&p, &zero, &zero);
-        assert!(same.iter().zip(p.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(same
+            .iter()
+            .zip(p.iter())
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
     }
 }

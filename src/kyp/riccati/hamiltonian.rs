@@ -160,4 +160,18 @@ mod tests {
         assert!(hamiltonian(&data(dmatrix![1.0, 0.0; 0.0, 1e-7]), 0.0).is_none());
         assert!(hamiltonian(&data(dmatrix![1.0, 0.0; 0.0, 0.2]), 0.25).is_none());
     }
+
+    /// A reordering that does not split the spectrum $n/n$ gives no basis: the Schur form of
+    /// $\operatorname{diag}(-1, -2, -3, 4)$ has three stable eigenvalues of four. With two of
+    /// each the stable basis spans the coordinates of the stable eigenvalues.
+    #[test]
+    fn an_uneven_split_gives_no_basis() {
+        use crate::kyp::riccati::schur::tests::{assert_only_an_even_split_gives_a_basis, diag};
+        let uneven = schur(diag([-1.0, -2.0, -3.0, 4.0])).unwrap();
+        let even = schur(diag([-1.0, 3.0, -2.0, 4.0])).unwrap();
+        assert_only_an_even_split_gives_a_basis(
+            |s| uneven.ordered_basis(s).unwrap(),
+            |s| even.ordered_basis(s).unwrap(),
+        );
+    }
 }

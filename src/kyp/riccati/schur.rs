@@ -245,24 +245,42 @@ pub(super) fn graph_solution(basis: &DMatrix<f64>) -> Option<DMatrix<f64>> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
-    /// A reordering that does not split the spectrum $n/n$ gives no basis: the pencil
-    /// $(\operatorname{diag}(-1, -2, -3, 4), I)$ has three stable eigenvalues of four. With two
-    /// of each the stable basis spans the first two coordinates.
-    #[test]
-    fn an_uneven_split_gives_no_basis() {
-        let diag = |v: [f64; 4]| DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&v));
-        let uneven = qz(diag([-1.0, -2.0, -3.0, 4.0]), DMatrix::identity(4, 4)).unwrap();
-        assert!(uneven.ordered_basis(true).unwrap().is_none());
-        assert!(uneven.ordered_basis(false).unwrap().is_none());
-        let even = qz(diag([-1.0, 3.0, -2.0, 4.0]), DMatrix::identity(4, 4)).unwrap();
-        let basis = even.ordered_basis(true).unwrap().expect("a 2/2 split");
+    /// $\operatorname{diag}(v)$.
+    pub(in crate::kyp::riccati) fn diag(v: [f64; 4]) -> DMatrix<f64> {
+        DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&v))
+    }
+
+    /// The split test shared by the QZ and the Schur route: `uneven` (of
+    /// $\operatorname{diag}(-1, -2, -3, 4)$, three stable eigenvalues of four) gives no basis
+    /// either way; `even` (of $\operatorname{diag}(-1, 3, -2, 4)$) gives a stable basis spanning
+    /// the first and third coordinates.
+    pub(in crate::kyp::riccati) fn assert_only_an_even_split_gives_a_basis(
+        uneven: impl Fn(bool) -> Option<DMatrix<f64>>,
+        even: impl Fn(bool) -> Option<DMatrix<f64>>,
+    ) {
+        assert!(uneven(true).is_none());
+        assert!(uneven(false).is_none());
+        let basis = even(true).expect("a 2/2 split");
         assert_eq!(basis.shape(), (4, 2));
         for (i, want) in [(0, 1.0), (1, 0.0), (2, 1.0), (3, 0.0)] {
             let row = basis.row(i).norm();
             assert!((row - want).abs() < 1e-12, "row {i}: {row}");
         }
+    }
+
+    /// A reordering that does not split the spectrum $n/n$ gives no basis: the pencil
+    /// $(\operatorname{diag}(-1, -2, -3, 4), I)$ has three stable eigenvalues of four. With two
+    /// of each the stable basis spans the coordinates of the stable eigenvalues.
+    #[test]
+    fn an_uneven_split_gives_no_basis() {
+        let uneven = qz(diag([-1.0, -2.0, -3.0, 4.0]), DMatrix::identity(4, 4)).unwrap();
+        let even = qz(diag([-1.0, 3.0, -2.0, 4.0]), DMatrix::identity(4, 4)).unwrap();
+        assert_only_an_even_split_gives_a_basis(
+            |s| uneven.ordered_basis(s).unwrap(),
+            |s| even.ordered_basis(s).unwrap(),
+        );
     }
 }
