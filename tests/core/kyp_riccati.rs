@@ -498,3 +498,27 @@ fn a_working_candidate_meets_the_balanced_margin() {
     assert!(!cand(-0.25 * eta).works());
     assert!(cand(-eta).works());
 }
+
+/// The singular route ($D = 0$, $R = 0$: regularised Riccati storages corrected to
+/// $PB = \hat S$) certifies without the SDP whatever the units of the input: the passive lag
+/// $1/(s + 1)$, realised with $B = k$ and $C = 1/k$ (the same $G$) for $k = 10^{-3}, 1, 10^3$,
+/// is `dissipative` with `sdp_max_states = 0`.
+#[test]
+fn the_singular_route_certifies_in_any_input_units() {
+    let settings = KypSettings {
+        sdp_max_states: 0,
+        ..KypSettings::default()
+    };
+    let passive = SupplyRate::passive(1).unwrap();
+    for k in [1e-3, 1.0, 1e3] {
+        let lag = StateSpace::new(
+            DMatrix::from_element(1, 1, -1.0),
+            DMatrix::from_element(1, 1, k),
+            DMatrix::from_element(1, 1, 1.0 / k),
+            DMatrix::zeros(1, 1),
+        )
+        .unwrap();
+        let v = verify(&lag, &passive, &settings).unwrap();
+        assert!(matches!(v, Verdict::Dissipative(_)), "k = {k}: {v:?}");
+    }
+}
