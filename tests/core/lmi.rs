@@ -265,7 +265,7 @@ fn bad_constraints_are_errors() {
 }
 
 /// The KKT solver is `"qdldl"` or, in a build with the crate feature `faer`, `"faer"`; anything
-/// else (or `"faer"` without the feature) is refused naming `direct_solve_method`.
+/// else (or `"faer"` without the feature, saying so) is refused naming `direct_solve_method`.
 #[test]
 fn the_kkt_solver_is_one_the_build_has() {
     let with = |m: &'static str| LmiSettings {
@@ -284,6 +284,14 @@ fn the_kkt_solver_is_one_the_build_has() {
     assert!(with("qdldl").validate().is_ok());
     assert!(refused("ldl") && refused(""));
     assert_eq!(refused("faer"), !cfg!(feature = "faer"));
+    // Without the feature the reason says what is missing, not that the name is unknown.
+    if !cfg!(feature = "faer") {
+        let reason = match with("faer").validate() {
+            Err(LmiError::Settings { reason, .. }) => reason,
+            other => panic!("{other:?}"),
+        };
+        assert!(reason.contains("feature"), "{reason}");
+    }
 }
 
 /// `constraint_names` lists every accepted constraint's name in the order added, whatever its

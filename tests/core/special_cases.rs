@@ -310,6 +310,38 @@ fn a_certified_zero_nu_bar_is_not_the_strict_case() {
     assert!(tight.consistent);
 }
 
+/// The positive case likewise ($R_i = 1, 2 > 0$): inputs scheduled by $\Phi_u \equiv 0$ declared with a large
+/// Lipschitz constant have a certified $\bar\sigma_u > 0$ but nothing seen, so the case is
+/// `NonNegative` ($R \succeq 0$), not `Positive`; $\Phi_u \equiv 1$ is `Positive`.
+#[test]
+fn a_certified_positive_sigma_bar_of_zero_schedules_is_not_the_strict_case() {
+    let subs = |value: f64, lip: f64| -> Vec<ScheduledSubsystem> {
+        [1.0, 2.0]
+            .iter()
+            .map(|r| {
+                let phi =
+                    Schedule::closure(1, 0.0, 1.0, lip, move |_| DMatrix::identity(1, 1) * value);
+                let m = |x: f64| DMatrix::from_element(1, 1, x);
+                ScheduledSubsystem {
+                    supply: SupplyRate::new(m(0.0), m(0.5), m(*r)).unwrap(),
+                    phi_u: phi.clone().unwrap(),
+                    phi_y: Schedule::closure(1, 0.0, 1.0, 0.0, |_| DMatrix::identity(1, 1))
+                        .unwrap(),
+                }
+            })
+            .collect()
+    };
+    let zero = corollary1(&subs(0.0, 1e3), &st()).unwrap();
+    assert!(
+        zero.lemma3.sigma_bar_u.value > 0.0,
+        "{:?}",
+        zero.lemma3.sigma_bar_u
+    );
+    assert_eq!(zero.case, CorollaryCase::NonNegative);
+    let one = corollary1(&subs(1.0, 1e-3), &st()).unwrap();
+    assert_eq!(one.case, CorollaryCase::Positive);
+}
+
 #[test]
 fn isp_not_strongly_active_gives_delta_zero() {
     let times = vec![0.0, 1.0, 2.0];
