@@ -245,4 +245,22 @@ mod tests {
             );
         }
     }
+
+    /// Sampled schedules share the fast path only on one grid: on two grids, with $\Phi_1 = 1$
+    /// on $[0, 1), [1, 2)$ and $\Phi_2 = 0.5, 0.5, 3$ on $[0, 0.5), [0.5, 1.5), [1.5, 2)$, the
+    /// samples are not paired by index (which would give $\sup\sum\sigma^2 = 1.25$): the
+    /// supremum is $1 + 9 = 10$.
+    #[test]
+    fn only_one_grid_is_a_common_grid() {
+        let s1 = Schedule::Sampled(
+            SampledSchedule::scalar(vec![0.0, 1.0, 2.0], &[1.0, 1.0], 1).unwrap(),
+        );
+        let s2 = Schedule::Sampled(
+            SampledSchedule::scalar(vec![0.0, 0.5, 1.5, 2.0], &[0.5, 0.5, 3.0], 1).unwrap(),
+        );
+        assert!(sampled_common_grid(&[&s1, &s2]).is_none());
+        assert!(sampled_common_grid(&[&s2, &s2]).is_some());
+        let b = crate::scheduling::sigma_bar_sum(&[&s1, &s2], &Default::default()).unwrap();
+        assert!(relative_eq!(b.value, 10.0, max_relative = 1e-12), "{b:?}");
+    }
 }
