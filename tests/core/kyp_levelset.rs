@@ -216,3 +216,23 @@ fn a_theta_dependent_s_column_is_not_a_singular_input() {
     let ls = level_set_index(&sys, &z, &(-&one), &dmatrix![0.5], &z, &z, &z, true, 1e-9).unwrap();
     assert!(matches!(ls, LevelSet::Unbounded { .. }), "{ls:?}");
 }
+
+/// The wanted relative width must be positive and finite: 0, −1, ∞ and NaN are refused naming
+/// `rtol`, 10⁻⁹ is accepted.
+#[test]
+fn the_level_set_width_must_be_positive_and_finite() {
+    let sys = python_control_example();
+    let (z, one) = (dmatrix![0.0], dmatrix![1.0]);
+    let run =
+        |rtol: f64| level_set_index(&sys, &z, &(-&one), &dmatrix![0.5], &z, &z, &z, true, rtol);
+    for bad in [0.0, -1.0, f64::INFINITY, f64::NAN] {
+        assert!(
+            matches!(
+                run(bad),
+                Err(qsr_sched::kyp::KypError::Parameter { name: "rtol", .. })
+            ),
+            "rtol = {bad}"
+        );
+    }
+    assert!(run(1e-9).is_ok());
+}
