@@ -105,9 +105,9 @@ pub enum InconclusiveReason {
 impl std::fmt::Display for InconclusiveReason {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Self::StorageNotPositive { p_lower_bound: Some(b) } => write!(f, "the best storage found is not provably positive definite (proved λ_min(P) ≥ {b:e}); no witness of non-dissipativity either: the system is on the boundary within floating point"),
+            Self::StorageNotPositive { p_lower_bound: Some(b) } => write!(f, "the best storage found is not provably positive definite (proved λ_min(P) ≥ {b:e}); no witness of non-dissipativity either: the supply may be on the boundary within floating point, or admit only storages that are not positive definite (which no frequency witness refutes)"),
             Self::StorageNotPositive { p_lower_bound: None } => write!(f, "the best storage found is not provably positive definite; no witness of non-dissipativity either"),
-            Self::LmiNotProved { lmi_upper_bound: Some(b), magnitude } => write!(f, "the best storage found proves only λ_max(M(P)) ≤ {b:e} (|M| up to {magnitude:e}); no witness of non-dissipativity either: the system is on the boundary within floating point"),
+            Self::LmiNotProved { lmi_upper_bound: Some(b), magnitude } => write!(f, "the best storage found proves only λ_max(M(P)) ≤ {b:e} (|M| up to {magnitude:e}); no witness of non-dissipativity either: the supply may be on the boundary within floating point"),
             Self::LmiNotProved { lmi_upper_bound: None, .. } => write!(f, "no bound on λ_max(M(P)) could be proved for the best storage found; no witness of non-dissipativity either"),
             Self::InfeasibleWithoutWitness => write!(f, "the solver reports the LMI infeasible but no checkable witness was found (boundary case)"),
             Self::SolverStopped { status } => write!(f, "the SDP solver stopped with status {status:?}"),
