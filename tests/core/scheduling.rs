@@ -554,21 +554,26 @@ fn sigma_bar_sum_margin_is_measured_from_the_attained_supremum() {
 /// User factors are accepted only if they reproduce $S = U\operatorname{diag}(\Sigma_1, 0)V^\top$
 /// to rounding: the exact SVD factors of a rank-1 $S$ pass, and the same with $\Sigma_1$ off by
 /// a relative $10^{-6}$ (an error of $10^{-6}\|S\|$, far above rounding and far below
-/// $\|S\|$) are refused, naming the field `factors`.
+/// $\|S\|$) are refused, naming the field `factors`, for $S$ scaled by $10^{-4}$, 1 and $10^4$.
 #[test]
 fn user_factors_must_reproduce_s_to_rounding() {
     let mut g = rng(11);
     let s = rank_matrix(&mut g, 3, 2, 1);
     let f = svd_factors(&s).unwrap();
     let b = free_blocks(&mut g, 2, 3, 1, 1.0);
-    assert!(construct(&s, &b, Some(&f)).is_ok());
-    let mut off = f.clone();
-    off.sigma1[0] *= 1.0 + 1e-6;
-    match construct(&s, &b, Some(&off)) {
-        Err(ScheduleError::Parameter { name, reason }) => {
-            assert_eq!(name, "factors", "{reason}");
+    // The same at every scale of S (the tolerance is relative to ‖S‖).
+    for k in [1e-4, 1.0, 1e4] {
+        let sk = &s * k;
+        let fk = svd_factors(&sk).unwrap();
+        assert!(construct(&sk, &b, Some(&fk)).is_ok(), "k = {k}");
+        let mut off = fk.clone();
+        off.sigma1[0] *= 1.0 + 1e-6;
+        match construct(&sk, &b, Some(&off)) {
+            Err(ScheduleError::Parameter { name, reason }) => {
+                assert_eq!(name, "factors", "{reason}");
+            }
+            other => panic!("k = {k}: factors off by 1e-6 accepted: {other:?}"),
         }
-        other => panic!("factors off by 1e-6 accepted: {other:?}"),
     }
     // Orthogonality is required to 10·RANK_RTOL·max(n_u, n_y) entrywise in UᵀU − I and VᵀV − I:
     // tilting a column outside the rank (U's last, V's column 1, so S is still reproduced) by a
