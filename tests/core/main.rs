@@ -23,6 +23,7 @@ mod pseudo_commute;
 mod refuted_claims;
 mod registry;
 mod scheduling;
+mod scheduling_bounds;
 mod special_cases;
 mod supply;
 mod theorems;
