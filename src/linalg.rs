@@ -11,8 +11,8 @@ mod inverse;
 mod schur;
 pub(crate) use inverse::inverse;
 pub(crate) use schur::{
-    eigenvalues_dgeev, invariant_subspace_right_of, lyapunov, real_schur, with_workspace,
-    LyapunovSolver,
+    eigenvalues_dgeev, invariant_subspace_right_of, lyapunov, real_schur, reordered_schur_vectors,
+    with_workspace, LyapunovSolver, RealSchur,
 };
 
 pub(crate) type CMatrix = DMatrix<Complex<f64>>;

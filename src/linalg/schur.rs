@@ -132,27 +132,18 @@ pub(crate) fn real_schur(a: &DMatrix<f64>) -> Result<RealSchur, LapackFailure> {
     Ok(RealSchur { t, u, wr, wi })
 }
 
-/// An orthonormal basis of $A$'s invariant subspace for its eigenvalues with
-/// $\operatorname{Re}\lambda >$ `threshold` (`dgees`, then `dtrsen` moves them to the top of the
-/// Schur form; a complex pair is selected whole). $n \times 0$ when there are none; `None` when
-/// the reordering fails (eigenvalues too close to swap).
-pub(crate) fn invariant_subspace_right_of(
-    a: &DMatrix<f64>,
-    threshold: f64,
-) -> Result<Option<DMatrix<f64>>, LapackFailure> {
+/// The Schur vectors of `schur` reordered by `dtrsen` so that the eigenvalues `select`ed
+/// (one flag per diagonal entry; a complex pair moves whole) come first, with their number;
+/// `None` when the reordering fails (eigenvalues too close to swap).
+pub(crate) fn reordered_schur_vectors(
+    schur: &RealSchur,
+    select: &[i32],
+) -> Result<Option<(DMatrix<f64>, usize)>, LapackFailure> {
     const ROUTINE: &str = "dtrsen";
-    let RealSchur {
-        mut t,
-        mut u,
-        mut wr,
-        mut wi,
-    } = real_schur(a)?;
-    let n = a.nrows();
+    let n = schur.t.nrows();
     let ni = dim(n, ROUTINE)?;
-    let select: Vec<i32> = wr.iter().map(|&re| i32::from(re > threshold)).collect();
-    if select.iter().all(|&s| s == 0) {
-        return Ok(Some(DMatrix::zeros(n, 0)));
-    }
+    let (mut t, mut u) = (schur.t.clone(), schur.u.clone());
+    let (mut wr, mut wi) = (schur.wr.clone(), schur.wi.clone());
     let (mut m, mut sv, mut sep, mut info) = (0, [0.0; 1], [0.0; 1], 0);
     let mut work = vec![0.0; n.max(1)];
     let mut iwork = [0; 1];
@@ -162,7 +153,7 @@ pub(crate) fn invariant_subspace_right_of(
         lapack::dtrsen(
             b'N',
             b'V',
-            &select,
+            select,
             ni,
             t.as_mut_slice(),
             ni,
@@ -181,13 +172,32 @@ pub(crate) fn invariant_subspace_right_of(
         );
     }
     match info {
-        0 => Ok(Some(u.columns(0, m as usize).into_owned())),
+        0 => Ok(Some((u, m as usize))),
         1 => Ok(None),
         _ => Err(LapackFailure {
             routine: ROUTINE,
             info,
         }),
     }
+}
+
+/// An orthonormal basis of $A$'s invariant subspace for its eigenvalues with
+/// $\operatorname{Re}\lambda >$ `threshold` (`dgees`, then [`reordered_schur_vectors`]).
+/// $n \times 0$ when there are none; `None` when the reordering fails.
+pub(crate) fn invariant_subspace_right_of(
+    a: &DMatrix<f64>,
+    threshold: f64,
+) -> Result<Option<DMatrix<f64>>, LapackFailure> {
+    let schur = real_schur(a)?;
+    let select: Vec<i32> = schur
+        .wr
+        .iter()
+        .map(|&re| i32::from(re > threshold))
+        .collect();
+    if select.iter().all(|&s| s == 0) {
+        return Ok(Some(DMatrix::zeros(a.nrows(), 0)));
+    }
+    Ok(reordered_schur_vectors(&schur, &select)?.map(|(u, m)| u.columns(0, m).into_owned()))
 }
 
 /// The Lyapunov operator $X \mapsto A^\top X + XA$ of one $A$, factored once

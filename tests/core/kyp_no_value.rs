@@ -304,20 +304,7 @@ fn osp_of_a_non_minimum_phase_system_has_no_value() {
         bracket_contains(b.lower, b.upper, reference),
         "{b:?} vs {reference}"
     );
-    let hidden_zero = ss(
-        dmatrix![-1.0, 0.0; 0.0, 1.0],
-        dmatrix![1.0; 1.0],
-        dmatrix![1.0, 0.0],
-        dmatrix![1.0],
-    );
-    let answer = index(&hidden_zero, &IndexKind::Osp, &s);
-    assert!(
-        !matches!(
-            answer,
-            Ok(IndexAnswer::NoFiniteIndex(_)) | Ok(IndexAnswer::Certified(_))
-        ),
-        "{answer:?}"
-    );
+    assert_hidden_unstable_mode_is_no_proof(1.0);
 }
 
 /// OSP of a strictly proper system of relative degree one with a zero in the right half plane
@@ -395,20 +382,7 @@ fn osp_of_a_relative_degree_one_system_with_an_unstable_zero_has_no_value() {
         b.lower <= 0.0 && 0.0 <= b.upper && b.upper - b.lower < 1e-6,
         "{b:?}"
     );
-    let hidden = ss(
-        dmatrix![-1.0, 0.0; 0.0, 1.0],
-        dmatrix![1.0; 1.0],
-        dmatrix![1.0, 0.0],
-        dmatrix![0.0],
-    );
-    let answer = index(&hidden, &IndexKind::Osp, &s);
-    assert!(
-        !matches!(
-            answer,
-            Ok(IndexAnswer::NoFiniteIndex(_)) | Ok(IndexAnswer::Certified(_))
-        ),
-        "{answer:?}"
-    );
+    assert_hidden_unstable_mode_is_no_proof(0.0);
 }
 
 /// How close to the index the certified side gets beside a boundary where the best storage is
@@ -446,4 +420,25 @@ fn the_certified_side_is_searched_below_an_indefinite_frequency_optimum() {
     assert!(above.certificate().is_none(), "{above:?}");
     let below = verify(&all_pass, &supply(-2.5 - 1e-3), &s).unwrap();
     assert!(below.certificate().is_some(), "{below:?}");
+}
+
+/// $1/(s + 1)$ plus `d` beside a hidden unstable mode ($A = \operatorname{diag}(-1, 1)$,
+/// $B = (1, 1)^\top$, $C = (1, 0)$): its zero dynamics have the unstable mode too, but with
+/// $Cv = 0$ (and $CAv = 0$) the supply does not see it, so OSP is neither `no_finite_index` nor
+/// certified (no $P \succ 0$ exists).
+fn assert_hidden_unstable_mode_is_no_proof(d: f64) {
+    let sys = ss(
+        dmatrix![-1.0, 0.0; 0.0, 1.0],
+        dmatrix![1.0; 1.0],
+        dmatrix![1.0, 0.0],
+        dmatrix![d],
+    );
+    let answer = index(&sys, &IndexKind::Osp, &KypSettings::default());
+    assert!(
+        !matches!(
+            answer,
+            Ok(IndexAnswer::NoFiniteIndex(_)) | Ok(IndexAnswer::Certified(_))
+        ),
+        "D = {d}: {answer:?}"
+    );
 }

@@ -49,79 +49,39 @@ pub(super) fn hamiltonian(data: &Data, eta: f64) -> Option<DMatrix<f64>> {
 }
 
 /// A real Schur form $H = ZTZ^\top$ with the eigenvalues.
-pub(super) struct Schur {
-    t: DMatrix<f64>,
-    z: DMatrix<f64>,
-    wr: Vec<f64>,
-    wi: Vec<f64>,
-}
+pub(super) struct Schur(crate::linalg::RealSchur);
 
 /// Real Schur form of `h` by `dgees` (no ordering; [`crate::linalg::real_schur`]).
 pub(super) fn schur(h: DMatrix<f64>) -> Result<Schur, KypError> {
     let rs = crate::linalg::real_schur(&h)
         .map_err(|f| lapack_err("Riccati Schur form (dgees)", f.info))?;
-    Ok(Schur {
-        t: rs.t,
-        z: rs.u,
-        wr: rs.wr,
-        wi: rs.wi,
-    })
+    Ok(Schur(rs))
 }
 
 impl Schur {
     /// An eigenvalue within [`RICCATI_AXIS_RTOL`] (relative to `scale`, the norm of $H$) of the
     /// imaginary axis.
     pub(super) fn has_axis_eigenvalue(&self, scale: f64) -> bool {
-        let tol = scaled(RICCATI_AXIS_RTOL, scale, self.wr.len());
-        self.wr.iter().any(|re| re.abs() <= tol)
+        let tol = scaled(RICCATI_AXIS_RTOL, scale, self.0.wr.len());
+        self.0.wr.iter().any(|re| re.abs() <= tol)
     }
 
     /// The first `n` Schur vectors after moving the stable (or unstable) eigenvalues to the
     /// top by `dtrsen`; `None` when the reordering fails or the split is not `n`/`n`.
     pub(super) fn ordered_basis(&self, stable: bool) -> Result<Option<DMatrix<f64>>, KypError> {
-        let k = self.wr.len();
-        let ki = k as i32;
+        let k = self.0.wr.len();
         let select: Vec<i32> = self
+            .0
             .wr
             .iter()
             .map(|re| i32::from((*re < 0.0) == stable))
             .collect();
-        let (mut t, mut z) = (self.t.clone(), self.z.clone());
-        let (mut wr, mut wi) = (self.wr.clone(), self.wi.clone());
-        let (mut s, mut sep) = ([0.0; 1], [0.0; 1]);
-        let mut work = vec![0.0; k + 16];
-        let mut iwork = [0; 1];
-        let lwork = work.len() as i32;
-        let (mut msel, mut info) = (0, 0);
-        // SAFETY: JOB = 'N', COMPQ = 'V' with LDT = LDQ = k; WORK has k + 16 ≥ max(1, N)
-        // entries and IWORK 1, the documented minima for JOB = 'N'.
-        unsafe {
-            lapack::dtrsen(
-                b'N',
-                b'V',
-                &select,
-                ki,
-                t.as_mut_slice(),
-                ki,
-                z.as_mut_slice(),
-                ki,
-                &mut wr,
-                &mut wi,
-                &mut msel,
-                &mut s,
-                &mut sep,
-                &mut work,
-                lwork,
-                &mut iwork,
-                1,
-                &mut info,
-            );
-        }
-        match info {
-            0 if 2 * msel as usize == k => Ok(Some(z.columns(0, k / 2).into_owned())),
-            0 | 1 => Ok(None),
-            _ => Err(lapack_err("Riccati reordering (dtrsen)", info)),
-        }
+        let reordered = crate::linalg::reordered_schur_vectors(&self.0, &select)
+            .map_err(|f| lapack_err("Riccati reordering (dtrsen)", f.info))?;
+        Ok(match reordered {
+            Some((z, msel)) if 2 * msel == k => Some(z.columns(0, k / 2).into_owned()),
+            _ => None,
+        })
     }
 }
 
