@@ -133,3 +133,23 @@ fn a_zero_divisor_of_the_lyapunov_solve_is_no_solution() {
         assert!(solve_lyapunov_complex(&a).is_none(), "{a}");
     }
 }
+
+/// The Hurwitz certificate is proved by either Lyapunov route: $A = \operatorname{diag}(-10^{-300},
+/// -1)$ is Hurwitz, and LAPACK's real Schur route proves it ($x_{11} = 1/(2\cdot 10^{-300})$ is
+/// finite), while the complex route does not (its complex division squares $|t_{11} + t_{11}|$,
+/// which underflows), so the certificate must be their disjunction.
+#[test]
+fn the_hurwitz_certificate_needs_only_one_lyapunov_route() {
+    let a = DMatrix::from_row_slice(2, 2, &[-1e-300, 0.0, 0.0, -1.0]);
+    assert!(solve_lyapunov(&a).is_some_and(|x| lyapunov_certifies(&a, x)));
+    assert!(!solve_lyapunov_complex(&a).is_some_and(|x| lyapunov_certifies(&a, x)));
+    assert!(lyapunov_certificate(&a));
+    let sys = StateSpace::new(
+        a,
+        DMatrix::zeros(2, 1),
+        DMatrix::zeros(1, 2),
+        DMatrix::zeros(1, 1),
+    )
+    .unwrap();
+    assert!(sys.is_hurwitz());
+}

@@ -35,7 +35,10 @@ fn numerical_rank_with(m: &DMatrix<f64>, sc: &mut SvScratch) -> usize {
     if hi == 0.0 {
         return 0;
     }
-    if m.nrows() == m.ncols() && lo_min > scaled(SCHEDULE_RANK_RTOL, hi.max(1.0), m.nrows()) {
+    // Scheduling matrices are square (`SampledSchedule::new` checks it), so σ_min bounds
+    // the rank.
+    debug_assert_eq!(m.nrows(), m.ncols());
+    if lo_min > scaled(SCHEDULE_RANK_RTOL, hi.max(1.0), m.nrows()) {
         return m.nrows();
     }
     let sv = sc.svals(m);

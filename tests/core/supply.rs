@@ -302,3 +302,24 @@ fn classify_counts_s_at_the_rank_tolerance_as_zero() {
         "{above:?}"
     );
 }
+
+/// A finite L2 gain needs $R$ above the same rank tolerance $\tau$: with $Q = -1$ and $S = 0$,
+/// $R = \tau$ is no gain supply (the strict threshold, as for $S$), while $R = 2\tau$ is one with
+/// $\gamma = \sqrt{R/(-Q)} = \sqrt{2\tau}$.
+#[test]
+fn classify_needs_r_above_the_rank_tolerance_for_a_gain() {
+    let tau = qsr_sched::tolerance::RANK_RTOL;
+    let at = |r: f64| SupplyRate::new(dmatrix![-1.0], dmatrix![0.0], dmatrix![r]).unwrap();
+    let gain = |r: f64| {
+        at(r).classify().into_iter().find_map(|c| match c {
+            SpecialCase::FiniteL2Gain { gamma } => Some(gamma),
+            _ => None,
+        })
+    };
+    assert_eq!(gain(tau), None, "{:?}", at(tau).classify());
+    let g = gain(2.0 * tau).expect("R = 2τ is a gain supply");
+    assert!(
+        relative_eq!(g, (2.0 * tau).sqrt(), max_relative = 1e-12),
+        "{g}"
+    );
+}
