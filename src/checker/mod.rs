@@ -227,11 +227,15 @@ impl ScheduledLti {
 
     fn check_claim(&self, supply: &SupplyRate, weights: &[f64]) -> Result<(), CheckerError> {
         if supply.n_u() != self.n_u || supply.n_y() != self.n_y {
-            return Err(CheckerError::Dimension {
-                name: "claimed supply (n_u or n_y)",
-                index: 0,
-                expected: self.n_u * 1000 + self.n_y,
-                got: supply.n_u() * 1000 + supply.n_y(),
+            return Err(CheckerError::Parameter {
+                name: "supply",
+                reason: format!(
+                    "is for n_u = {}, n_y = {}; the interconnection has n_u = {}, n_y = {}",
+                    supply.n_u(),
+                    supply.n_y(),
+                    self.n_u,
+                    self.n_y
+                ),
             });
         }
         if weights.len() != self.subsystems.len() {

@@ -136,12 +136,15 @@ fn the_state_block_is_the_entrywise_dot2() {
 }
 
 /// On a sum with heavy cancellation the compensated result is the exact one up to its
-/// bound, where plain summation loses every digit.
+/// bound, where plain summation loses every digit; the bound counts every product: it is at
+/// least $\gamma_K^2\sum_k|a_kb_k|$ with $K = 4$ (Ogita–Rump–Oishi's term for the
+/// cancellation, which no computed residual shows).
 #[test]
 fn dot2_survives_cancellation() {
     let mut d = Dot2::default();
     let mut e = Expansion::default();
-    for (a, b) in [(1e16, 3.0), (1.0, 1.0), (-3e16, 1.0), (0.5, 1e-3)] {
+    let products = [(1e16, 3.0), (1.0, 1.0), (-3e16, 1.0), (0.5, 1e-3)];
+    for (a, b) in products {
         Accumulator::add_product(&mut d, a, b);
         Accumulator::add_product(&mut e, a, b);
     }
@@ -149,6 +152,10 @@ fn dot2_survives_cancellation() {
     let (ve, ee) = e.result();
     assert!((vd - ve).abs() <= ed + ee, "{vd} vs {ve}");
     assert!(ed < 1e-13, "{ed}");
+    let u = f64::EPSILON / 2.0;
+    let gamma4 = 4.0 * u / (1.0 - 4.0 * u);
+    let mass: f64 = products.iter().map(|(a, b)| (a * b).abs()).sum();
+    assert!(ed >= gamma4 * gamma4 * mass, "{ed:e}");
     assert_eq!(Dot2::default().result(), (0.0, 0.0));
 }
 

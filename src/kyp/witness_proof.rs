@@ -294,6 +294,58 @@ mod tests {
         assert!(prove(&lag(2.0), &supply, f64::INFINITY, &[1.0], &[0.0]).is_none());
     }
 
+    /// Step 2's residual is $Bv - (j\omega I - A)\tilde x$ in real form (real parts, then
+    /// imaginary), exact here since every product and sum is dyadic, and each row's bound is
+    /// [`dot2_error`] over its $N = n_u + n + 1$ products: for $n = 2$, $n_u = 1$, $\omega = 3$,
+    /// $N = 4$, with $\sum_k|a_kb_k|$ summed by hand.
+    #[test]
+    fn the_residual_is_the_stated_formula() {
+        let (a, b) = (dmatrix![-1.0, 2.0; 0.5, -4.0], dmatrix![1.0; -2.0]);
+        let sys = StateSpace::new(a.clone(), b.clone(), dmatrix![1.0, 0.0], dmatrix![0.0]);
+        let (omega, v) = (3.0, dvector![0.5, -0.25]);
+        let z = dvector![1.0, -0.5, 0.25, 2.0];
+        let (r, err) = residual(&sys.unwrap(), omega, &v, &z);
+        let x = |i: usize| Complex::new(z[i], z[2 + i]);
+        let vc = Complex::new(v[0], v[1]);
+        for i in 0..2 {
+            let ax: Complex<f64> = (0..2).map(|k| x(k) * a[(i, k)]).sum();
+            let want = vc * b[(i, 0)] + ax - Complex::new(0.0, omega) * x(i);
+            assert_relative_eq!(r[i], want.re, epsilon = 0.0);
+            assert_relative_eq!(r[2 + i], want.im, epsilon = 0.0);
+            let mass = |part: usize| {
+                (b[(i, 0)] * v[part]).abs()
+                    + (0..2)
+                        .map(|k| (a[(i, k)] * z[2 * part + k]).abs())
+                        .sum::<f64>()
+                    + (omega * z[2 * (1 - part) + i]).abs()
+            };
+            for part in 0..2 {
+                let want = dot2_error(r[2 * part + i], mass(part), 4);
+                assert_relative_eq!(err[2 * part + i], want, epsilon = 0.0);
+            }
+        }
+    }
+
+    /// The Dot2 bound is the stated formula $2(2u|\hat s| + 2\gamma_{N+1}^2\,\text{abs}) +
+    /// (N + 1)\tau$, so it is positive even when every product is zero (the underflow term).
+    #[test]
+    fn the_dot2_bound_is_the_stated_formula() {
+        let g = gamma(4);
+        let want = 2.0 * (2.0 * U * 1.5 + 2.0 * g * g * 6.0) + 4.0 * UNDERFLOW;
+        assert_relative_eq!(
+            dot2_error(-1.5, 6.0, 3),
+            want,
+            epsilon = 0.0,
+            max_relative = 1e-15
+        );
+        assert_relative_eq!(
+            dot2_error(0.0, 0.0, 3),
+            4.0 * UNDERFLOW,
+            epsilon = 0.0,
+            max_relative = 1e-15
+        );
+    }
+
     /// Step 3's bound is the stated formula: $d_y = 2\max_i(\sum_k|C_{ik}|\,e_z +
     /// \gamma_{n+n_u+1}(|C||\tilde x| + |D||v|)_i) + \tau$, over the real and imaginary parts,
     /// with $\tilde y = C\tilde x + Dv$ in each part.

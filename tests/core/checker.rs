@@ -242,6 +242,8 @@ fn invalid_settings_are_refused_by_name() {
     assert!(CheckerSettings::default().validate().is_ok());
 }
 
+/// Bad input is an error, not a panic, and names what was wrong: a supply for other dimensions
+/// (with both shapes), a weight count that does not match the subsystems.
 #[test]
 fn errors_are_reported_not_panicked() {
     let plant = first_order(0.5);
@@ -252,7 +254,11 @@ fn errors_are_reported_not_panicked() {
         &CheckerSettings::default(),
     )
     .unwrap_err();
-    assert!(matches!(e, CheckerError::Dimension { .. }));
+    assert!(matches!(e, CheckerError::Parameter { name: "supply", .. }));
+    assert_eq!(
+        e.to_string(),
+        "supply: is for n_u = 2, n_y = 2; the interconnection has n_u = 1, n_y = 1"
+    );
     let e = check(
         &plant,
         &SupplyRate::passive(1).unwrap(),

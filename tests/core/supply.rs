@@ -192,7 +192,8 @@ proptest! {
     /// only ISP; OSP($\varepsilon$) is OSP and the cone $[0, 1/\varepsilon]$; VSP($\varepsilon,
     /// \delta$) is VSP, and conic exactly when $\varepsilon\delta < 1/4$ (then $r^2 = 1/(4\varepsilon^2)
     /// - \delta/\varepsilon > 0$); L2 gain $\gamma$ is the gain $\gamma$ and the cone $[-\gamma, \gamma]$.
-    /// Never VSP with a zero index, never ISP and OSP at once.
+    /// Never VSP with a zero index, never ISP and OSP at once. Each index ($\delta$, $\varepsilon$,
+    /// both of VSP) is read back whatever $c$.
     #[test]
     fn classify_names_exactly_the_cases_of_the_definition(n in 1usize..=4, log_c in -3.0..3.0f64, log_eps in -2.0..2.0f64, log_del in -2.0..2.0f64) {
         // Log-uniform: the ratios of scale to index, where a tolerance in the wrong units shows.
@@ -223,6 +224,16 @@ proptest! {
         let l2 = scaled(SupplyRate::l2_gain(n, n, eps).unwrap()).classify();
         let gain = l2.iter().any(|k| matches!(k, SpecialCase::FiniteL2Gain { gamma } if relative_eq!(*gamma, eps, max_relative = 1e-12)));
         prop_assert!(gain, "{:?}", l2);
+        let near = |a: f64, b: f64| relative_eq!(a, b, max_relative = 1e-12);
+        let isp = scaled(SupplyRate::isp(n, del).unwrap()).classify();
+        let read = isp.iter().any(|k| matches!(k, SpecialCase::InputStrictlyPassive { delta } if near(*delta, del)));
+        prop_assert!(read, "{:?}", isp);
+        let osp = scaled(SupplyRate::osp(n, eps).unwrap()).classify();
+        let read = osp.iter().any(|k| matches!(k, SpecialCase::OutputStrictlyPassive { epsilon } if near(*epsilon, eps)));
+        prop_assert!(read, "{:?}", osp);
+        let vsp = scaled(SupplyRate::vsp(n, eps, del).unwrap()).classify();
+        let read = vsp.iter().any(|k| matches!(k, SpecialCase::VeryStrictlyPassive { epsilon, delta } if near(*epsilon, eps) && near(*delta, del)));
+        prop_assert!(read, "{:?}", vsp);
         let cone = scaled(SupplyRate::osp(n, eps).unwrap()).classify();
         let found = cone.iter().any(|k| matches!(k, SpecialCase::Conic { a, b, .. } if a.abs() <= 1e-9 / eps && relative_eq!(*b, 1.0 / eps, max_relative = 1e-9)));
         prop_assert!(found, "{:?}", cone);
