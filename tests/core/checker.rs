@@ -570,7 +570,9 @@ fn exact_values_take_one_to_k_inputs() {
 
 /// A tie reports the first interval attaining the worst value (as `PointwiseReport` states):
 /// the same violating sample at every instant, for pseudo-commutation ($\Phi_u = 2$,
-/// $\Phi_y = 1$, $S = 1$) and for Lemma 3 ($\sigma_{\max}^2(\Phi_u) = 4 > \delta = 1$).
+/// $\Phi_y = 1$, $S = 1$) and for Lemma 3 ($\sigma_{\max}^2(\Phi_u) = 4 > \delta = 1$). The
+/// pseudo-commutation's worst value is the residual over its tolerance,
+/// $|1 - 2| / (\tau(1 + 2)\cdot 1)$ with $\tau$ = `PSEUDO_COMMUTE_RTOL`.
 #[test]
 fn a_tied_worst_interval_is_the_first() {
     use qsr_sched::checker::pointwise::{lemma3_pointwise, pseudo_commute_pointwise};
@@ -583,6 +585,11 @@ fn a_tied_worst_interval_is_the_first() {
     let rep = pseudo_commute_pointwise(&s, &[&pu], &[&py]).unwrap();
     assert!(!rep.holds && rep.worst_relative > 0.0, "{rep:?}");
     assert_eq!(rep.worst_interval, 0);
+    let tau = qsr_sched::tolerance::PSEUDO_COMMUTE_RTOL;
+    assert!(
+        relative_eq!(rep.worst_relative, 1.0 / (3.0 * tau), max_relative = 1e-12),
+        "{rep:?}"
+    );
     let rep = lemma3_pointwise(&s, &[&pu], 1.0).unwrap();
     assert!(!rep.holds && rep.worst_relative > 0.0, "{rep:?}");
     assert_eq!(rep.worst_interval, 0);

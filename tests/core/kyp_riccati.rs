@@ -499,6 +499,39 @@ fn a_working_candidate_meets_the_balanced_margin() {
     assert!(cand(-eta).works());
 }
 
+/// The Riccati route certifies without the SDP whatever the units of the input: the lightly
+/// damped $G_k(s) = k\,(1/(s^2 + 0.2s + 1) + 1/2)$ ($B$ and $D$ scaled by $k$, so
+/// $\|G_k\|_\infty = k\|G_1\|_\infty$ and $\hat R = \gamma^2 - D^\top D$ scales by $k^2$) is
+/// `dissipative` for the $\mathcal L_2$ supply at $\gamma = 1.01\,k\,g_1$, $k = 10^{-12} \dots
+/// 10^{12}$, where $g_1$ is the peak of $|G_1(j\omega)|$ on a dense grid (test side, below the
+/// norm by far less than 1 %).
+#[test]
+fn the_riccati_route_certifies_in_any_input_units() {
+    let settings = KypSettings {
+        sdp_max_states: 0,
+        ..KypSettings::default()
+    };
+    let g1 = (0..=200_000)
+        .map(|i| 10f64.powf(-2.0 + 4.0 * f64::from(i) / 200_000.0))
+        .map(|w| {
+            let g = nalgebra::Complex::new(1.0 - w * w, 0.2 * w).inv();
+            (g + 0.5).norm()
+        })
+        .fold(0.0_f64, f64::max);
+    for k in [1e-12, 1e-8, 1e-4, 1.0, 1e4, 1e8, 1e12] {
+        let sys = StateSpace::new(
+            DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, -0.2]),
+            DMatrix::from_row_slice(2, 1, &[0.0, k]),
+            DMatrix::from_row_slice(1, 2, &[1.0, 0.0]),
+            DMatrix::from_element(1, 1, 0.5 * k),
+        )
+        .unwrap();
+        let supply = SupplyRate::l2_gain(1, 1, 1.01 * k * g1).unwrap();
+        let v = verify(&sys, &supply, &settings).unwrap();
+        assert!(matches!(v, Verdict::Dissipative(_)), "k = {k:e}: {v:?}");
+    }
+}
+
 /// The singular route ($D = 0$, $R = 0$: regularised Riccati storages corrected to
 /// $PB = \hat S$) certifies without the SDP whatever the units of the input: the passive lag
 /// $1/(s + 1)$, realised with $B = k$ and $C = 1/k$ (the same $G$) for $k = 10^{-3}, 1, 10^3$,
@@ -510,7 +543,7 @@ fn the_singular_route_certifies_in_any_input_units() {
         ..KypSettings::default()
     };
     let passive = SupplyRate::passive(1).unwrap();
-    for k in [1e-3, 1.0, 1e3] {
+    for k in [1e-6, 1e-3, 1.0, 1e3, 1e6] {
         let lag = StateSpace::new(
             DMatrix::from_element(1, 1, -1.0),
             DMatrix::from_element(1, 1, k),

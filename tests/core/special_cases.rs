@@ -357,7 +357,7 @@ fn isp_not_strongly_active_gives_delta_zero() {
     );
     let c = corollary1(&subs, &st()).unwrap();
     assert_eq!(c.case, CorollaryCase::NonPositive);
-    assert_eq!(c.lemma3.delta, 0.0);
+    assert!(approx::abs_diff_eq!(c.lemma3.delta, 0.0, epsilon = 0.0));
     let s = vec![vec![1.0, 0.0], vec![0.0, 0.5]];
     let subs = scalar_subs(
         vec![
@@ -373,6 +373,9 @@ fn isp_not_strongly_active_gives_delta_zero() {
     assert!(c.consistent && c.lemma3.delta < 0.0);
 }
 
+/// Corollary 1's cases read off the data, each with a $\delta$ of the sign it claims: 1.1 (a
+/// nonzero $\Phi_u$ with $R > 0$), 1 ($\Phi_u = 0$ where $R > 0$, so $\delta = 0$), 3 (every
+/// $R = 0$: $\delta = 0$), and mixed signs undetermined ($\delta$ of either sign).
 #[test]
 fn corollary1_cases_decided_from_data() {
     let times = vec![0.0, 1.0, 2.0];
@@ -395,9 +398,10 @@ fn corollary1_cases_decided_from_data() {
     assert!(c.consistent && c.lemma3.delta > 0.0);
     let c = mk(&[1.0, 0.0], &[vec![0.0, 0.0], vec![1.0, 1.0]]);
     assert_eq!(c.case, CorollaryCase::NonNegative);
-    assert!(c.consistent && c.lemma3.delta == 0.0);
+    assert!(c.consistent && approx::abs_diff_eq!(c.lemma3.delta, 0.0, epsilon = 0.0));
     let c = mk(&[0.0, 0.0], &[vec![1.0, 1.0], vec![1.0, 1.0]]);
     assert_eq!(c.case, CorollaryCase::Zero);
+    assert!(c.consistent && approx::abs_diff_eq!(c.lemma3.delta, 0.0, epsilon = 0.0));
     let c = mk(&[1.0, -3.0], &[vec![1.0, 1.0], vec![1.0, 1.0]]);
     assert_eq!(c.case, CorollaryCase::Undetermined);
     assert!(c.lemma3.delta < 0.0); // 1·1 − 3·1: the mixed case can be negative ...

@@ -300,10 +300,22 @@ fn beyond_the_backoffs(
         let supply = supply_at(&f.fam, th)?;
         Ok(crate::kyp::primal_certificate(sys, &supply, &riccati_only, hints)?.certificate)
     };
-    let last = BACKOFF_STEPS[BACKOFF_STEPS.len() - 1];
-    let mut failed = backed_off(sys, f, theta_star, last);
+    let at = |beta: f64| backed_off(sys, f, theta_star, beta);
+    storage_side_search(at, proved)
+}
+
+/// The search of [`beyond_the_backoffs`] for any proof `proved(θ)`: the first of
+/// [`STORAGE_BACKOFF_STEPS`] (as $	heta$ = `at(β)`) that proves, then bisection towards the
+/// last that failed (at first the largest of [`BACKOFF_STEPS`]) until the two are within
+/// [`LEVEL_SET_RTOL`] relative or [`STORAGE_BISECTION_STEPS`] steps are spent; the last
+/// proved $	heta$ and its proof.
+fn storage_side_search<C>(
+    at: impl Fn(f64) -> f64,
+    mut proved: impl FnMut(f64) -> Result<Option<C>, KypError>,
+) -> Result<Option<(f64, C)>, KypError> {
+    let mut failed = at(BACKOFF_STEPS[BACKOFF_STEPS.len() - 1]);
     for beta in STORAGE_BACKOFF_STEPS {
-        let th = backed_off(sys, f, theta_star, beta);
+        let th = at(beta);
         let Some(mut cert) = proved(th)? else {
             failed = th;
             continue;

@@ -80,3 +80,32 @@ fn the_offered_certificate_is_the_one_after_the_level_test() {
     // Both ways are exercised: an offer proved by its first tightening, and one resumed.
     assert!(taken[0] > 0 && taken[1] > 0, "{taken:?}");
 }
+
+/// The search below an indefinite frequency optimum, on a proof that holds exactly for
+/// $\theta \le -5/2$ (as for MaxQ of $(s - 1)/(s + 1)$, see `kyp_no_value`), from
+/// $\theta^\star = -0.9$ backed off by $\beta|\theta^\star|$: the back-offs $10^{-2} \dots 1$
+/// fail (the last at $\theta = -1.8$), $\beta = 3$ proves $\theta = -3.6$ (six proofs tried),
+/// and bisection between $-1.8$ and $-3.6$ stops once the two are within
+/// $\tau(|\theta_{\rm good}| + |\theta_{\rm failed}|) \approx 5\tau$, $\tau$ = `LEVEL_SET_RTOL`:
+/// after $\lceil\log_2(1.8/(5\tau))\rceil = 32$ halvings. The answer is proved ($\le -5/2$) and
+/// within $5\tau$ of it. Nothing proves when the proof never holds.
+#[test]
+fn the_storage_side_search_bisects_to_the_last_proved_value() {
+    let at = |beta: f64| -0.9 - beta * 0.9;
+    let mut calls = 0;
+    let found = storage_side_search(at, |th| {
+        calls += 1;
+        Ok((th <= -2.5).then_some(th))
+    })
+    .expect("no error");
+    let (good, proof) = found.expect("θ = -3.6 proves");
+    assert_eq!(good.to_bits(), proof.to_bits());
+    assert!(
+        good <= -2.5 && good >= -2.5 - 5.0 * LEVEL_SET_RTOL,
+        "{good:e}"
+    );
+    let halvings = (1.8 / (5.0 * LEVEL_SET_RTOL)).log2().ceil() as usize;
+    assert_eq!((halvings, calls), (32, 6 + 32));
+    let none = storage_side_search(at, |_| Ok(None::<f64>)).expect("no error");
+    assert!(none.is_none());
+}
