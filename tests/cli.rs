@@ -137,6 +137,7 @@ fn malformed_files_name_the_field() {
     let (code, _, err) = run_file(&["verify"], f.to_str().unwrap());
     assert_eq!(code, 2);
     assert!(err.contains("not valid JSON"));
+    let _ = std::fs::remove_dir_all(&dir);
     let (code, _, err) = run_file(&["index", "--kind", "osp"], "/nonexistent/file.json");
     assert_eq!(code, 2);
     assert!(err.contains("cannot read"));

@@ -407,8 +407,8 @@ proptest! {
             prop_assert!(r.abs() <= 1.0 + 1e-12, "relative λ_min {}", r);
         }
         let min = rep.relative_min_eigenvalues.iter().copied().fold(f64::INFINITY, f64::min);
-        prop_assert_eq!(rep.min_relative, min);
-        prop_assert_eq!(rep.relative_min_eigenvalues[rep.worst_horizon - 1], min);
+        prop_assert_eq!(rep.min_relative.to_bits(), min.to_bits());
+        prop_assert_eq!(rep.relative_min_eigenvalues[rep.worst_horizon - 1].to_bits(), min.to_bits());
         prop_assert!(!rep.holds, "R lowered by {} still holds: {}", b, min);
         let wit = rep.witness.unwrap();
         prop_assert_eq!(wit.horizon, rep.worst_horizon);

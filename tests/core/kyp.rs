@@ -226,7 +226,9 @@ fn strictly_proper_passive_system_is_certified_not_inconclusive() {
     let c = v.certificate().expect("passive, proved exactly");
     // The proof goes through P + Δ with PB = ½Cᵀ exact and a tiny Δ.
     assert!(
-        c.eta == 0.0 && c.p_lower_bound > 0.0 && c.correction <= 1e-9,
+        approx::abs_diff_eq!(c.eta, 0.0, epsilon = 0.0)
+            && c.p_lower_bound > 0.0
+            && c.correction <= 1e-9,
         "{c:?}"
     );
 }

@@ -109,7 +109,7 @@ proptest! {
         let gamma = g * (1.0 + over);
         let supply = SupplyRate::l2_gain(nu, ny, gamma).unwrap();
         if let Verdict::Dissipative(c) = verify(&sys, &supply, &KypSettings::default()).unwrap() {
-            prop_assert!(c.p_lower_bound > 0.0 && c.lmi_upper_bound <= 0.0 && c.eta == 0.0);
+            prop_assert!(c.p_lower_bound > 0.0 && c.lmi_upper_bound <= 0.0 && approx::abs_diff_eq!(c.eta, 0.0, epsilon = 0.0));
             prop_assert!(hinf_lower_reference(&sys) <= gamma, "dissipative at γ = {gamma} but σ_max exceeds it");
         }
     }
@@ -306,7 +306,7 @@ proptest! {
         prop_assert!(!matches!(v, Verdict::Dissipative(_)), "γ_ref = {g}: {v:?}");
         let gamma = g * (1.0 + over);
         if let Verdict::Dissipative(c) = verify(&sys, &SupplyRate::l2_gain(nu, ny, gamma).unwrap(), &KypSettings::default()).unwrap() {
-            prop_assert!(c.p_lower_bound > 0.0 && c.lmi_upper_bound <= 0.0 && c.eta == 0.0);
+            prop_assert!(c.p_lower_bound > 0.0 && c.lmi_upper_bound <= 0.0 && approx::abs_diff_eq!(c.eta, 0.0, epsilon = 0.0));
         }
     }
 

@@ -172,13 +172,17 @@ fn full_rank_s_with_nu_lt_ny_allows_zero_input_schedule() {
     let mut b = FreeBlocks::zeros(1, 2, 1);
     b.w22[(0, 0)] = 1.0;
     let (pu, py) = construct(&s, &b, Some(&f)).unwrap();
-    assert!(pu.abs().max() == 0.0 && py.abs().max() > 0.5);
+    assert!(approx::abs_diff_eq!(pu.abs().max(), 0.0, epsilon = 0.0) && py.abs().max() > 0.5);
     assert!(pseudo_commutes(&pu, &py, &s).unwrap().holds);
     // True for square invertible S: Φ_u = 0 forces Φ_y = 0.
     let sq = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 0.0, 1.0]);
     assert_eq!(solution_space_dimension(&sq).unwrap(), 4);
     let py0 = DMatrix::zeros(2, 2);
-    assert!(input_schedule_square(&sq, &py0).unwrap().abs().max() == 0.0);
+    assert!(approx::abs_diff_eq!(
+        input_schedule_square(&sq, &py0).unwrap().abs().max(),
+        0.0,
+        epsilon = 0.0
+    ));
 }
 
 #[test]
@@ -203,7 +207,10 @@ fn activity_and_f_sets() {
     );
     let act = activity(&[&a, &b], &BoundSettings::default()).unwrap();
     assert!(act.active && !act.strongly_active && act.exact);
-    assert_eq!(act.not_strongly_active_at, Some(1.0));
+    assert_eq!(
+        act.not_strongly_active_at.map(f64::to_bits),
+        Some(1.0f64.to_bits())
+    );
     let i = DMatrix::<f64>::identity(2, 2);
     let z = DMatrix::<f64>::zeros(2, 2);
     assert_eq!(full_rank_set(&[&i, &z, &(&i * 1e-3)]), vec![0, 2]);
@@ -292,16 +299,21 @@ proptest! {
 /// its break points are the grid.
 #[test]
 fn horizon_is_the_first_and_last_time() {
+    let bits2 = |(a, b): (f64, f64)| (a.to_bits(), b.to_bits());
     let sampled = Schedule::Sampled(
         SampledSchedule::constant(vec![0.5, 1.0, 4.0], DMatrix::identity(2, 2)).unwrap(),
     );
-    assert_eq!(sampled.horizon(), (0.5, 4.0));
-    assert_eq!(sampled.breakpoints(), vec![0.5, 1.0, 4.0]);
+    assert_eq!(bits2(sampled.horizon()), bits2((0.5, 4.0)));
+    assert!(approx::abs_diff_eq!(
+        sampled.breakpoints().as_slice(),
+        [0.5, 1.0, 4.0].as_slice(),
+        epsilon = 0.0
+    ));
     let poly =
         Schedule::Polynomial(PolySchedule::scalar(vec![-2.0, 3.0], &[vec![1.0, 0.5]], 1).unwrap());
-    assert_eq!(poly.horizon(), (-2.0, 3.0));
+    assert_eq!(bits2(poly.horizon()), bits2((-2.0, 3.0)));
     let closure = Schedule::closure(1, 2.0, 7.0, 0.0, |_| DMatrix::identity(1, 1)).unwrap();
-    assert_eq!(closure.horizon(), (2.0, 7.0));
+    assert_eq!(bits2(closure.horizon()), bits2((2.0, 7.0)));
     // The midpoint sampling must stay inside the horizon (at either end), and may cover part of it.
     assert!(poly.sample_midpoints(&[-2.0, 0.0, 3.0]).is_ok());
     assert!(poly.sample_midpoints(&[-3.0, 0.0, 3.0]).is_err());

@@ -53,7 +53,7 @@ fn sampled_bounds_are_exact() {
     let sch = Schedule::Sampled(SampledSchedule::new(t, vals).unwrap());
     let b = BoundSettings::default();
     let sb = sigma_bar(&sch, &b).unwrap();
-    assert!(sb.exact && sb.certified_margin == 0.0);
+    assert!(sb.exact && approx::abs_diff_eq!(sb.certified_margin, 0.0, epsilon = 0.0));
     assert!(relative_eq!(
         sb.value,
         3.0,
@@ -194,7 +194,7 @@ proptest! {
             }
             want = want.max(spec(&row));
         }
-        prop_assert!(b.exact && b.certified_margin == 0.0);
+        prop_assert!(b.exact && approx::abs_diff_eq!(b.certified_margin, 0.0, epsilon = 0.0));
         prop_assert!(relative_eq!(b.value, want, epsilon = 1e-12, max_relative = 1e-10));
     }
 

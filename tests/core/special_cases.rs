@@ -479,7 +479,7 @@ fn corollary1_flags_a_strict_sign_lost_to_underflow() {
     let c = at(1e-9);
     assert_eq!(c.case, CorollaryCase::Negative);
     assert!(
-        c.lemma3.delta == 0.0 && !c.consistent,
+        approx::abs_diff_eq!(c.lemma3.delta, 0.0, epsilon = 0.0) && !c.consistent,
         "{:?}",
         c.lemma3.delta
     );

@@ -33,7 +33,7 @@ proptest! {
         prop_assert!(th.applies, "{:?}", th.failed);
         let rep = check(&inst.plant, th.conclusion.as_ref().unwrap(), th.storage_weights.as_ref().unwrap(), &CheckerSettings::default()).unwrap();
         prop_assert!(rep.holds, "min relative eigenvalue {} (tol {})", rep.min_relative, rep.tolerance);
-        if nu > ny { prop_assert_eq!(th.nu_s_bar, 0.0); }
+        if nu > ny { prop_assert!(approx::abs_diff_eq!(th.nu_s_bar, 0.0, epsilon = 0.0)); }
     }
 
     /// Lemma 1: $Q_i \prec 0$ and pseudo-commutation ⇒ $(\bar Q_i, \bar S_i, \bar R_i)$ holds.
@@ -309,7 +309,11 @@ fn nu_s_bar_readings_differ_only_for_wide_s_bar() {
     let wide = DMatrix::from_row_slice(1, 2, &[3.0, 4.0]);
     let tall = wide.transpose();
     use qsr_sched::theorems::theorem1::nu_of;
-    assert_eq!(nu_of(&wide, NuReading::InducedLowerBound), 0.0);
+    assert!(approx::abs_diff_eq!(
+        nu_of(&wide, NuReading::InducedLowerBound),
+        0.0,
+        epsilon = 0.0
+    ));
     assert!(relative_eq!(
         nu_of(&wide, NuReading::SmallestOfMinDimension),
         5.0,
@@ -385,6 +389,10 @@ fn lemma2_needs_active_outputs_unless_some_q_is_zero() {
         l.failed
     );
     let l = lemma2(&[sub(osp()), sub(SupplyRate::passive(1).unwrap())], &st()).unwrap();
-    assert_eq!(l.epsilon_min, 0.0);
-    assert!(l.applies && l.epsilon == 0.0, "{:?}", l.failed);
+    assert!(approx::abs_diff_eq!(l.epsilon_min, 0.0, epsilon = 0.0));
+    assert!(
+        l.applies && approx::abs_diff_eq!(l.epsilon, 0.0, epsilon = 0.0),
+        "{:?}",
+        l.failed
+    );
 }
