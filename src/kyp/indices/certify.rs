@@ -305,10 +305,10 @@ fn beyond_the_backoffs(
 }
 
 /// The search of [`beyond_the_backoffs`] for any proof `proved(θ)`: the first of
-/// [`STORAGE_BACKOFF_STEPS`] (as $	heta$ = `at(β)`) that proves, then bisection towards the
+/// [`STORAGE_BACKOFF_STEPS`] (as $\theta$ = `at(β)`) that proves, then bisection towards the
 /// last that failed (at first the largest of [`BACKOFF_STEPS`]) until the two are within
 /// [`LEVEL_SET_RTOL`] relative or [`STORAGE_BISECTION_STEPS`] steps are spent; the last
-/// proved $	heta$ and its proof.
+/// proved $\theta$ and its proof.
 fn storage_side_search<C>(
     at: impl Fn(f64) -> f64,
     mut proved: impl FnMut(f64) -> Result<Option<C>, KypError>,

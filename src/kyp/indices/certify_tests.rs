@@ -101,7 +101,7 @@ fn the_storage_side_search_bisects_to_the_last_proved_value() {
     let (good, proof) = found.expect("θ = -3.6 proves");
     assert_eq!(good.to_bits(), proof.to_bits());
     assert!(
-        good <= -2.5 && good >= -2.5 - 5.0 * LEVEL_SET_RTOL,
+        (-2.5 - 5.0 * LEVEL_SET_RTOL..=-2.5).contains(&good),
         "{good:e}"
     );
     let halvings = (1.8 / (5.0 * LEVEL_SET_RTOL)).log2().ceil() as usize;
