@@ -1,0 +1,148 @@
+//! The Riccati route: closed forms, the pencil against the Hamiltonian, the definiteness of $\hat R$.
+
+use super::*;
+use nalgebra::dmatrix;
+
+fn lag(a: f64) -> StateSpace {
+    StateSpace::new(dmatrix![a], dmatrix![1.0], dmatrix![1.0], dmatrix![0.0]).expect("valid")
+}
+
+/// Definiteness of $\hat R$ does not depend on the inputs' units: $D\hat RD$ with
+/// $D = \operatorname{diag}(10^{-6}, 10^6)$ is judged as $\hat R$ is, for a definite and a
+/// singular $\hat R$.
+#[test]
+fn r_hat_definiteness_ignores_the_inputs_units() {
+    let d = dmatrix![1e-6, 0.0; 0.0, 1e6];
+    for (rh, definite) in [
+        (dmatrix![1.0, 0.5; 0.5, 1.0], true),
+        (dmatrix![1.0, 1.0; 1.0, 1.0], false),
+    ] {
+        assert_eq!(r_hat_definite(&rh), definite);
+        assert_eq!(r_hat_definite(&(&d * &rh * &d)), definite, "{rh}");
+    }
+}
+
+/// Scalar L2 gain: $2aP + P^2/\gamma^2 + 1 = 0$, $P = \gamma^2(-a \mp \sqrt{a^2 - \gamma^{-2}})$.
+#[test]
+fn scalar_closed_form_and_signs() {
+    let (a, gamma) = (-1.0, 2.0);
+    let sys = lag(a);
+    let supply = SupplyRate::l2_gain(1, 1, gamma).expect("valid");
+    let d = vec![1.0, 1.0];
+    let cands = both(&sys, &supply, &data_of(&sys, &supply), &d);
+    assert_eq!(cands.len(), 2);
+    let root = (a * a - 1.0 / (gamma * gamma)).sqrt();
+    for c in &cands {
+        let exact = gamma * gamma * (-a + if c.stabilizing { -root } else { root });
+        assert!(
+            (c.p[(0, 0)] - exact).abs() < 1e-13 * exact.abs(),
+            "{c:?} vs {exact}"
+        );
+        // F + GP = a + P/γ²: stable for the stabilizing solution.
+        let closed = a + c.p[(0, 0)] / (gamma * gamma);
+        assert_eq!(closed < 0.0, c.stabilizing, "{c:?}");
+        assert!(c.residual < 1e-15, "{c:?}");
+    }
+}
+
+/// The QZ of the compressed pencil has an eigenvalue on the imaginary axis exactly when γ is
+/// below the L2 gain: for $1/(s+1)$ (gain 1), $\gamma^2 - |G(j\omega)|^2 = 0$ at
+/// $\omega = \sqrt{3}$ for $\gamma = 1/2$, and never for $\gamma = 2$.
+#[test]
+fn axis_eigenvalue_iff_gamma_below_the_gain() {
+    let sys = lag(-1.0);
+    for (gamma, axis) in [(0.5, true), (2.0, false)] {
+        let supply = SupplyRate::l2_gain(1, 1, gamma).expect("valid");
+        let (hc, ec) = compressed_pencil(&data_of(&sys, &supply), 0.0);
+        let scale = max_abs(&hc).max(max_abs(&ec));
+        let qz = qz(hc, ec).expect("QZ converges");
+        assert_eq!(qz.has_axis_eigenvalue(scale), axis, "γ = {gamma}");
+    }
+}
+
+/// Both solutions of the untightened equation.
+fn both(sys: &StateSpace, supply: &SupplyRate, data: &Data, d: &[f64]) -> Vec<RiccatiCandidate> {
+    let (hc, ec) = compressed_pencil(data, 0.0);
+    let qz = qz(hc, ec).expect("QZ converges");
+    [true, false]
+        .into_iter()
+        .map(|stab| {
+            let basis = qz
+                .ordered_basis(stab)
+                .expect("no LAPACK error")
+                .expect("n/n split");
+            let p = graph_solution(&basis).expect("U₁ invertible");
+            let (p, res) = refine(data, 0.0, p).expect("no LAPACK error");
+            evaluate(sys, supply, d, p, 0.0, stab, res)
+        })
+        .collect()
+}
+
+fn data_of(sys: &StateSpace, supply: &SupplyRate) -> Data {
+    let (qh, sh, rh) = lmi::hats(sys, supply.q(), supply.s(), supply.r());
+    Data {
+        a: sys.a().clone(),
+        b: sys.b().clone(),
+        qh,
+        sh,
+        rh,
+    }
+}
+
+/// A 3-state, 2-input example: $F + GP_\mp$ is Hurwitz / anti-Hurwitz, with the Hamiltonian
+/// formed explicitly (the sign conventions of the pencil against those of $H$).
+#[test]
+fn pencil_matches_hamiltonian_route() {
+    let a = dmatrix![-1.0, 2.0, 0.0; -2.0, -0.5, 1.0; 0.3, 0.0, -3.0];
+    let b = dmatrix![1.0, 0.0; 0.5, 1.0; 0.0, 2.0];
+    let c = dmatrix![1.0, 0.0, 1.0; 0.0, 1.0, -1.0];
+    let dd = dmatrix![0.2, 0.0; 0.1, 0.3];
+    let sys = StateSpace::new(a.clone(), b.clone(), c, dd).expect("valid");
+    let supply = SupplyRate::l2_gain(2, 2, 10.0).expect("valid");
+    let data = data_of(&sys, &supply);
+    let cands = both(&sys, &supply, &data, &[1.0; 5]);
+    assert_eq!(cands.len(), 2);
+    let rinv = data.rh.clone().try_inverse().expect("R̂ ≻ 0");
+    let f = &a - &b * &rinv * data.sh.transpose();
+    let g = &b * &rinv * b.transpose();
+    let qr = &data.qh - &data.sh * &rinv * data.sh.transpose();
+    for cand in &cands {
+        let p = &cand.p;
+        let res = f.transpose() * p + p * &f + p * &g * p - &qr;
+        assert!(max_abs(&res) < 1e-12 * (1.0 + max_abs(p)), "{res}");
+        let eig = crate::linalg::eigenvalues(&(&f + &g * p)).expect("converges");
+        assert!(
+            eig.iter().all(|z| (z.re < 0.0) == cand.stabilizing),
+            "{eig:?}"
+        );
+    }
+}
+
+/// The Hamiltonian route ([`hamiltonian`]) and the pencil route give the same stabilizing
+/// and anti-stabilizing solutions (before refinement) on a 3-state, 2-input example.
+#[test]
+fn hamiltonian_route_matches_pencil_route() {
+    let a = dmatrix![-1.0, 2.0, 0.0; -2.0, -0.5, 1.0; 0.3, 0.0, -3.0];
+    let b = dmatrix![1.0, 0.0; 0.5, 1.0; 0.0, 2.0];
+    let c = dmatrix![1.0, 0.0, 1.0; 0.0, 1.0, -1.0];
+    let dd = dmatrix![0.2, 0.0; 0.1, 0.3];
+    let sys = StateSpace::new(a, b, c, dd).expect("valid");
+    let supply = SupplyRate::l2_gain(2, 2, 10.0).expect("valid");
+    let data = data_of(&sys, &supply);
+    let eta = 0.5;
+    let h = hamiltonian::hamiltonian(&data, eta).expect("R̂ − ηI well conditioned");
+    let schur = hamiltonian::schur(h).expect("dgees converges");
+    let (hc, ec) = compressed_pencil(&data, eta);
+    let qz = qz(hc, ec).expect("QZ converges");
+    for stab in [true, false] {
+        let ph = graph_solution(&schur.ordered_basis(stab).expect("ok").expect("split"))
+            .expect("U₁ invertible");
+        let pq = graph_solution(&qz.ordered_basis(stab).expect("ok").expect("split"))
+            .expect("U₁ invertible");
+        let tol = 1e-10 * max_abs(&pq);
+        assert!(
+            max_abs(&(&ph - &pq)) < tol,
+            "stabilizing = {stab}: {ph} vs {pq}"
+        );
+    }
+}
