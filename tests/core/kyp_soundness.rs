@@ -403,6 +403,26 @@ fn certified_l2_side_at_sixty_states_is_above_an_independent_reference() {
     }
 }
 
+/// The SDP alone (Riccati route off) proves a strictly dissipative supply exactly: it maximises
+/// the common margin $t$ of $P \succeq tI$ and $M(P) \preceq -tI$ (capped at the data scale), so
+/// for $G = 1/(s+1)$ and the $\mathcal L_2$ supply with $\gamma = 2$ (margin $\gamma^2 - |G|^2 \ge 3$
+/// at every $\omega$) its storage passes the rigorous check with `p_lower_bound` $> 0$,
+/// `lmi_upper_bound` $< 0$ and $\eta = 0$.
+#[test]
+fn the_sdp_alone_proves_a_strict_supply() {
+    let sys = StateSpace::new(dmatrix![-1.0], dmatrix![1.0], dmatrix![1.0], dmatrix![0.0]).unwrap();
+    let settings = KypSettings {
+        riccati: false,
+        ..KypSettings::default()
+    };
+    let v = verify(&sys, &SupplyRate::l2_gain(1, 1, 2.0).unwrap(), &settings).unwrap();
+    let Verdict::Dissipative(c) = &v else {
+        panic!("{v:?}")
+    };
+    assert!(c.p_lower_bound > 0.0 && c.lmi_upper_bound < 0.0, "{c:?}");
+    assert!(approx::abs_diff_eq!(c.eta, 0.0, epsilon = 0.0));
+}
+
 /// `sdp_max_states` is the largest size the SDP runs at: with the Riccati route off, a
 /// two-state passive system ($G = 1/(s+1) + 1/(s+2)$, $P = \operatorname{diag}(\tfrac12, \tfrac12)$)
 /// is certified at the limit 2 and left `too_large_for_sdp` at the limit 1.

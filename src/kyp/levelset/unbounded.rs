@@ -296,4 +296,30 @@ mod tests {
         );
         assert!(inverse_system(&tall.unwrap()).is_none());
     }
+
+    /// The stability exit of the ISP family $(0, \tfrac12, -\delta)$ (Q̂ fixed and ⪯ 0, Ŝ
+    /// fixed): "no value" for $1/(s - 1)$ (an unstable pole that $\hat S = \tfrac12 C^\top$
+    /// sees) and for $1/s^2$ ($\operatorname{Re}G(j\omega) = -1/\omega^2 \to -\infty$ at the
+    /// double pole on the axis, no unstable mode), none for the stable $1/(s + 1)$.
+    #[test]
+    fn the_stability_exit_sees_unstable_and_axis_poles() {
+        let isp = |a: DMatrix<f64>, b: DMatrix<f64>, c: DMatrix<f64>| {
+            let sys = StateSpace::new(a, b, c, dmatrix![0.0]).unwrap();
+            let z = dmatrix![0.0];
+            let (s0, r1) = (dmatrix![0.5], dmatrix![-1.0]);
+            let fam = super::super::family(&sys, &z, &z, &s0, &z, &z, &r1, true);
+            stability_unbounded(&fam.unwrap()).unwrap()
+        };
+        let lag = |pole: f64| isp(dmatrix![pole], dmatrix![1.0], dmatrix![1.0]);
+        let unstable = lag(1.0).expect("1/(s - 1) has no value");
+        assert!(unstable.contains("real part"), "{unstable}");
+        let double = isp(
+            dmatrix![0.0, 1.0; 0.0, 0.0],
+            dmatrix![0.0; 1.0],
+            dmatrix![1.0, 0.0],
+        );
+        let axis = double.expect("1/s² has no value");
+        assert!(axis.contains("diverges"), "{axis}");
+        assert!(lag(-1.0).is_none());
+    }
 }
