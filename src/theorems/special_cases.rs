@@ -74,8 +74,9 @@ pub struct SpecialCases {
     pub simplified_theorem1: Option<SupplyRate>,
     /// Conic: $\bar r_i$ by `eqn:QSR_conic_r_bar`.
     pub conic_r_bar: Vec<f64>,
-    /// Conic: $\bar r_i$ by `eqn:QSR_conic_r_bar_2` (`None` for an $i$ where it does not apply).
-    pub conic_r_bar_2: Vec<Option<f64>>,
+    /// Conic: $\bar r_i$ by `eqn:QSR_conic_r_bar_2` (it applies to every cone the
+    /// classification finds: their radius is positive).
+    pub conic_r_bar_2: Vec<f64>,
     /// $\mathcal{L}_2$ via Theorem 2: the gain $\gamma = \bar\sigma_\Psi\sqrt{\bar\sigma_u}\max_i\gamma_i$.
     pub l2_gain_theorem2: Option<f64>,
 }
@@ -419,10 +420,8 @@ fn conic(
         let nuu = nu_bar(d.us[i], b)?.value;
         out.conic_r_bar
             .push(conic_r_bar(centres[i], radii[i], sy[i], su[i], nuu));
-        out.conic_r_bar_2.push(
-            (centres[i] != 0.0 || radii[i] > 0.0)
-                .then(|| conic_r_bar_2(centres[i], radii[i], sy[i], su[i], nuu)),
-        );
+        out.conic_r_bar_2
+            .push(conic_r_bar_2(centres[i], radii[i], sy[i], su[i], nuu));
     }
     let r2 = n * out.conic_r_bar.iter().map(|v| v * v).sum::<f64>();
     out.simplified_theorem1 = Some(SupplyRate::new(

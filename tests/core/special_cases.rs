@@ -250,7 +250,7 @@ fn special_case_conic_matches_theorem1_and_the_base_case() {
         sc.simplified_theorem1.as_ref().unwrap()
     ));
     for (a, b) in sc.conic_r_bar.iter().zip(&sc.conic_r_bar_2) {
-        assert!(close(*a, b.unwrap()));
+        assert!(close(*a, *b));
     }
     let (c, r) = conic_base_case(&cs, &rs, &s).unwrap();
     let concl = sc.theorem1.as_ref().unwrap().conclusion.clone().unwrap();
