@@ -322,4 +322,26 @@ mod tests {
         assert!(axis.contains("diverges"), "{axis}");
         assert!(lag(-1.0).is_none());
     }
+
+    /// The relative-degree-one rule claims nothing when the supply does not see the unstable
+    /// zero dynamics, even at the threshold's boundary $\|C^\top S(CB)^{-1}CAV\| = 0$: $G = 1/s$
+    /// realised with a decoupled mode at $+1$ ($A = \operatorname{diag}(1, 0)$, $B = e_2$,
+    /// $C = e_2^\top$, so $CA = 0$ and $A_0 = A$) is passive with the storage
+    /// $P = \operatorname{diag}(0, \tfrac12) \succeq 0$ ($PB = \tfrac12 C^\top$, $A^\top P + PA = 0$),
+    /// so OSP at $\varepsilon = 0$ has a value. With $C = (1, 1)$, $B = (1, 1)^\top$
+    /// ($CB = 2$, $A_0$ keeps the eigenvalue $1$ with $CA \ne 0$ on it) the rule fires.
+    #[test]
+    fn the_relative_degree_one_rule_needs_the_supply_to_see_the_mode() {
+        let osp = |b: DMatrix<f64>, c: DMatrix<f64>| {
+            let a = dmatrix![1.0, 0.0; 0.0, 0.0];
+            let sys = StateSpace::new(a, b, c, dmatrix![0.0]).unwrap();
+            let z = dmatrix![0.0];
+            let (q1, s0) = (dmatrix![-1.0], dmatrix![0.5]);
+            let fam = super::super::family(&sys, &z, &q1, &s0, &z, &z, &z, true).unwrap();
+            relative_degree_one_zero_dynamics(&fam)
+        };
+        assert_eq!(osp(dmatrix![0.0; 1.0], dmatrix![0.0, 1.0]), None);
+        let seen = osp(dmatrix![1.0; 1.0], dmatrix![1.0, 1.0]);
+        assert!(seen.is_some_and(|r| r.contains("zero dynamics")));
+    }
 }
