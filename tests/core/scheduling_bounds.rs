@@ -302,3 +302,22 @@ fn sampled_sigma_bar_psi_keeps_a_slightly_larger_sample() {
         b.value
     );
 }
+
+/// Bounds over several schedules need one horizon: schedules on $[0, 2]$ and $[0, 3]$ (same
+/// start) or on $[0, 2]$ and $[1, 2]$ (same end) are refused as incompatible, naming both
+/// horizons; on $[0, 2]$ twice the bound is computed.
+#[test]
+fn schedules_on_different_horizons_are_refused() {
+    let poly = |a: f64, b: f64| {
+        Schedule::Polynomial(PolySchedule::scalar(vec![a, b], &[vec![1.0, 0.5]], 1).unwrap())
+    };
+    let base = poly(0.0, 2.0);
+    for other in [poly(0.0, 3.0), poly(1.0, 2.0)] {
+        let e = sigma_bar_sum(&[&base, &other], &BoundSettings::default()).unwrap_err();
+        assert!(
+            matches!(&e, ScheduleError::Incompatible { reason } if reason.contains("differ")),
+            "{e}"
+        );
+    }
+    assert!(sigma_bar_sum(&[&base, &poly(0.0, 2.0)], &BoundSettings::default()).is_ok());
+}
