@@ -301,10 +301,10 @@ mod tests {
     #[test]
     fn the_residual_is_the_stated_formula() {
         let (a, b) = (dmatrix![-1.0, 2.0; 0.5, -4.0], dmatrix![1.0; -2.0]);
-        let sys = StateSpace::new(a.clone(), b.clone(), dmatrix![1.0, 0.0], dmatrix![0.0]);
+        let sys = StateSpace::new(a.clone(), b.clone(), dmatrix![1.0, 0.0], dmatrix![0.0]).unwrap();
         let (omega, v) = (3.0, dvector![0.5, -0.25]);
         let z = dvector![1.0, -0.5, 0.25, 2.0];
-        let (r, err) = residual(&sys.unwrap(), omega, &v, &z);
+        let (r, err) = residual(&sys, omega, &v, &z);
         let x = |i: usize| Complex::new(z[i], z[2 + i]);
         let vc = Complex::new(v[0], v[1]);
         for i in 0..2 {

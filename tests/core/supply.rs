@@ -222,9 +222,9 @@ proptest! {
         // L2 gain γ = ε: the cone [−γ, γ] too, and γ is read back whatever the scaling.
         prop_assert_eq!(kinds(SupplyRate::l2_gain(n, n, eps).unwrap()), vec!["l2", "conic"]);
         let l2 = scaled(SupplyRate::l2_gain(n, n, eps).unwrap()).classify();
-        let gain = l2.iter().any(|k| matches!(k, SpecialCase::FiniteL2Gain { gamma } if relative_eq!(*gamma, eps, max_relative = 1e-12)));
-        prop_assert!(gain, "{:?}", l2);
         let near = |a: f64, b: f64| relative_eq!(a, b, max_relative = 1e-12);
+        let gain = l2.iter().any(|k| matches!(k, SpecialCase::FiniteL2Gain { gamma } if near(*gamma, eps)));
+        prop_assert!(gain, "{:?}", l2);
         let isp = scaled(SupplyRate::isp(n, del).unwrap()).classify();
         let read = isp.iter().any(|k| matches!(k, SpecialCase::InputStrictlyPassive { delta } if near(*delta, del)));
         prop_assert!(read, "{:?}", isp);

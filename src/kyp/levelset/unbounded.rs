@@ -297,6 +297,14 @@ mod tests {
         assert!(inverse_system(&tall.unwrap()).is_none());
     }
 
+    /// The SISO family $(q_1\theta, \tfrac12, r_1\theta)$, maximised: ISP for
+    /// $(q_1, r_1) = (0, -1)$, OSP for $(-1, 0)$.
+    fn half_s_family(sys: &StateSpace, q1: f64, r1: f64) -> Family<'_> {
+        let z = dmatrix![0.0];
+        let (q1, s0, r1) = (dmatrix![q1], dmatrix![0.5], dmatrix![r1]);
+        super::super::family(sys, &z, &q1, &s0, &z, &z, &r1, true).unwrap()
+    }
+
     /// The stability exit of the ISP family $(0, \tfrac12, -\delta)$ (Q̂ fixed and ⪯ 0, Ŝ
     /// fixed): "no value" for $1/(s - 1)$ (an unstable pole that $\hat S = \tfrac12 C^\top$
     /// sees) and for $1/s^2$ ($\operatorname{Re}G(j\omega) = -1/\omega^2 \to -\infty$ at the
@@ -305,10 +313,7 @@ mod tests {
     fn the_stability_exit_sees_unstable_and_axis_poles() {
         let isp = |a: DMatrix<f64>, b: DMatrix<f64>, c: DMatrix<f64>| {
             let sys = StateSpace::new(a, b, c, dmatrix![0.0]).unwrap();
-            let z = dmatrix![0.0];
-            let (s0, r1) = (dmatrix![0.5], dmatrix![-1.0]);
-            let fam = super::super::family(&sys, &z, &z, &s0, &z, &z, &r1, true);
-            stability_unbounded(&fam.unwrap()).unwrap()
+            stability_unbounded(&half_s_family(&sys, 0.0, -1.0)).unwrap()
         };
         let lag = |pole: f64| isp(dmatrix![pole], dmatrix![1.0], dmatrix![1.0]);
         let unstable = lag(1.0).expect("1/(s - 1) has no value");
@@ -335,10 +340,7 @@ mod tests {
         let osp = |b: DMatrix<f64>, c: DMatrix<f64>| {
             let a = dmatrix![1.0, 0.0; 0.0, 0.0];
             let sys = StateSpace::new(a, b, c, dmatrix![0.0]).unwrap();
-            let z = dmatrix![0.0];
-            let (q1, s0) = (dmatrix![-1.0], dmatrix![0.5]);
-            let fam = super::super::family(&sys, &z, &q1, &s0, &z, &z, &z, true).unwrap();
-            relative_degree_one_zero_dynamics(&fam)
+            relative_degree_one_zero_dynamics(&half_s_family(&sys, -1.0, 0.0))
         };
         assert_eq!(osp(dmatrix![0.0; 1.0], dmatrix![0.0, 1.0]), None);
         let seen = osp(dmatrix![1.0; 1.0], dmatrix![1.0, 1.0]);

@@ -89,15 +89,21 @@ fn data_of(sys: &StateSpace, supply: &SupplyRate) -> Data {
     }
 }
 
-/// A 3-state, 2-input example: $F + GP_\mp$ is Hurwitz / anti-Hurwitz, with the Hamiltonian
-/// formed explicitly (the sign conventions of the pencil against those of $H$).
-#[test]
-fn pencil_matches_hamiltonian_route() {
+/// The 3-state, 2-input system of the two route comparisons below.
+fn three_state_example() -> StateSpace {
     let a = dmatrix![-1.0, 2.0, 0.0; -2.0, -0.5, 1.0; 0.3, 0.0, -3.0];
     let b = dmatrix![1.0, 0.0; 0.5, 1.0; 0.0, 2.0];
     let c = dmatrix![1.0, 0.0, 1.0; 0.0, 1.0, -1.0];
     let dd = dmatrix![0.2, 0.0; 0.1, 0.3];
-    let sys = StateSpace::new(a.clone(), b.clone(), c, dd).expect("valid");
+    StateSpace::new(a, b, c, dd).expect("valid")
+}
+
+/// A 3-state, 2-input example: $F + GP_\mp$ is Hurwitz / anti-Hurwitz, with the Hamiltonian
+/// formed explicitly (the sign conventions of the pencil against those of $H$).
+#[test]
+fn pencil_matches_hamiltonian_route() {
+    let sys = three_state_example();
+    let (a, b) = (sys.a().clone(), sys.b().clone());
     let supply = SupplyRate::l2_gain(2, 2, 10.0).expect("valid");
     let data = data_of(&sys, &supply);
     let cands = both(&sys, &supply, &data, &[1.0; 5]);
@@ -122,11 +128,7 @@ fn pencil_matches_hamiltonian_route() {
 /// and anti-stabilizing solutions (before refinement) on a 3-state, 2-input example.
 #[test]
 fn hamiltonian_route_matches_pencil_route() {
-    let a = dmatrix![-1.0, 2.0, 0.0; -2.0, -0.5, 1.0; 0.3, 0.0, -3.0];
-    let b = dmatrix![1.0, 0.0; 0.5, 1.0; 0.0, 2.0];
-    let c = dmatrix![1.0, 0.0, 1.0; 0.0, 1.0, -1.0];
-    let dd = dmatrix![0.2, 0.0; 0.1, 0.3];
-    let sys = StateSpace::new(a, b, c, dd).expect("valid");
+    let sys = three_state_example();
     let supply = SupplyRate::l2_gain(2, 2, 10.0).expect("valid");
     let data = data_of(&sys, &supply);
     let eta = 0.5;
