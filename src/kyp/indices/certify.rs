@@ -15,7 +15,7 @@
 //! eigenvalue problem of size $2n$ is saved.
 
 use super::family::Family;
-use super::{frequency_bound, supply_at, IndexKind, NoFiniteIndex};
+use super::{frequency_bound, proved_frequency_side, supply_at, IndexKind, NoFiniteIndex};
 use crate::kyp::levelset::LevelSet;
 use crate::kyp::lmi::build;
 use crate::kyp::primal::{primal_rest, riccati_first_attempt, worth_checking, FirstAttempt};
@@ -120,7 +120,15 @@ pub(super) fn frequency_side<'a>(
         Err(_) => {
             // The pencil failed (a singular pencil, a LAPACK failure): grid bound and the SDP
             // (within the SDP's size limit; beyond it the pencil's error is the answer).
-            let (freq, omega) = frequency_bound(sys, f, settings.frequency_points)?;
+            let (bound, omega) = frequency_bound(sys, f, settings.frequency_points)?;
+            let Some(freq) = proved_frequency_side(sys, f, bound, omega)? else {
+                return Err(KypError::Numerical {
+                    step: "index frequency side",
+                    reason: format!(
+                        "the pencil failed and the grid bound θ = {bound:e} at ω = {omega:e} could not be proved in floating point"
+                    ),
+                });
+            };
             FrequencySide::Bracket {
                 freq,
                 theta_start: sdp_optimum(sys, kind, f, freq, settings)?,
@@ -134,16 +142,19 @@ pub(super) fn frequency_side<'a>(
 /// $\theta^\star$ backed off by the relative step `beta` towards the feasible side (relative to
 /// $\max(|\theta^\star|, 10^{-3}\cdot\text{data scale})$).
 fn backed_off(sys: &StateSpace, f: &Family, theta_star: f64, beta: f64) -> f64 {
-    let data_scale = sys
-        .scale()
-        .max(f.fam.s0.iter().fold(0.0_f64, |a, v| a.max(v.abs())))
-        .max(1e-300);
-    let step = beta * theta_star.abs().max(data_scale * 1e-3);
+    let step = beta * theta_star.abs().max(data_scale(sys, f) * 1e-3);
     if f.maximize {
         theta_star - step
     } else {
         theta_star + step
     }
+}
+
+/// The size of the data: the largest entry of the system and of the family's $S_0$.
+pub(super) fn data_scale(sys: &StateSpace, f: &Family) -> f64 {
+    sys.scale()
+        .max(f.fam.s0.iter().fold(0.0_f64, |a, v| a.max(v.abs())))
+        .max(1e-300)
 }
 
 /// The optimum $\theta^\star$ of the index SDP (a loose cap from the frequency side keeps

@@ -109,3 +109,94 @@ fn the_storage_side_search_bisects_to_the_last_proved_value() {
     let none = storage_side_search(at, |_| Ok(None::<f64>)).expect("no error");
     assert!(none.is_none());
 }
+
+/// The index SDP of the fallback ([`sdp_optimum`], taken when the pencil fails) is the index to
+/// the solver's accuracy, its cap at the frequency bound relaxed by `CAP_SLACK` inactive on
+/// either side: $1/(s + a)$ has $\gamma^2 = 1/a^2$ (minimized) and OSP index $\varepsilon = a$
+/// (maximized), $(s + b)/(s + a)$ with $b < a$ the ISP index $\delta = b/a$.
+#[test]
+fn the_index_sdp_is_the_index_under_a_loose_cap() {
+    let ss = |a: f64, c: f64, d: f64| {
+        StateSpace::new(
+            nalgebra::dmatrix![-a],
+            nalgebra::dmatrix![1.0],
+            nalgebra::dmatrix![c],
+            nalgebra::dmatrix![d],
+        )
+        .expect("valid")
+    };
+    let settings = KypSettings::default();
+    for a in [0.5, 3.0] {
+        let lag = ss(a, 1.0, 0.0);
+        let (b, sum) = (0.25 * a, ss(a, 0.25 * a - a, 1.0));
+        for (sys, kind, want) in [
+            (&lag, IndexKind::L2Gain, 1.0 / (a * a)),
+            (&lag, IndexKind::Osp, a),
+            (&sum, IndexKind::Isp, b / a),
+        ] {
+            let f = super::super::family(sys, &kind).expect("square");
+            let got = sdp_optimum(sys, &kind, &f, want, &settings).expect("solved");
+            assert!(
+                approx::relative_eq!(got, want, epsilon = 0.0, max_relative = 1e-6),
+                "{} of a = {a}: {got} vs {want}",
+                kind.name()
+            );
+        }
+    }
+}
+
+/// A singular pencil takes the fallback (grid bound and index SDP) up to the SDP's size limit
+/// and no further. For $G = \operatorname{diag}(1/(s + 1), 0)$ the second channel leaves the
+/// pencil singular for every θ (a column $(0, 0, e_2)$ in its kernel), and the level set fails
+/// for OSP and ISP (the premise, checked). The indices are those of the first channel with the
+/// second's $0$: $\varepsilon = 1$ and $\delta = \min(\inf_\omega \operatorname{Re} G_{11}, 0) =
+/// 0$; each bracket contains its index, is narrower than $10^{-6}$, and its certificate passes
+/// the rigorous check. With the limit at $n_x = 1$ the fallback runs; below it the pencil's
+/// error is the answer.
+#[test]
+fn a_singular_pencil_takes_the_fallback_within_the_sdp_limit() {
+    let sys = StateSpace::new(
+        nalgebra::dmatrix![-1.0],
+        nalgebra::dmatrix![1.0, 0.0],
+        nalgebra::dmatrix![1.0; 0.0],
+        nalgebra::DMatrix::zeros(2, 2),
+    )
+    .expect("valid");
+    let at_limit = KypSettings {
+        sdp_max_states: 1,
+        ..KypSettings::default()
+    };
+    let below = KypSettings {
+        sdp_max_states: 0,
+        ..KypSettings::default()
+    };
+    for (kind, want) in [(IndexKind::Osp, 1.0), (IndexKind::Isp, 0.0)] {
+        let f = super::super::family(&sys, &kind).expect("square");
+        let level_set = crate::kyp::levelset::level_set_index(
+            &sys,
+            &f.fam.q0,
+            &f.fam.q1,
+            &f.fam.s0,
+            &f.fam.s1,
+            &f.fam.r0,
+            &f.fam.r1,
+            f.maximize,
+            LEVEL_SET_RTOL,
+        );
+        assert!(level_set.is_err(), "the premise: {level_set:?}");
+        let answer = index(&sys, &kind, &at_limit).expect("the fallback answers");
+        let IndexAnswer::Certified(b) = answer else {
+            panic!("{}: {answer:?}", kind.name())
+        };
+        assert!(
+            b.lower <= want && want <= b.upper && b.upper - b.lower <= 1e-6,
+            "{}: {b:?}",
+            kind.name()
+        );
+        let supply = supply_at(&f.fam, b.value).expect("a supply");
+        let check =
+            crate::kyp::check_certificate(&sys, &supply, &b.certificate.p).expect("dimensions");
+        assert!(check.accepted, "{}: {check:?}", kind.name());
+        assert!(index(&sys, &kind, &below).is_err(), "{}", kind.name());
+    }
+}

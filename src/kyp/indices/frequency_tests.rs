@@ -115,3 +115,46 @@ fn the_supply_at_theta_is_affine_in_every_block() {
         );
     }
 }
+
+/// $G(s) = (s^2 + 2\zeta_z\omega_z s + \omega_z^2)/(s^2 + s + 1)$ with its zeros a hundred times
+/// slower than its poles: the OSP index $\inf_\omega \operatorname{Re}(1/G(j\omega))$ is an
+/// interior minimum just past $\omega_z$, below the grid's first positive point but one, so the
+/// refinement's left end is the grid's $0$ replaced by half the best point. The grid alone is
+/// 25 % off; refined, the bound is the minimum of the closed form on a dense scan to $10^{-8}$.
+#[test]
+fn a_minimum_next_to_the_grids_zero_is_refined() {
+    let (zeta, first) = (0.2, 1e-2);
+    let wz = first / 1.4;
+    let sys = ss(
+        dmatrix![0.0, 1.0; -1.0, -1.0],
+        dmatrix![0.0; 1.0],
+        dmatrix![wz * wz - 1.0, 2.0 * zeta * wz - 1.0],
+        dmatrix![1.0],
+    );
+    // Re(1/G(jω)) from the numerator and denominator polynomials at s = jω.
+    let re_inverse = |w: f64| {
+        let num = nalgebra::Complex::new(wz * wz - w * w, 2.0 * zeta * wz * w);
+        let den = nalgebra::Complex::new(1.0 - w * w, w);
+        (den / num).re
+    };
+    let grid = popov::frequency_grid(&sys, 120);
+    let k_best = (1..grid.len() - 1)
+        .min_by(|&i, &j| re_inverse(grid[i]).total_cmp(&re_inverse(grid[j])))
+        .expect("a finite grid point");
+    assert_eq!(
+        k_best, 1,
+        "the premise: the best grid point is the first positive one"
+    );
+    let reference = (0..=400_000)
+        .map(|i| re_inverse(0.3 * wz * 10f64.powf(i as f64 / 400_000.0)))
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        re_inverse(grid[1]) > reference * 0.8,
+        "the grid alone is far off"
+    );
+    let (eps, w) = bound(&sys, IndexKind::Osp);
+    assert!(
+        approx::relative_eq!(eps, reference, epsilon = 0.0, max_relative = 1e-8),
+        "{eps} at {w} vs {reference}"
+    );
+}

@@ -187,6 +187,36 @@ fn frequency_bound(sys: &StateSpace, f: &Family, points: usize) -> Result<(f64, 
     Ok((best, best_w))
 }
 
+/// The grid bound made a proved frequency side: the first of $\theta_0$ = `freq` and the levels
+/// beyond it, $\theta_0 \pm 4^k\cdot 4\epsilon s$ up to a relative step of one ($s$ as in
+/// [`certify`]'s back-off), whose Popov matrix at `omega` has a direction that the
+/// floating-point witness proof ([`super::witness_proof`]) proves negative; `None` if none is.
+/// An evaluated eigenvalue is not a proof: at an index attained at every frequency (the OSP
+/// index 1 of $1/(s + 1)$) the grid bound rounds to either side of it.
+fn proved_frequency_side(
+    sys: &StateSpace,
+    f: &Family,
+    freq: f64,
+    omega: f64,
+) -> Result<Option<f64>, KypError> {
+    if !freq.is_finite() {
+        return Ok(Some(freq));
+    }
+    let size = freq.abs().max(certify::data_scale(sys, f) * 1e-3);
+    let outward = if f.maximize { 1.0 } else { -1.0 };
+    let steps = std::iter::successors(Some(4.0 * f64::EPSILON * size), |s| Some(s * 4.0))
+        .take_while(|&step| step <= size);
+    for level in std::iter::once(freq).chain(steps.map(|step| freq + outward * step)) {
+        let supply = supply_at(&f.fam, level)?;
+        let pi = popov::popov_matrix(sys, &supply, omega)?;
+        let (_, direction) = crate::linalg::hermitian_min_eig(&pi);
+        if super::witness_proof::prove_direction(sys, &supply, omega, &direction).is_some() {
+            return Ok(Some(level));
+        }
+    }
+    Ok(None)
+}
+
 /// Why an index has no finite value.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
