@@ -220,6 +220,38 @@ fn activity_and_f_sets() {
     assert!(!activity(&[&c], &BoundSettings::default()).unwrap().active);
 }
 
+/// Activity of polynomial schedules (the scanned path): $\Phi_a(t) = tI$, $\Phi_b = 0$ on
+/// $[0, 2]$ are all zero at $t = 0$ (inactive and not strongly active there, first seen at the
+/// left end); $\Phi_a + I$ is full rank everywhere; $\operatorname{diag}(1, 0)(t + 1)$ alone is
+/// active but never full rank. The verdicts are exact only where every piece is constant.
+#[test]
+fn polynomial_schedules_are_scanned_for_activity() {
+    let i = DMatrix::<f64>::identity(2, 2);
+    let z = DMatrix::<f64>::zeros(2, 2);
+    let poly = |c0: &DMatrix<f64>, c1: &DMatrix<f64>| {
+        Schedule::Polynomial(
+            PolySchedule::new(vec![0.0, 2.0], vec![vec![c0.clone(), c1.clone()]]).unwrap(),
+        )
+    };
+    let settings = BoundSettings::default();
+    let (ramp, zero) = (poly(&z, &i), poly(&z, &z));
+    let act = activity(&[&ramp, &zero], &settings).unwrap();
+    assert!(!act.active && !act.strongly_active && !act.exact, "{act:?}");
+    let bits = |t: Option<f64>| t.map(f64::to_bits);
+    assert_eq!(bits(act.inactive_at), Some(0.0f64.to_bits()));
+    assert_eq!(bits(act.not_strongly_active_at), Some(0.0f64.to_bits()));
+    let act = activity(&[&poly(&i, &i), &zero], &settings).unwrap();
+    assert!(act.active && act.strongly_active, "{act:?}");
+    assert!(act.inactive_at.is_none() && act.not_strongly_active_at.is_none());
+    let e11 = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 0.0]);
+    let act = activity(&[&poly(&e11, &e11)], &settings).unwrap();
+    assert!(act.active && !act.strongly_active && !act.exact, "{act:?}");
+    assert!(act.inactive_at.is_none());
+    // A constant piece is decided exactly (its Lipschitz bound is 0).
+    let act = activity(&[&poly(&e11, &z)], &settings).unwrap();
+    assert!(act.active && !act.strongly_active && act.exact, "{act:?}");
+}
+
 #[test]
 fn errors_name_the_argument() {
     let e = SampledSchedule::new(
