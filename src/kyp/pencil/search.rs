@@ -222,6 +222,31 @@ mod tests {
         assert!(pole_minima(&Evaluator::new(&resonator(0.3)), &supply).is_empty());
     }
 
+    /// The relative margin is $\lambda_{\min}(\Pi)$ over the size of its terms, so it does not
+    /// change when the supply is scaled by $c > 0$: for $G = 1 - 0.5\,s/(s^2 + 0.12s + 9)$ and
+    /// $(0, c/2, c)$ it is $(\operatorname{Re}G + 1)/(|G| + 1)$ at every $\omega$.
+    #[test]
+    fn the_relative_margin_is_the_eigenvalue_over_the_term_size() {
+        let a = dmatrix![0.0, 1.0; -9.0, -0.12];
+        let sys =
+            StateSpace::new(a, dmatrix![0.0; 1.0], dmatrix![0.0, -0.5], dmatrix![1.0]).unwrap();
+        let ev = Evaluator::new(&sys);
+        for w in [0.5_f64, 3.0, 40.0] {
+            let s = nalgebra::Complex::new(0.0, w);
+            let g = 1.0 - 0.5 * s / (s * s + 0.12 * s + 9.0);
+            let want = (g.re + 1.0) / (g.norm() + 1.0);
+            for c in [1e-3, 1.0, 1e3] {
+                let supply =
+                    SupplyRate::new(DMatrix::zeros(1, 1), dmatrix![0.5 * c], dmatrix![c]).unwrap();
+                let got = relative_at(&ev, &supply, w.ln()).unwrap();
+                assert!(
+                    approx::relative_eq!(got, want, epsilon = 0.0, max_relative = 1e-12),
+                    "ω = {w}, c = {c}: {got} vs {want}"
+                );
+            }
+        }
+    }
+
     /// On resonances of several frequencies and dampings the minimum found is the least value
     /// of a 20 001-point scan of the whole bracket, wherever it falls between the coarse
     /// samples (left or right of the least one).
