@@ -490,7 +490,7 @@ pub(crate) fn level_set_index_with(
     };
     if let Some(ti) = prove_infeasible(&f, ub, w_ub, t_scale)? {
         st.set_infeasible(ti, w_ub);
-        let target = rtol * ub.abs().max(THETA_FLOOR * t_scale);
+        let target = stopping_width(rtol, ub, t_scale);
         if ti - ub <= target {
             if let Some(theta) = prove_feasible(f.sigma * (ub - 0.5 * target), w_ub)? {
                 if f.sigma * theta <= ub {
@@ -500,7 +500,7 @@ pub(crate) fn level_set_index_with(
         }
     }
     for k in 0..MAX_ITERATIONS {
-        let target = rtol * st.ub.abs().max(THETA_FLOOR * t_scale);
+        let target = stopping_width(rtol, st.ub, t_scale);
         if let Some((fe, ti, w)) = st.settled(target) {
             return bracket(&f, fe, ti, w, t_scale);
         }
@@ -529,6 +529,13 @@ pub(crate) fn level_set_index_with(
             reason: "no level could be proved infeasible".into(),
         }),
     }
+}
+
+/// The width at which the search stops: `rtol` relative to the bound $\bar t_{ub}$, floored at
+/// [`THETA_FLOOR`] of the data scale $t_{\text{scale}}$ so that an index at $0$ is bracketed to a
+/// width relative to the data, not driven into the subnormals.
+fn stopping_width(rtol: f64, ub: f64, t_scale: f64) -> f64 {
+    rtol * ub.abs().max(THETA_FLOOR * t_scale)
 }
 
 /// The bracket, its infeasible side proved by the floating-point witness proof of
@@ -573,26 +580,7 @@ fn no_theta_dependence(f: &Family) -> Result<LevelSet, KypError> {
 
 /// Wrappers for the integration tests (`tests/core/kyp_pencil.rs`); not part of the API.
 #[doc(hidden)]
-pub mod testing {
-    pub use super::LevelSet;
-    use nalgebra::DMatrix;
-
-    /// [`super::level_set_index`].
-    #[allow(clippy::too_many_arguments)]
-    pub fn level_set_index(
-        sys: &crate::StateSpace,
-        q0: &DMatrix<f64>,
-        q1: &DMatrix<f64>,
-        s0: &DMatrix<f64>,
-        s1: &DMatrix<f64>,
-        r0: &DMatrix<f64>,
-        r1: &DMatrix<f64>,
-        maximize: bool,
-        rtol: f64,
-    ) -> Result<LevelSet, super::KypError> {
-        super::level_set_index(sys, q0, q1, s0, s1, r0, r1, maximize, rtol)
-    }
-}
+pub mod testing;
 
 mod unbounded;
 use unbounded::structural_unbounded;

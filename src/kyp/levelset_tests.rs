@@ -341,3 +341,27 @@ fn the_worst_sample_of_a_level_is_the_most_negative_relative_one() {
         "only {several} levels with two samples to choose from"
     );
 }
+
+/// The stopping width is `rtol` relative to the bound, floored at `THETA_FLOOR` of the data
+/// scale, and it scales with the data: $w(c\,\bar t, c\,s) = c\,w(\bar t, s)$ for $c > 0$ (an
+/// index at $0$ on data of size $10^{-6}$ or $10^{6}$ is bracketed to the same relative width).
+#[test]
+fn the_stopping_width_scales_with_the_data() {
+    let rtol = 1e-10;
+    for (ub, t_scale) in [(0.0, 1.0), (2.5, 1.0), (-3e-5, 0.2), (0.0, 7.0)] {
+        let w = stopping_width(rtol, ub, t_scale);
+        let want = rtol * ub.abs().max(THETA_FLOOR * t_scale);
+        assert!(
+            approx::relative_eq!(w, want, epsilon = 0.0),
+            "{w} vs {want}"
+        );
+        for c in [1e-6, 1e6] {
+            let scaled = stopping_width(rtol, c * ub, c * t_scale);
+            assert!(
+                approx::relative_eq!(scaled, c * w, epsilon = 0.0, max_relative = 1e-15),
+                "c = {c}: {scaled} vs {}",
+                c * w
+            );
+        }
+    }
+}
