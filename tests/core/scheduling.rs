@@ -327,8 +327,8 @@ proptest! {
     }
 }
 
-/// The horizon of a schedule is $(t_0, t_K)$ of its grid, break points or closure interval, and
-/// its break points are the grid.
+/// The horizon of a schedule is $(t_0, t_K)$ of its grid, break points or closure interval (a
+/// closure's size, horizon and Lipschitz constant read back), and its break points are the grid.
 #[test]
 fn horizon_is_the_first_and_last_time() {
     let bits2 = |(a, b): (f64, f64)| (a.to_bits(), b.to_bits());
@@ -346,6 +346,16 @@ fn horizon_is_the_first_and_last_time() {
     assert_eq!(bits2(poly.horizon()), bits2((-2.0, 3.0)));
     let closure = Schedule::closure(1, 2.0, 7.0, 0.0, |_| DMatrix::identity(1, 1)).unwrap();
     assert_eq!(bits2(closure.horizon()), bits2((2.0, 7.0)));
+    // The closure's own accessors read back what it was built with.
+    let Schedule::Closure(lip) =
+        Schedule::closure(3, -1.5, 0.25, 2.0, |_| DMatrix::identity(3, 3)).unwrap()
+    else {
+        panic!("a closure schedule")
+    };
+    assert_eq!(
+        (lip.n(), bits2(lip.horizon()), lip.lipschitz().to_bits()),
+        (3, bits2((-1.5, 0.25)), 2.0f64.to_bits())
+    );
     // The midpoint sampling must stay inside the horizon (at either end), and may cover part of it.
     assert!(poly.sample_midpoints(&[-2.0, 0.0, 3.0]).is_ok());
     assert!(poly.sample_midpoints(&[-3.0, 0.0, 3.0]).is_err());
