@@ -228,3 +228,29 @@ fn the_worst_pair_is_reported_at_its_first_time() {
         assert!(relative_eq!(r.worst_time, 1.0), "{r:?}");
     }
 }
+
+/// Sampled schedules on one grid are decided at every sample whatever the size of $S$: with
+/// $\Phi_y = 1$, $\Phi_u = 1 + \delta_k$ and $S = \sigma$ the residual is $\sigma\delta_k$ and the
+/// tolerance $10^{-9}(2 + \delta_k)\sigma$, so a sample at half its tolerance followed by one at
+/// twice it does not pseudo-commute, and the second is the worst, for $\sigma$ from $10^{-3}$ to
+/// $10^{3}$ (the pruning's lower bound on the tolerance must scale with $\|S\|$ as it does).
+#[test]
+fn a_failing_sample_after_a_holding_one_is_seen_at_any_scale_of_s() {
+    let times = vec![0.0, 1.0, 2.0];
+    let one = DMatrix::from_element(1, 1, 1.0);
+    let phi_y =
+        Schedule::Sampled(SampledSchedule::new(times.clone(), vec![one.clone(); 2]).unwrap());
+    let ratio = |d: f64| d / (qsr_sched::tolerance::PSEUDO_COMMUTE_RTOL * (2.0 + d));
+    let (d0, d1) = (1e-9, 4e-9);
+    let phi_u = Schedule::Sampled(
+        SampledSchedule::new(times, vec![&one * (1.0 + d0), &one * (1.0 + d1)]).unwrap(),
+    );
+    assert!(ratio(d0) < 1.0 && ratio(d1) > 1.5, "the premise");
+    for sigma in [1e-3, 1.0, 1e3] {
+        let s = DMatrix::from_element(1, 1, sigma);
+        let r = pseudo_commute::schedules_pseudo_commute(&phi_u, &phi_y, &s, 8).unwrap();
+        assert!(!r.holds && r.exact, "σ = {sigma}: {r:?}");
+        assert_eq!(r.worst_time.to_bits(), 1.0f64.to_bits(), "σ = {sigma}");
+        assert!(!r.worst.holds, "σ = {sigma}");
+    }
+}
