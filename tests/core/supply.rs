@@ -334,3 +334,37 @@ fn classify_needs_r_above_the_rank_tolerance_for_a_gain() {
         "{g}"
     );
 }
+
+/// Very strict passivity needs both indices above the normalised tolerance $\tau_k$ (here
+/// $S = 1/2$, so $\tau_k = \tau = $ `RANK_RTOL`$\cdot 1/2$): with $\delta = 1/2$ and
+/// $Q = -\varepsilon$, $\varepsilon = \tau$ counts as $Q = 0$ (input strictly passive only),
+/// $\varepsilon = 2\tau$ is very strictly passive; the same with the roles of $Q$ and $R$
+/// exchanged.
+#[test]
+fn very_strict_passivity_needs_both_indices_above_the_tolerance() {
+    let tau = 0.5 * qsr_sched::tolerance::RANK_RTOL;
+    let vsp = |q: f64, r: f64| {
+        let cases = SupplyRate::new(dmatrix![q], dmatrix![0.5], dmatrix![r])
+            .unwrap()
+            .classify();
+        let strict = cases
+            .iter()
+            .any(|c| matches!(c, SpecialCase::VeryStrictlyPassive { .. }));
+        (strict, cases)
+    };
+    for small in [-tau, -2.0 * tau] {
+        let above = small < -tau;
+        for (q, r) in [(small, -0.5), (-0.5, small)] {
+            let (strict, cases) = vsp(q, r);
+            assert_eq!(strict, above, "Q = {q:e}, R = {r:e}: {cases:?}");
+            let one_sided = cases.iter().any(|c| {
+                matches!(
+                    c,
+                    SpecialCase::InputStrictlyPassive { .. }
+                        | SpecialCase::OutputStrictlyPassive { .. }
+                )
+            });
+            assert_eq!(one_sided, !above, "Q = {q:e}, R = {r:e}: {cases:?}");
+        }
+    }
+}
