@@ -506,3 +506,31 @@ fn a_partly_zero_column_of_r_is_not_a_singular_input() {
     let b = certified(&sys, &kind);
     assert!(bracket_contains(b.lower, b.upper, 1.0), "{b:?}");
 }
+
+/// A bracket is never inverted, `within` or exact: the certified side starts at or inside the
+/// proved frequency side. An integrator with a second state that the input drives but the output
+/// does not see, $G(s) = 1/s$ ($A = \operatorname{diag}(0, -1)$, $B = (1, 1)$, $C = (1, 0)$):
+/// $\operatorname{Re}G(j\omega) = 0$ and $\operatorname{Re}(1/G(j\omega)) = 0$ at every
+/// $\omega$, so both indices are $0$ and $\Pi$ is singular everywhere at them. The level set's
+/// feasible side lay past the frequency side there (ISP was reported "about $1.2\cdot10^{-11}$"
+/// against a proved $\delta \le 2.3\cdot10^{-13}$); each side now lies on its own side of $0$.
+#[test]
+fn a_bracket_is_never_inverted_where_pi_is_singular_everywhere() {
+    let sys = ss(
+        dmatrix![0.0, 0.0; 0.0, -1.0],
+        dmatrix![1.0; 1.0],
+        dmatrix![1.0, 0.0],
+        dmatrix![0.0],
+    );
+    for kind in [IndexKind::Osp, IndexKind::Isp] {
+        let b = match index(&sys, &kind, &KypSettings::default()).unwrap() {
+            IndexAnswer::Certified(b) | IndexAnswer::Within(b) => b,
+            other => panic!("{kind:?}: {other:?}"),
+        };
+        assert!(
+            b.lower <= 0.0 && 0.0 <= b.upper && b.lower <= b.value && b.value <= b.upper,
+            "{kind:?}: {b:?}"
+        );
+        assert!(b.upper - b.lower <= 1e-9, "{kind:?}: {b:?}");
+    }
+}

@@ -398,7 +398,16 @@ fn certified_bracket(
             omega,
             offered,
         } => {
-            let (th, cert) = certify_near(sys, kind, f, theta_start, omega, settings, offered)?;
+            // The level set's feasible side is decided on evaluated eigenvalues with a
+            // tolerance, so where Π is singular on a band it can lie past the proved frequency
+            // side: certification starts no further out, so that neither an exact nor a
+            // `within` side is reported beyond it.
+            let start = if f.maximize {
+                theta_start.min(freq)
+            } else {
+                theta_start.max(freq)
+            };
+            let (th, cert) = certify_near(sys, kind, f, start, omega, settings, offered)?;
             (freq, th, cert, omega)
         }
         FrequencySide::NoFiniteIndex(answer) => return Ok(IndexAnswer::NoFiniteIndex(answer)),
@@ -414,8 +423,9 @@ fn certified_bracket(
         (to_index(freq), to_index(th), CertifiedSide::Upper)
     };
     let exact = cert.eta == 0.0;
-    if exact && lower > upper {
-        // Both sides are proofs, so this can only be a defect: refuse rather than report it.
+    if lower > upper {
+        // The frequency side is a proof and the certified side starts inside it (an exact
+        // side is a proof too), so this can only be a defect: refuse rather than report it.
         return Err(KypError::Numerical {
             step: "index bracket",
             reason: format!(
