@@ -80,7 +80,7 @@ fn library_and_cli_agree_on_the_sampled_example() {
     let file = example("two_lags_scheduled.json");
     assert_eq!(lib, cli_json(&["certify", &file, "--check", "--json"]));
     assert!(report.theorem2.applies && report.theorem2.failed.is_empty());
-    assert_eq!(report.theorem2.epsilon, 1.0);
+    assert_eq!(report.theorem2.epsilon.to_bits(), 1.0f64.to_bits());
     assert!(report.check.theorem2.as_ref().is_some_and(|c| c.holds));
 }
 
@@ -182,7 +182,11 @@ fn closure_schedules_are_validated() {
         panic!("a closure")
     };
     let c: &LipschitzSchedule = c;
-    assert_eq!((c.n(), c.horizon(), c.lipschitz()), (1, (0.0, 2.0), 1.0));
+    let (t0, t1) = c.horizon();
+    assert_eq!(
+        (c.n(), t0.to_bits(), t1.to_bits(), c.lipschitz().to_bits()),
+        (1, 0.0f64.to_bits(), 2.0f64.to_bits(), 1.0f64.to_bits())
+    );
 }
 
 /// Deserialized schedules are validated like constructed ones: decreasing times are refused

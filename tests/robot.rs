@@ -324,7 +324,11 @@ fn trajectory_derivatives_match_finite_differences() {
 #[test]
 fn scheduling_signals_values_continuity_and_bounds() {
     let s = |t| scheduling_signals(t);
-    assert_eq!(s(0.0).map(|v| (v * 1e12).round()), [1e12, 0.0, 0.0]);
+    assert!(approx::abs_diff_eq!(
+        s(0.0).map(|v| (v * 1e12).round()).as_slice(),
+        [1e12, 0.0, 0.0].as_slice(),
+        epsilon = 0.0
+    ));
     assert!(relative_eq!(
         s(2.5)[0],
         1.0 - 0.5f64.powi(4),

@@ -199,7 +199,11 @@ fn paper_linearizations_and_lqr_gains() {
             Matrix3::identity(),
             epsilon = 0.0
         ));
-        assert!(m.b.fixed_view::<3, 2>(0, 0).iter().all(|v| v.abs() == 0.0));
+        assert!(approx::abs_diff_eq!(
+            m.b.fixed_view::<3, 2>(0, 0).amax(),
+            0.0,
+            epsilon = 0.0
+        ));
         assert!(relative_eq!(
             m.c.fixed_view::<3, 3>(0, 3).into_owned(),
             Matrix3::identity(),
@@ -325,7 +329,10 @@ fn closed_loop_rejects_wrong_schedule_shapes() {
     let err = simulate(&config, &[bad]).unwrap_err();
     match &err {
         RobotError::Simulation { t, source } => {
-            assert_eq!(*t, 0.0, "fails at the first evaluation");
+            assert!(
+                approx::abs_diff_eq!(*t, 0.0, epsilon = 0.0),
+                "fails at the first evaluation, not at {t}"
+            );
             assert!(
                 matches!(
                     **source,

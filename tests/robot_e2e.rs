@@ -131,7 +131,11 @@ fn theorem2_applies_for_scalar_and_paper_and_fails_on_pseudo_commutation_for_pub
         let t = &r.theorem2[&k];
         assert!(t.applies, "{k}: {:?}", t.failed);
         assert!(t.epsilon > 0.0 && t.epsilon_min > 0.0 && t.sigma_bar_psi > 0.0);
-        assert_eq!(t.delta, 0.0, "R_c = 0 for every subcontroller gives δ = 0");
+        assert!(
+            approx::abs_diff_eq!(t.delta, 0.0, epsilon = 0.0),
+            "R_c = 0 for every subcontroller gives δ = 0, not {}",
+            t.delta
+        );
         assert!(t
             .hypotheses
             .iter()
