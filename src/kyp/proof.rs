@@ -401,11 +401,32 @@ mod tests {
         assert!(lambda_min_lower_bound(&x, 1.0).unwrap() <= 0.0);
     }
 
+    /// No bound is given for a matrix or an error radius that is not finite, nor for a
+    /// negative radius (a radius below the truth would make the bound too high).
     #[test]
     fn non_finite_input_is_refused() {
         let mut x = DMatrix::<f64>::identity(2, 2);
+        assert!(lambda_min_lower_bound(&x, 0.0).is_some());
+        for err in [f64::NAN, f64::INFINITY, -1e-3] {
+            assert!(lambda_min_lower_bound(&x, err).is_none(), "err = {err}");
+        }
         x[(0, 1)] = f64::NAN;
         assert!(lambda_min_lower_bound(&x, 0.0).is_none());
+    }
+
+    /// Where the equilibration would overflow an entry ($x_{12}/\sqrt{x_{11}x_{22}} =
+    /// 10^{310}$ for $X = [10^{-300}, 10^{10}; 10^{10}, 10^{-300}]$) the entrywise bound is the
+    /// plain one of the unscaled matrix: below $\lambda_{\min} = 10^{-300} - 10^{10}$ and within a
+    /// relative $10^{-9}$ of it, not "no bound".
+    #[test]
+    fn an_overflowing_equilibration_falls_back_to_the_unscaled_bound() {
+        let x = DMatrix::from_row_slice(2, 2, &[1e-300, 1e10, 1e10, 1e-300]);
+        let lam = 1e-300 - 1e10;
+        let low = lambda_min_lower_bound_entrywise(&x, &DMatrix::zeros(2, 2)).expect("a bound");
+        assert!(
+            low <= lam && low >= lam * (1.0 + 1e-9),
+            "{low:e} vs {lam:e}"
+        );
     }
 }
 
