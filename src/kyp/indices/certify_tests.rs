@@ -151,8 +151,9 @@ fn the_index_sdp_is_the_index_under_a_loose_cap() {
 /// for OSP and ISP (the premise, checked). The indices are those of the first channel with the
 /// second's $0$: $\varepsilon = 1$ and $\delta = \min(\inf_\omega \operatorname{Re} G_{11}, 0) =
 /// 0$; each bracket contains its index, is narrower than $10^{-6}$, and its certificate passes
-/// the rigorous check. With the limit at $n_x = 1$ the fallback runs; below it the pencil's
-/// error is the answer.
+/// the rigorous check; the upper side, the grid bound proved by a witness, is within $10^{-13}$
+/// of the index. With the limit at $n_x = 1$ the fallback runs; below it the pencil's error is
+/// the answer.
 #[test]
 fn a_singular_pencil_takes_the_fallback_within_the_sdp_limit() {
     let sys = StateSpace::new(
@@ -193,6 +194,9 @@ fn a_singular_pencil_takes_the_fallback_within_the_sdp_limit() {
             "{}: {b:?}",
             kind.name()
         );
+        // The grid bound is proved a few rounding steps out (relative to the index, or to a
+        // thousandth of the data at an index of 0).
+        assert!(b.upper - want <= 1e-13, "{}: {b:?}", kind.name());
         let supply = supply_at(&f.fam, b.value).expect("a supply");
         let check =
             crate::kyp::check_certificate(&sys, &supply, &b.certificate.p).expect("dimensions");
