@@ -5,6 +5,22 @@ use super::*;
 use crate::generators::{families, instances};
 use crate::kyp::indices::{index, IndexAnswer};
 
+/// The level set of the family alone (no certificate offered), at the width the index asks.
+fn plain_level_set(sys: &StateSpace, f: &Family) -> Result<LevelSet, KypError> {
+    let fam = &f.fam;
+    crate::kyp::levelset::level_set_index(
+        sys,
+        &fam.q0,
+        &fam.q1,
+        &fam.s0,
+        &fam.s1,
+        &fam.r0,
+        &fam.r1,
+        f.maximize,
+        LEVEL_SET_RTOL,
+    )
+}
+
 /// Offering the first level's certificate to the level set changes no bit of the answer. On
 /// lightly damped systems whose first bound is at the peak, the certified $\mathcal L_2$ gain
 /// is exactly $\sqrt{\theta}$ for $\theta$ the plain level set's feasible side backed off by
@@ -20,18 +36,7 @@ fn the_offered_certificate_is_the_one_after_the_level_test() {
         let mut rng = instances::rng(7100 + seed);
         let sys = families::lightly_damped(&mut rng, 4 + 2 * (seed as usize % 2), 1, 1, seed < 2);
         let f = super::super::family(&sys, &IndexKind::L2Gain).expect("square");
-        let plain = crate::kyp::levelset::level_set_index(
-            &sys,
-            &f.fam.q0,
-            &f.fam.q1,
-            &f.fam.s0,
-            &f.fam.s1,
-            &f.fam.r0,
-            &f.fam.r1,
-            f.maximize,
-            LEVEL_SET_RTOL,
-        )
-        .expect("a bracket");
+        let plain = plain_level_set(&sys, &f).expect("a bracket");
         let LevelSet::Bracket {
             feasible,
             infeasible,
@@ -173,17 +178,7 @@ fn a_singular_pencil_takes_the_fallback_within_the_sdp_limit() {
     };
     for (kind, want) in [(IndexKind::Osp, 1.0), (IndexKind::Isp, 0.0)] {
         let f = super::super::family(&sys, &kind).expect("square");
-        let level_set = crate::kyp::levelset::level_set_index(
-            &sys,
-            &f.fam.q0,
-            &f.fam.q1,
-            &f.fam.s0,
-            &f.fam.s1,
-            &f.fam.r0,
-            &f.fam.r1,
-            f.maximize,
-            LEVEL_SET_RTOL,
-        );
+        let level_set = plain_level_set(&sys, &f);
         assert!(level_set.is_err(), "the premise: {level_set:?}");
         let answer = index(&sys, &kind, &at_limit).expect("the fallback answers");
         let IndexAnswer::Certified(b) = answer else {
