@@ -118,7 +118,8 @@ fn the_storage_side_search_bisects_to_the_last_proved_value() {
 /// The index SDP of the fallback ([`sdp_optimum`], taken when the pencil fails) is the index to
 /// the solver's accuracy, its cap at the frequency bound relaxed by `CAP_SLACK` inactive on
 /// either side: $1/(s + a)$ has $\gamma^2 = 1/a^2$ (minimized) and OSP index $\varepsilon = a$
-/// (maximized), $(s + b)/(s + a)$ with $b < a$ the ISP index $\delta = b/a$.
+/// (maximized), $(s + b)/(s + a)$ with $b < a$ the ISP index $\delta = b/a$, and that system
+/// less 3 the negative $\delta = b/a - 3$ (where the cap's sign matters).
 #[test]
 fn the_index_sdp_is_the_index_under_a_loose_cap() {
     let ss = |a: f64, c: f64, d: f64| {
@@ -134,10 +135,12 @@ fn the_index_sdp_is_the_index_under_a_loose_cap() {
     for a in [0.5, 3.0] {
         let lag = ss(a, 1.0, 0.0);
         let (b, sum) = (0.25 * a, ss(a, 0.25 * a - a, 1.0));
+        let shifted = ss(a, b - a, -2.0);
         for (sys, kind, want) in [
             (&lag, IndexKind::L2Gain, 1.0 / (a * a)),
             (&lag, IndexKind::Osp, a),
             (&sum, IndexKind::Isp, b / a),
+            (&shifted, IndexKind::Isp, b / a - 3.0),
         ] {
             let f = super::super::family(sys, &kind).expect("square");
             let got = sdp_optimum(sys, &kind, &f, want, &settings).expect("solved");
