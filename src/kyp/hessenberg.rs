@@ -132,6 +132,27 @@ mod tests {
         }
     }
 
+    /// A zero or tiny leading entry at $\omega = 0$ needs the row swap: for the companion form
+    /// $H = [-\epsilon, 1; -2, -3]$ with $\epsilon \in \{0, 10^{-17}\}$ (not a pole there) the
+    /// solve succeeds and agrees with a dense LU solve to rounding, which elimination without
+    /// pivoting (a multiplier of $2/\epsilon$) does not.
+    #[test]
+    fn a_small_leading_pivot_is_swapped() {
+        let rhs = CMatrix::from_fn(2, 1, |i, _| Complex::new(1.0 + i as f64, 0.5));
+        for eps in [0.0, 1e-17] {
+            let h = DMatrix::from_row_slice(2, 2, &[-eps, 1.0, -2.0, -3.0]);
+            let y = ShiftedHessenberg::new(&h)
+                .solve(0.0, &rhs)
+                .expect("not a pole");
+            let m: CMatrix = h.map(|v| Complex::new(-v, 0.0));
+            let reference = m.lu().solve(&rhs).expect("regular");
+            assert!(
+                (&y - &reference).norm() <= 1e-15 * reference.norm(),
+                "ε = {eps}: {y} vs {reference}"
+            );
+        }
+    }
+
     /// An eigenvalue of $H$ at $j\omega$ exactly: a zero pivot, reported as `None`.
     #[test]
     fn a_pole_at_the_frequency_is_none() {

@@ -326,6 +326,23 @@ mod tests {
         }
     }
 
+    /// The bound on $\|I - YK\|_\infty$ is the stated formula $2(\|\mathrm{fl}(I - YK)\|_\infty
+    /// (1 + u) + \gamma_d\||Y||K|\mathbf 1\|_\infty)$, on data where $I - YK$ is exact:
+    /// $K = [1, 1; 0, 1]$ and $Y = [1, -1; 0, 1 - 2^{-10}]$ give $I - YK = \operatorname{diag}(0,
+    /// 2^{-10})$ and $|Y||K|\mathbf 1 = (3, 1 - 2^{-10})$.
+    #[test]
+    fn the_inverse_defect_is_the_stated_formula() {
+        let k = dmatrix![1.0, 1.0; 0.0, 1.0];
+        let y = dmatrix![1.0, -1.0; 0.0, 1.0 - 2f64.powi(-10)];
+        let want = 2.0 * (2f64.powi(-10) * (1.0 + U) + gamma(2) * 3.0);
+        assert_relative_eq!(
+            inverse_defect(&k, &y),
+            want,
+            epsilon = 0.0,
+            max_relative = 1e-15
+        );
+    }
+
     /// The Dot2 bound is the stated formula $2(2u|\hat s| + 2\gamma_{N+1}^2\,\text{abs}) +
     /// (N + 1)\tau$, so it is positive even when every product is zero (the underflow term).
     #[test]
