@@ -192,7 +192,8 @@ fn frequency_bound(sys: &StateSpace, f: &Family, points: usize) -> Result<(f64, 
 /// [`certify`]'s back-off), whose Popov matrix at `omega` has a direction that the
 /// floating-point witness proof ([`super::witness_proof`]) proves negative; `None` if none is.
 /// An evaluated eigenvalue is not a proof: at an index attained at every frequency (the OSP
-/// index 1 of $1/(s + 1)$) the grid bound rounds to either side of it.
+/// index 1 of $\operatorname{diag}(1/(s + 1), 0)$) the grid bound rounds to either side of it.
+/// An infinite bound claims nothing and is returned as it is.
 fn proved_frequency_side(
     sys: &StateSpace,
     f: &Family,

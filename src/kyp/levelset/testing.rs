@@ -1,5 +1,3 @@
-//! Wrappers for the integration tests (`tests/core/kyp_pencil.rs`); not part of the API.
-
 pub use super::LevelSet;
 use nalgebra::DMatrix;
 
