@@ -222,7 +222,7 @@ fn prove_infeasible(
 
 /// The levels $t + 4^k\cdot 4\epsilon s$, $k = 0, 1, \dots$, up to a relative step of one
 /// ($s = \max(|t|, t_{\text{scale}})$): where an infeasible level is looked for beyond $t$.
-fn outward_levels(level: f64, t_scale: f64) -> impl Iterator<Item = f64> {
+pub(crate) fn outward_levels(level: f64, t_scale: f64) -> impl Iterator<Item = f64> {
     let size = level.abs().max(t_scale).max(f64::MIN_POSITIVE);
     std::iter::successors(Some(4.0 * f64::EPSILON * size), |s| Some(s * 4.0))
         .take_while(move |&step| step <= size)

@@ -189,7 +189,8 @@ fn frequency_bound(sys: &StateSpace, f: &Family, points: usize) -> Result<(f64, 
 
 /// The grid bound made a proved frequency side: the first of $\theta_0$ = `freq` and the levels
 /// beyond it, $\theta_0 \pm 4^k\cdot 4\epsilon s$ up to a relative step of one ($s$ as in
-/// [`certify`]'s back-off), whose Popov matrix at `omega` has a direction that the
+/// [`certify`]'s back-off; the level set's [`crate::kyp::levelset::outward_levels`] in the
+/// variable $\pm\theta$), whose Popov matrix at `omega` has a direction that the
 /// floating-point witness proof ([`super::witness_proof`]) proves negative; `None` if none is.
 /// An evaluated eigenvalue is not a proof: at an index attained at every frequency (the OSP
 /// index 1 of $\operatorname{diag}(1/(s + 1), 0)$) the grid bound rounds to either side of it.
@@ -203,11 +204,11 @@ fn proved_frequency_side(
     if !freq.is_finite() {
         return Ok(Some(freq));
     }
-    let size = freq.abs().max(certify::data_scale(sys, f) * 1e-3);
-    let outward = if f.maximize { 1.0 } else { -1.0 };
-    let steps = std::iter::successors(Some(4.0 * f64::EPSILON * size), |s| Some(s * 4.0))
-        .take_while(|&step| step <= size);
-    for level in std::iter::once(freq).chain(steps.map(|step| freq + outward * step)) {
+    // Outward is up for a maximum, down for a minimum: t = ±θ grows outward (negation is exact).
+    let sign = if f.maximize { 1.0 } else { -1.0 };
+    let beyond =
+        crate::kyp::levelset::outward_levels(sign * freq, certify::data_scale(sys, f) * 1e-3);
+    for level in std::iter::once(freq).chain(beyond.map(|t| sign * t)) {
         let supply = supply_at(&f.fam, level)?;
         let pi = popov::popov_matrix(sys, &supply, omega)?;
         let (_, direction) = crate::linalg::hermitian_min_eig(&pi);
