@@ -158,3 +158,26 @@ fn a_minimum_next_to_the_grids_zero_is_refined() {
         "{eps} at {w} vs {reference}"
     );
 }
+
+/// The grid bound becomes a side only when proved: at the OSP index 1 of $1/(s + 1)$ the side
+/// found is at or just beyond 1 and the witness proof holds there; an infinite bound is kept as
+/// the (empty) claim it is, and a NaN is never a side.
+#[test]
+fn only_a_proved_grid_bound_is_a_side() {
+    let lag = ss(dmatrix![-1.0], dmatrix![1.0], dmatrix![1.0], dmatrix![0.0]);
+    let f = family::family(&lag, &IndexKind::Osp).expect("square");
+    let side = proved_frequency_side(&lag, &f, 1.0, 2.0)
+        .expect("no error")
+        .expect("proved");
+    assert!((1.0..=1.0 + 1e-13).contains(&side), "{side}");
+    assert_eq!(
+        proved_frequency_side(&lag, &f, f64::INFINITY, 2.0)
+            .expect("no error")
+            .map(f64::to_bits),
+        Some(f64::INFINITY.to_bits())
+    );
+    assert_eq!(
+        proved_frequency_side(&lag, &f, f64::NAN, 2.0).expect("no error"),
+        None
+    );
+}

@@ -194,14 +194,17 @@ fn frequency_bound(sys: &StateSpace, f: &Family, points: usize) -> Result<(f64, 
 /// floating-point witness proof ([`super::witness_proof`]) proves negative; `None` if none is.
 /// An evaluated eigenvalue is not a proof: at an index attained at every frequency (the OSP
 /// index 1 of $\operatorname{diag}(1/(s + 1), 0)$) the grid bound rounds to either side of it.
-/// An infinite bound claims nothing and is returned as it is.
+/// An infinite bound claims nothing and is returned as it is; a NaN is never a side.
 fn proved_frequency_side(
     sys: &StateSpace,
     f: &Family,
     freq: f64,
     omega: f64,
 ) -> Result<Option<f64>, KypError> {
-    if !freq.is_finite() {
+    if freq.is_nan() {
+        return Ok(None);
+    }
+    if freq.is_infinite() {
         return Ok(Some(freq));
     }
     // Outward is up for a maximum, down for a minimum: t = ±θ grows outward (negation is exact).
