@@ -69,6 +69,8 @@ fn verify_json_contract() {
     assert!(v["witness"].is_object());
 }
 
+/// `index --json`: the bracket, `value` on its certified side, the certified `supply` (which
+/// `verify` proves), the conic radius, and `--center` required for `conic`.
 #[test]
 fn index_json_contract() {
     let (code, out, err) = run(
@@ -84,6 +86,18 @@ fn index_json_contract() {
         v["value"].as_f64().unwrap(),
     );
     assert!(lo <= 1.0 + 1e-9 && up >= 1.0 - 1e-9 && up - lo < 1e-6 && val == up);
+    // The certified supply is reported as checked (R = θ ≤ value²), and `verify` proves it.
+    let r = v["supply"]["R"][0][0].as_f64().unwrap();
+    let q = v["supply"]["Q"][0][0].as_f64().unwrap();
+    assert!(val.mul_add(val, -r) >= 0.0, "{v}");
+    assert!(approx::abs_diff_eq!(q, -1.0, epsilon = 0.0), "{v}");
+    let (code, out, _) = run(
+        &["verify", "--json"],
+        &json!({"system": lag(), "supply": v["supply"]}),
+    );
+    assert_eq!(code, 0);
+    let w: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(w["verdict"], "dissipative", "{w}");
     let (code, out, _) = run(
         &["index", "--kind", "conic", "--center", "0.5", "--json"],
         &json!({"system": lag()}),

@@ -3,7 +3,6 @@
 use crate::checker::CheckerError;
 use crate::kyp::indices::NoFiniteIndex;
 use crate::kyp::{KypError, Verdict};
-use crate::supply::SupplyError;
 use crate::theorems::TheoremError;
 
 use super::{Structure, Theorem};
@@ -69,18 +68,6 @@ pub enum CertifyError {
         structure: Structure,
         /// Why there is no finite index.
         reason: NoFiniteIndex,
-    },
-    /// The certified index does not make a valid supply of the structure.
-    #[error(
-        "subsystems[{subsystem}].supply: the certified index gives no valid supply of this \
-         structure ({source})"
-    )]
-    SupplyFromIndex {
-        /// The subsystem.
-        subsystem: usize,
-        /// Why.
-        #[source]
-        source: SupplyError,
     },
     /// The theorems could not be evaluated (sizes that do not fit, a schedule computation).
     #[error("{0}")]

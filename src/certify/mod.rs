@@ -237,17 +237,9 @@ fn find_supply(
             })
         }
     };
-    let (n_u, n_y) = (sys.n_u(), sys.n_y());
-    let supply = match structure {
-        Structure::Osp => SupplyRate::osp(n_u, b.value),
-        Structure::Isp => SupplyRate::isp(n_u, b.value),
-        Structure::L2Gain => SupplyRate::l2_gain(n_u, n_y, b.value),
-        Structure::Conic { center } => SupplyRate::conic_cr(n_u, center, b.value),
-    }
-    .map_err(|source| CertifyError::SupplyFromIndex {
-        subsystem: i,
-        source,
-    })?;
+    // The supply the certificate proves, as it was checked: one rebuilt from `value` (γ = √θ
+    // rounded up) could differ from it in the last bit.
+    let supply = b.supply.clone();
     Ok((supply, FoundSupply::new(i, structure, &b)))
 }
 

@@ -365,6 +365,7 @@ fn index_json(kind: &IndexKind, answer: &IndexAnswer) -> Value {
             "kind": b.kind, "lower": finite_or_null(b.lower), "upper": finite_or_null(b.upper), "upper_is_infinite": b.upper.is_infinite(),
             "value": b.value, "certified_side": b.certified_side, "omega": finite_or_null(b.omega),
             "certificate": certificate_json(&b.certificate),
+            "supply": {"Q": matrix_json(b.supply.q()), "S": matrix_json(b.supply.s()), "R": matrix_json(b.supply.r())},
         }),
         IndexAnswer::NoFiniteIndex(r) => json!({
             "answer": "no_finite_index", "kind": kind.name(), "lower": Value::Null, "upper": Value::Null, "value": Value::Null,

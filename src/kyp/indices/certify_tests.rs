@@ -3,7 +3,7 @@
 
 use super::*;
 use crate::generators::{families, instances};
-use crate::kyp::indices::{index, IndexAnswer};
+use crate::kyp::indices::{conic_radius_squared, index, sqrt_outward, IndexAnswer};
 
 /// The level set of the family alone (no certificate offered), at the width the index asks.
 fn plain_level_set(sys: &StateSpace, f: &Family) -> Result<LevelSet, KypError> {
@@ -23,7 +23,7 @@ fn plain_level_set(sys: &StateSpace, f: &Family) -> Result<LevelSet, KypError> {
 
 /// Offering the first level's certificate to the level set changes no bit of the answer. On
 /// lightly damped systems whose first bound is at the peak, the certified $\mathcal L_2$ gain
-/// is exactly $\sqrt{\theta}$ for $\theta$ the plain level set's feasible side backed off by
+/// is exactly $\sqrt{\theta}$ (rounded up) for $\theta$ the plain level set's feasible side backed off by
 /// $10^{-9}$ (what [`certify_near`] certifies after the level test), and the frequency side and
 /// its frequency are the plain level set's. The offer was made at that $\theta$: proved by its
 /// first Riccati tightening (the level set then returns $\theta$ itself as its feasible side)
@@ -53,7 +53,11 @@ fn the_offered_certificate_is_the_one_after_the_level_test() {
         let bits = |x: f64| x.to_bits();
         assert_eq!(
             (bits(b.value), bits(b.lower), bits(b.omega)),
-            (bits(th.sqrt()), bits(infeasible.sqrt()), bits(omega)),
+            (
+                bits(sqrt_outward(th, true)),
+                bits(sqrt_outward(infeasible, false)),
+                bits(omega)
+            ),
             "seed {seed}: {b:?} against θ = {th:e}, [{feasible:e}, {infeasible:e}] at {omega:e}"
         );
         // The offer was made at that θ; when its first tightening proved it, the level test
@@ -196,9 +200,66 @@ fn a_singular_pencil_takes_the_fallback_within_the_sdp_limit() {
         // thousandth of the data at an index of 0).
         assert!(b.upper - want <= 1e-13, "{}: {b:?}", kind.name());
         let supply = supply_at(&f.fam, b.value).expect("a supply");
+        assert_eq!(supply, b.supply, "{}: θ is the index itself", kind.name());
         let check =
             crate::kyp::check_certificate(&sys, &supply, &b.certificate.p).expect("dimensions");
         assert!(check.accepted, "{}: {check:?}", kind.name());
         assert!(index(&sys, &kind, &below).is_err(), "{}", kind.name());
+    }
+}
+
+/// A bracket in $\gamma$ or $r$ claims no more than its θ proves: for the $\mathcal L_2$ gain
+/// and the conic radius about $c = 0.3$ of lightly damped and spread systems, the certified
+/// (upper) side squared is at least the certified supply's $\theta$ ($R = \gamma^2 I$, or
+/// $R = (r^2 - c^2)I$ with $r^2$ bounded from above), the lower side squared is at most the
+/// proved frequency side's θ, `value` is the upper side, and `supply` is the supply the
+/// certificate passes the rigorous check for.
+#[test]
+fn square_root_sides_claim_no_more_than_their_theta() {
+    let settings = KypSettings::default();
+    let c = 0.3;
+    for seed in 0..6u64 {
+        let mut rng = instances::rng(7300 + seed);
+        let sys = if seed % 2 == 0 {
+            families::lightly_damped(&mut rng, 4, 1, 1, seed < 3)
+        } else {
+            families::spread(&mut rng, 3, 1, 1, 3.0, true)
+        };
+        for kind in [IndexKind::L2Gain, IndexKind::Conic { center: c }] {
+            let f = super::super::family(&sys, &kind).expect("square");
+            let Ok(FrequencySide::Bracket { freq, .. }) =
+                frequency_side(&sys, &kind, &f, &settings)
+            else {
+                panic!("seed {seed}: no bracket")
+            };
+            let answer = index(&sys, &kind, &settings).expect("index");
+            let IndexAnswer::Certified(b) = answer else {
+                panic!("seed {seed}: {answer:?}")
+            };
+            let name = kind.name();
+            assert_eq!(b.value.to_bits(), b.upper.to_bits(), "seed {seed} {name}");
+            let r = b.supply.r()[(0, 0)];
+            let (theta_cert, theta_freq) = match kind {
+                IndexKind::Conic { .. } => {
+                    let rf = supply_at(&f.fam, freq).expect("a supply").r()[(0, 0)];
+                    (
+                        conic_radius_squared(r, c, true),
+                        conic_radius_squared(rf, c, false),
+                    )
+                }
+                _ => (r, freq),
+            };
+            assert!(
+                b.upper.mul_add(b.upper, -theta_cert) >= 0.0,
+                "seed {seed} {name}: {b:?}"
+            );
+            assert!(
+                b.lower.mul_add(b.lower, -theta_freq) <= 0.0,
+                "seed {seed} {name}: {b:?}"
+            );
+            let check =
+                crate::kyp::check_certificate(&sys, &b.supply, &b.certificate.p).expect("dims");
+            assert!(check.accepted, "seed {seed} {name}: {check:?}");
+        }
     }
 }

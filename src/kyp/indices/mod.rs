@@ -78,6 +78,10 @@ pub struct IndexBracket {
     pub upper: f64,
     /// The certified value (the side named by `certified_side`).
     pub value: f64,
+    /// The supply the certificate proves: the family at the certified $\theta$, exactly as it
+    /// was checked (for $\gamma$ and $r$ the sides are $\sqrt\theta$ rounded outward, so the
+    /// supply rebuilt from `value` may differ from this one in the last bit).
+    pub supply: SupplyRate,
     pub certified_side: CertifiedSide,
     /// The certificate of `value`.
     pub certificate: Certificate,
@@ -95,9 +99,11 @@ const PENCIL_RANGE_RTOL: f64 = 1e-9;
 
 mod certify;
 mod family;
+mod rounding;
 
 use certify::{certify_near, frequency_side, FrequencySide};
 use family::{family, Family};
+use rounding::{conic_radius_squared, sqrt_outward};
 
 fn supply_at(fam: &SupplyFamily, theta: f64) -> Result<SupplyRate, KypError> {
     Ok(SupplyRate::new(
@@ -417,15 +423,31 @@ fn certified_bracket(
         }
         FrequencySide::NoFiniteIndex(answer) => return Ok(IndexAnswer::NoFiniteIndex(answer)),
     };
-    // Report in the index's own units (γ and r are square roots of θ).
-    let to_index = |v: f64| match kind {
-        IndexKind::L2Gain | IndexKind::Conic { .. } => v.max(0.0).sqrt(),
-        _ => v,
+    // Report in the index's own units (γ and r are square roots of θ), each side rounded
+    // outward so that it claims no more than the supply at θ proves.
+    let to_index = |v: f64, up: bool| -> Result<f64, KypError> {
+        Ok(match kind {
+            IndexKind::L2Gain => sqrt_outward(v, up),
+            IndexKind::Conic { center } if v.is_finite() => {
+                let r = supply_at(&f.fam, v)?.r()[(0, 0)];
+                sqrt_outward(conic_radius_squared(r, *center, up), up)
+            }
+            IndexKind::Conic { .. } => sqrt_outward(v, up),
+            _ => v,
+        })
     };
     let (lower, upper, side) = if f.maximize {
-        (to_index(th), to_index(freq), CertifiedSide::Lower)
+        (
+            to_index(th, false)?,
+            to_index(freq, true)?,
+            CertifiedSide::Lower,
+        )
     } else {
-        (to_index(freq), to_index(th), CertifiedSide::Upper)
+        (
+            to_index(freq, false)?,
+            to_index(th, true)?,
+            CertifiedSide::Upper,
+        )
     };
     let exact = cert.eta == 0.0;
     if lower > upper {
@@ -442,7 +464,8 @@ fn certified_bracket(
         kind: kind.name(),
         lower,
         upper,
-        value: to_index(th),
+        value: if f.maximize { lower } else { upper },
+        supply: supply_at(&f.fam, th)?,
         certified_side: side,
         certificate: cert,
         omega,
