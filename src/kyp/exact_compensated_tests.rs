@@ -191,3 +191,47 @@ fn compensated_bound_contains_the_exact_matrix_at_sixty_states() {
         }
     }
 }
+
+/// Beyond the exact evaluation's size the proof takes the better of two bounds: on the two
+/// 60-state systems above, at the L2 supply $10^{-6}$ above the gain, the storage `verify`
+/// certifies is one whose plain a-priori bound does *not* prove $M(P) \preceq 0$ (its
+/// $\gamma_K|P||A|$ exceeds the margin; checked, as the premise) and which the compensated
+/// evaluation proves: `check_certificate` accepts it exactly with a bound $\le 0$, and that
+/// bound is the compensated one.
+#[test]
+fn a_storage_beyond_the_plain_bound_is_proved_by_the_compensated_one() {
+    let mut plain_failed = 0;
+    for (seed, spread) in [(31u64, false), (32, true)] {
+        let mut rng = crate::generators::instances::rng(seed);
+        let sys = if spread {
+            crate::generators::families::spread(&mut rng, 60, 1, 1, 5.0, true)
+        } else {
+            crate::generators::families::lightly_damped(&mut rng, 30, 1, 1, true)
+        };
+        let g = crate::kyp::hinf::hinf_norm(&sys).expect("stable").upper;
+        let supply = crate::supply::SupplyRate::l2_gain(1, 1, g * (1.0 + 1e-6)).expect("γ > 0");
+        let verdict = crate::kyp::verify(&sys, &supply, &crate::kyp::KypSettings::default())
+            .expect("no error");
+        let crate::kyp::Verdict::Dissipative(cert) = verdict else {
+            panic!("seed {seed}: {verdict:?}")
+        };
+        let p = crate::linalg::symmetrize(&cert.p);
+        let eval = crate::kyp::proof::kyp_with_error(&sys, &supply, &p);
+        let plain =
+            crate::kyp::proof::lambda_min_lower_bound_entrywise(&(-&eval.m), &eval.error_entries)
+                .map(|l| -l);
+        let check = crate::kyp::check_certificate(&sys, &supply, &p).expect("dimensions");
+        assert!(check.accepted, "seed {seed}: {check:?}");
+        let (vc, ec) = kyp_compensated(&sys, &supply, &p).expect("safe");
+        let compensated = crate::kyp::proof::lmi_upper_bound_exact(&vc, &ec);
+        assert!(
+            compensated.is_some_and(|b| b <= 0.0),
+            "seed {seed}: {compensated:?}"
+        );
+        if plain.map_or(true, |b| b > 0.0) {
+            plain_failed += 1;
+            assert_eq!(check.lmi_upper_bound, compensated, "seed {seed}");
+        }
+    }
+    assert!(plain_failed > 0, "the premise: the plain bound proves both");
+}

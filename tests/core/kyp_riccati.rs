@@ -535,7 +535,8 @@ fn the_riccati_route_certifies_in_any_input_units() {
 /// The singular route ($D = 0$, $R = 0$: regularised Riccati storages corrected to
 /// $PB = \hat S$) certifies without the SDP whatever the units of the input: the passive lag
 /// $1/(s + 1)$, realised with $B = k$ and $C = 1/k$ (the same $G$) for $k = 10^{-3}, 1, 10^3$,
-/// is `dissipative` with `sdp_max_states = 0`.
+/// is `dissipative` with `sdp_max_states = 0`; so is $\sum_i r_i t/(s + p_i t)$ (poles 1, 10,
+/// 100, residues 1, 2, 1/2) on time scales $t = 10^{-6} \dots 10^6$.
 #[test]
 fn the_singular_route_certifies_in_any_input_units() {
     let settings = KypSettings {
@@ -553,5 +554,17 @@ fn the_singular_route_certifies_in_any_input_units() {
         .unwrap();
         let v = verify(&lag, &passive, &settings).unwrap();
         assert!(matches!(v, Verdict::Dissipative(_)), "k = {k}: {v:?}");
+    }
+    // And on any time scale: Σ rᵢ t/(s + pᵢ t) for poles 1, 10, 100 with time scaled by t.
+    for t in [1e-6, 1e-3, 1.0, 1e3, 1e6] {
+        let sys = StateSpace::new(
+            DMatrix::from_diagonal(&DVector::from_vec(vec![-t, -10.0 * t, -100.0 * t])),
+            DMatrix::from_column_slice(3, 1, &[t, 2.0 * t, 0.5 * t]),
+            DMatrix::from_row_slice(1, 3, &[1.0, 1.0, 1.0]),
+            DMatrix::zeros(1, 1),
+        )
+        .unwrap();
+        let v = verify(&sys, &passive, &settings).unwrap();
+        assert!(matches!(v, Verdict::Dissipative(_)), "t = {t:e}: {v:?}");
     }
 }

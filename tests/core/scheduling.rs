@@ -185,6 +185,12 @@ fn full_rank_s_with_nu_lt_ny_allows_zero_input_schedule() {
     ));
 }
 
+/// Activity on sampled schedules: $\Phi_a = (I, 0)$, $\Phi_b = (0, \operatorname{diag}(1, 0))$
+/// on $[0, 1), [1, 2)$ are active everywhere but not strongly active at $t = 1$ (no full-rank
+/// matrix there), decided exactly; with $\Phi_c = \operatorname{diag}(1, 0)$ first and
+/// $\Phi_d = I$ second at every sample, a full-rank matrix after a rank-deficient one makes
+/// $\mathcal F(t) \ne \varnothing$ (strongly active). `full_rank_set` lists the full-rank
+/// matrices; an all-zero schedule is inactive.
 #[test]
 fn activity_and_f_sets() {
     let t = vec![0.0, 1.0, 2.0];
@@ -216,6 +222,13 @@ fn activity_and_f_sets() {
     assert_eq!(full_rank_set(&[&i, &z, &(&i * 1e-3)]), vec![0, 2]);
     // A tiny but nonzero schedule is rank zero for the named tolerance (absolute floor).
     assert_eq!(numerical_rank(&(&i * 1e-14)), 0);
+    let e11 = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 0.0]);
+    let sampled = |m: &DMatrix<f64>| {
+        Schedule::Sampled(SampledSchedule::new(t.clone(), vec![m.clone(), m.clone()]).unwrap())
+    };
+    let act = activity(&[&sampled(&e11), &sampled(&i)], &BoundSettings::default()).unwrap();
+    assert!(act.active && act.strongly_active && act.exact, "{act:?}");
+    assert!(act.inactive_at.is_none() && act.not_strongly_active_at.is_none());
     let c = Schedule::Sampled(SampledSchedule::new(t, vec![z.clone(), z]).unwrap());
     assert!(!activity(&[&c], &BoundSettings::default()).unwrap().active);
 }

@@ -316,9 +316,10 @@ fn classify_counts_s_at_the_rank_tolerance_as_zero() {
 
 /// A finite L2 gain needs $R$ above the same rank tolerance $\tau$: with $Q = -1$ and $S = 0$,
 /// $R = \tau$ is no gain supply (the strict threshold, as for $S$), while $R = 2\tau$ is one with
-/// $\gamma = \sqrt{R/(-Q)} = \sqrt{2\tau}$.
+/// $\gamma = \sqrt{R/(-Q)} = \sqrt{2\tau}$; the same for the conic reading ($c = 0$, radius
+/// $\sqrt{2\tau}$).
 #[test]
-fn classify_needs_r_above_the_rank_tolerance_for_a_gain() {
+fn classify_needs_r_above_the_rank_tolerance_for_a_gain_or_a_cone() {
     let tau = qsr_sched::tolerance::RANK_RTOL;
     let at = |r: f64| SupplyRate::new(dmatrix![-1.0], dmatrix![0.0], dmatrix![r]).unwrap();
     let gain = |r: f64| {
@@ -332,6 +333,19 @@ fn classify_needs_r_above_the_rank_tolerance_for_a_gain() {
     assert!(
         relative_eq!(g, (2.0 * tau).sqrt(), max_relative = 1e-12),
         "{g}"
+    );
+    // The same threshold for the conic reading (here c = 0, r² = R).
+    let radius = |r: f64| {
+        at(r).classify().into_iter().find_map(|c| match c {
+            SpecialCase::Conic { r, .. } => Some(r),
+            _ => None,
+        })
+    };
+    assert_eq!(radius(tau), None, "{:?}", at(tau).classify());
+    let r = radius(2.0 * tau).expect("R = 2τ is a conic supply");
+    assert!(
+        relative_eq!(r, (2.0 * tau).sqrt(), max_relative = 1e-12),
+        "{r}"
     );
 }
 

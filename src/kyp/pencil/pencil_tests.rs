@@ -170,6 +170,24 @@ fn balancing_without_a_leading_block_measures_against_the_largest_entry() {
     assert_eq!(bal, mm);
 }
 
+/// Osborne's step on an $x$, $\lambda$ index is taken only when it lowers that index's
+/// off-diagonal column and row sums $c + r$ by at least 5 %: with index 0 at $r/c = 2.2$ the
+/// nearest power of two to $\sqrt{r/c}$ is $f = 2$, and $2c + r/2 = 3.1c$ is above
+/// $0.95(c + r) = 3.04c$, so the pencil is left as it is (the other two indices, coupled by
+/// entries of 10, are balanced within a factor $\sqrt 2$); at $r/c = 4$
+/// ($2c + r/2 = 4c < 4.75c$) index 0 is scaled by 2, which balances it.
+#[test]
+fn an_osborne_step_needs_a_five_percent_gain() {
+    let pencil = |a: f64| dmatrix![0.0, 0.0, a; 0.0, 0.0, 10.0; 1.0, 10.0, 0.0];
+    let mm = pencil(2.2);
+    let mut bal = mm.clone();
+    balance(&mut bal, 3);
+    assert_eq!(bal, mm);
+    let mut bal = pencil(4.0);
+    balance(&mut bal, 3);
+    assert_eq!(bal, dmatrix![0.0, 0.0, 2.0; 0.0, 0.0, 10.0; 2.0, 10.0, 0.0]);
+}
+
 /// The $u$ rows and columns are scaled, separately, by the power of two nearest to
 /// $t/r$ exactly when their largest entry $r$ is outside $[t/2, 2t]$, $t$ the size of the
 /// leading block: inside it they are left as they are, however far from $t$ (pencils
