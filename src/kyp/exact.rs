@@ -389,58 +389,102 @@ fn all_safe(
     [a, b, c, d, q, s, r, p].iter().all(|x| safe(x))
 }
 
-/// $M(P)$ entry by entry with the accumulator `Acc` (upper triangle, mirrored).
+/// One entry $(i, j)$, $i \le j$, of $M(P)$ with the accumulator `Acc`: the state block
+/// $\sum_k p_{ik}a_{kj} + a_{ki}p_{kj} - \sum_{k,l} c_{ki}q_{kl}c_{lj}$, the coupling block
+/// $(PB - \hat S)_{i,j-n}$, or the input block $-\hat R_{i-n,j-n}$.
+#[inline(always)]
+fn kyp_entry<Acc: Accumulator>(
+    sys: &crate::lti::StateSpace,
+    supply: &crate::supply::SupplyRate,
+    p: &DMatrix<f64>,
+    i: usize,
+    j: usize,
+) -> Acc {
+    let (a, b, c, d) = (sys.a(), sys.b(), sys.c(), sys.d());
+    let (q, s, r) = (supply.q(), supply.s(), supply.r());
+    let (n, ny) = (sys.n_x(), sys.n_y());
+    let mut e = Acc::default();
+    match (i < n, j < n) {
+        (true, true) => {
+            for k in 0..n {
+                e.add_product(p[(i, k)], a[(k, j)]);
+                e.add_product(a[(k, i)], p[(k, j)]);
+            }
+            for k in 0..ny {
+                for l in 0..ny {
+                    e.add_triple(-c[(k, i)], q[(k, l)], c[(l, j)]);
+                }
+            }
+        }
+        (true, false) => {
+            let jj = j - n;
+            for k in 0..n {
+                e.add_product(p[(i, k)], b[(k, jj)]);
+            }
+            for k in 0..ny {
+                e.add_product(-c[(k, i)], s[(k, jj)]);
+                for l in 0..ny {
+                    e.add_triple(-c[(k, i)], q[(k, l)], d[(l, jj)]);
+                }
+            }
+        }
+        (false, true) => unreachable!("only the upper triangle is evaluated"),
+        (false, false) => {
+            let (ii, jj) = (i - n, j - n);
+            e.add(-r[(ii, jj)]);
+            for k in 0..ny {
+                e.add_product(-d[(k, ii)], s[(k, jj)]);
+                e.add_product(-s[(k, ii)], d[(k, jj)]);
+                for l in 0..ny {
+                    e.add_triple(-d[(k, ii)], q[(k, l)], d[(l, jj)]);
+                }
+            }
+        }
+    }
+    e
+}
+
+/// The state entries $(i, j), \dots, (i, j + 3)$ of $M(P)$ at once: four independent
+/// accumulations in one loop over $k$ (each one the same operations in the same order as
+/// [`kyp_entry`], so the same result to the bit), instead of one long dependent chain.
+#[inline(always)]
+fn kyp_state_lanes<Acc: Accumulator>(
+    sys: &crate::lti::StateSpace,
+    supply: &crate::supply::SupplyRate,
+    p: &DMatrix<f64>,
+    i: usize,
+    j: usize,
+) -> [Acc; LANES] {
+    let (a, c, q) = (sys.a(), sys.c(), supply.q());
+    let (n, ny) = (sys.n_x(), sys.n_y());
+    let mut es: [Acc; LANES] = std::array::from_fn(|_| Acc::default());
+    for k in 0..n {
+        let (pik, aki) = (p[(i, k)], a[(k, i)]);
+        for (t, e) in es.iter_mut().enumerate() {
+            e.add_product(pik, a[(k, j + t)]);
+            e.add_product(aki, p[(k, j + t)]);
+        }
+    }
+    for (t, e) in es.iter_mut().enumerate() {
+        for k in 0..ny {
+            for l in 0..ny {
+                e.add_triple(-c[(k, i)], q[(k, l)], c[(l, j + t)]);
+            }
+        }
+    }
+    es
+}
+
+/// $M(P)$ entry by entry with the accumulator `Acc` (upper triangle, mirrored; the state
+/// entries of a row four at a time).
 #[inline(always)]
 fn kyp_accumulated<Acc: Accumulator>(
     sys: &crate::lti::StateSpace,
     supply: &crate::supply::SupplyRate,
     p: &DMatrix<f64>,
 ) -> (DMatrix<f64>, DMatrix<f64>) {
-    let (a, b, c, d) = (sys.a(), sys.b(), sys.c(), sys.d());
-    let (q, s, r) = (supply.q(), supply.s(), supply.r());
-    let (n, m, ny) = (sys.n_x(), sys.n_u(), sys.n_y());
-    let dim = n + m;
-    let entry = |i: usize, j: usize| -> Acc {
-        let mut e = Acc::default();
-        match (i < n, j < n) {
-            (true, true) => {
-                for k in 0..n {
-                    e.add_product(p[(i, k)], a[(k, j)]);
-                    e.add_product(a[(k, i)], p[(k, j)]);
-                }
-                for k in 0..ny {
-                    for l in 0..ny {
-                        e.add_triple(-c[(k, i)], q[(k, l)], c[(l, j)]);
-                    }
-                }
-            }
-            (true, false) => {
-                let jj = j - n;
-                for k in 0..n {
-                    e.add_product(p[(i, k)], b[(k, jj)]);
-                }
-                for k in 0..ny {
-                    e.add_product(-c[(k, i)], s[(k, jj)]);
-                    for l in 0..ny {
-                        e.add_triple(-c[(k, i)], q[(k, l)], d[(l, jj)]);
-                    }
-                }
-            }
-            (false, true) => unreachable!("only the upper triangle is evaluated"),
-            (false, false) => {
-                let (ii, jj) = (i - n, j - n);
-                e.add(-r[(ii, jj)]);
-                for k in 0..ny {
-                    e.add_product(-d[(k, ii)], s[(k, jj)]);
-                    e.add_product(-s[(k, ii)], d[(k, jj)]);
-                    for l in 0..ny {
-                        e.add_triple(-d[(k, ii)], q[(k, l)], d[(l, jj)]);
-                    }
-                }
-            }
-        }
-        e
-    };
+    let n = sys.n_x();
+    let dim = n + sys.n_u();
     let mut value = DMatrix::zeros(dim, dim);
     let mut error = DMatrix::zeros(dim, dim);
     let mut put = |i: usize, j: usize, e: &Acc| {
@@ -452,30 +496,15 @@ fn kyp_accumulated<Acc: Accumulator>(
     };
     for i in 0..dim {
         let mut j = i;
-        // Four state entries of a row at once: four independent accumulations in one loop
-        // over k (each one the same operations in the same order as `entry`, so the same
-        // result to the bit), instead of one long dependent chain.
         while i < n && j + LANES <= n {
-            let mut es: [Acc; LANES] = std::array::from_fn(|_| Acc::default());
-            for k in 0..n {
-                let (pik, aki) = (p[(i, k)], a[(k, i)]);
-                for (t, e) in es.iter_mut().enumerate() {
-                    e.add_product(pik, a[(k, j + t)]);
-                    e.add_product(aki, p[(k, j + t)]);
-                }
-            }
-            for (t, e) in es.iter_mut().enumerate() {
-                for k in 0..ny {
-                    for l in 0..ny {
-                        e.add_triple(-c[(k, i)], q[(k, l)], c[(l, j + t)]);
-                    }
-                }
+            let es = kyp_state_lanes::<Acc>(sys, supply, p, i, j);
+            for (t, e) in es.iter().enumerate() {
                 put(i, j + t, e);
             }
             j += LANES;
         }
         for j in j..dim {
-            put(i, j, &entry(i, j));
+            put(i, j, &kyp_entry::<Acc>(sys, supply, p, i, j));
         }
     }
     (value, error)
