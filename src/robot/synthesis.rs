@@ -139,6 +139,39 @@ pub fn synthesis_lmi(design: &LqrDesign, p: &DMatrix<f64>, qc: &DMatrix<f64>) ->
     symmetrize(&m)
 }
 
+/// $P$ and $Q_c$ of a solved synthesis SDP (symmetrized), or the error naming why there is
+/// no usable solution: the solver's status, or a non-finite entry.
+fn solved_values(
+    sol: &crate::lmi::LmiSolution,
+    p: &crate::lmi::SymVar,
+    qc: &crate::lmi::SymVar,
+    index: usize,
+) -> Result<(DMatrix<f64>, DMatrix<f64>), RobotError> {
+    const STEP: &str = "synthesis SDP eqn:SDP_with_R_eq_0";
+    if !sol.status.has_solution() {
+        let what = if sol.status.is_infeasible() {
+            "the solver reports the SDP infeasible"
+        } else {
+            "the solver did not reach a solution"
+        };
+        return Err(RobotError::Synthesis {
+            step: STEP,
+            subcontroller: index,
+            reason: format!("{what} (status {:?})", sol.status),
+        });
+    }
+    let p_val = symmetrize(&sol.sym(p));
+    let qc_val = symmetrize(&sol.sym(qc));
+    if !crate::linalg::all_finite(&p_val) || !crate::linalg::all_finite(&qc_val) {
+        return Err(RobotError::Synthesis {
+            step: STEP,
+            subcontroller: index,
+            reason: "non-finite solution".into(),
+        });
+    }
+    Ok((p_val, qc_val))
+}
+
 /// Solve the SDP of `eqn:SDP_with_R_eq_0` for design `design` (subcontroller `index`, 0-based).
 ///
 /// # Errors
@@ -180,27 +213,7 @@ pub fn synthesize(
         .map_err(&err)?;
     // Zero objective: a feasibility problem, as published.
     let sol = prob.solve(settings).map_err(&err)?;
-    if !sol.status.has_solution() {
-        let what = if sol.status.is_infeasible() {
-            "the solver reports the SDP infeasible"
-        } else {
-            "the solver did not reach a solution"
-        };
-        return Err(RobotError::Synthesis {
-            step: STEP,
-            subcontroller: index,
-            reason: format!("{what} (status {:?})", sol.status),
-        });
-    }
-    let p_val = symmetrize(&sol.sym(&p));
-    let qc_val = symmetrize(&sol.sym(&qc));
-    if !crate::linalg::all_finite(&p_val) || !crate::linalg::all_finite(&qc_val) {
-        return Err(RobotError::Synthesis {
-            step: STEP,
-            subcontroller: index,
-            reason: "non-finite solution".into(),
-        });
-    }
+    let (p_val, qc_val) = solved_values(&sol, &p, &qc, index)?;
     let chol = p_val
         .clone()
         .cholesky()
