@@ -84,7 +84,8 @@ fn library_and_cli_agree_on_the_sampled_example() {
     assert!(report.check.theorem2.as_ref().is_some_and(|c| c.holds));
 }
 
-/// The same for the polynomial example, whose supplies the library finds from the systems.
+/// The same for the polynomial example, whose supplies the library finds from the systems; each
+/// found supply is reported as it was certified.
 #[test]
 fn library_and_cli_agree_on_the_polynomial_example() {
     let report = certify(&two_lags_polynomial(), &CertifySettings::default()).unwrap();
@@ -95,6 +96,15 @@ fn library_and_cli_agree_on_the_polynomial_example() {
     );
     assert_eq!(report.found_supplies.len(), 2);
     assert_eq!(report.found_supplies[1].structure, Structure::Osp);
+    // Each found supply is the certified one, exactly: `verify` proves it for its system, and
+    // its Q = −εI carries the reported index ε itself.
+    let design = two_lags_polynomial();
+    for f in &report.found_supplies {
+        let sys = design.subsystems[f.subsystem].system.as_ref().unwrap();
+        let v = qsr_sched::verify(sys, &f.supply, &Default::default()).unwrap();
+        assert!(matches!(v, qsr_sched::Verdict::Dissipative(_)), "{v:?}");
+        assert_eq!(f.supply.q()[(0, 0)].to_bits(), (-f.value).to_bits());
+    }
 }
 
 /// The README's "Using the library" section shows `examples/certify_two_lags.rs` verbatim

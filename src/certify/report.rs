@@ -162,6 +162,8 @@ pub struct FoundSupply {
     pub upper: f64,
     /// Which end is certified.
     pub certified_side: CertifiedSide,
+    /// The supply the certificate proves, exactly as checked: the one the theorems use.
+    pub supply: SupplyRate,
 }
 
 impl FoundSupply {
@@ -173,6 +175,7 @@ impl FoundSupply {
             lower: b.lower,
             upper: b.upper,
             certified_side: b.certified_side,
+            supply: b.supply.clone(),
         }
     }
 }
