@@ -159,22 +159,34 @@ fn dot2_survives_cancellation() {
     assert_eq!(Dot2::default().result(), (0.0, 0.0));
 }
 
+/// Two systems beyond the exact evaluation's size (seeds 31 and 32): 30 lightly damped modes
+/// (ζ down to 1e-4, 60 states) and 60 poles spread over five decades, each with the L2 supply
+/// $10^{-6}$ above its gain.
+fn sixty_state_cases() -> Vec<(u64, crate::lti::StateSpace, crate::supply::SupplyRate)> {
+    [(31u64, false), (32, true)]
+        .into_iter()
+        .map(|(seed, spread)| {
+            let mut rng = crate::generators::instances::rng(seed);
+            let sys = if spread {
+                crate::generators::families::spread(&mut rng, 60, 1, 1, 5.0, true)
+            } else {
+                crate::generators::families::lightly_damped(&mut rng, 30, 1, 1, true)
+            };
+            let g = crate::kyp::hinf::hinf_norm(&sys).expect("stable").upper;
+            let supply = crate::supply::SupplyRate::l2_gain(1, 1, g * (1.0 + 1e-6)).expect("γ > 0");
+            (seed, sys, supply)
+        })
+        .collect()
+}
+
 /// The same containment beyond the exact evaluation's size limit, where the compensated
 /// bound is what the proof uses: 60 states, lightly damped (ζ down to 1e-4) and poles spread
 /// over five decades, with the L2 supply 1e-6 above the gain (storages with heavy
 /// cancellation in $PA + A^\top P$), against the error-free expansion run without its guard.
 #[test]
 fn compensated_bound_contains_the_exact_matrix_at_sixty_states() {
-    for (seed, spread) in [(31u64, false), (32, true)] {
-        let mut rng = crate::generators::instances::rng(seed);
-        let sys = if spread {
-            crate::generators::families::spread(&mut rng, 60, 1, 1, 5.0, true)
-        } else {
-            crate::generators::families::lightly_damped(&mut rng, 30, 1, 1, true)
-        };
+    for (seed, sys, supply) in sixty_state_cases() {
         assert!(sys.n_x() + sys.n_u() > EXACT_KYP_MAX_DIM);
-        let g = crate::kyp::hinf::hinf_norm(&sys).expect("stable").upper;
-        let supply = crate::supply::SupplyRate::l2_gain(1, 1, g * (1.0 + 1e-6)).expect("γ > 0");
         let cands = crate::kyp::riccati::riccati_storages(&sys, &supply).expect("no error");
         let c = cands.first().expect("a Riccati storage");
         let p = crate::linalg::symmetrize(&c.p);
@@ -193,23 +205,14 @@ fn compensated_bound_contains_the_exact_matrix_at_sixty_states() {
 }
 
 /// Beyond the exact evaluation's size the proof takes the better of two bounds: on the two
-/// 60-state systems above, at the L2 supply $10^{-6}$ above the gain, the storage `verify`
-/// certifies is one whose plain a-priori bound does *not* prove $M(P) \preceq 0$ (its
-/// $\gamma_K|P||A|$ exceeds the margin; checked, as the premise) and which the compensated
-/// evaluation proves: `check_certificate` accepts it exactly with a bound $\le 0$, and that
-/// bound is the compensated one.
+/// 60-state systems above, `check_certificate` accepts the storage `verify` certifies, the
+/// compensated evaluation proves $M(P) \preceq 0$ for it, and where the plain a-priori bound
+/// does *not* (its $\gamma_K|P||A|$ exceeds the margin: on at least one of the two, checked as
+/// the premise) the accepted bound is the compensated one.
 #[test]
 fn a_storage_beyond_the_plain_bound_is_proved_by_the_compensated_one() {
     let mut plain_failed = 0;
-    for (seed, spread) in [(31u64, false), (32, true)] {
-        let mut rng = crate::generators::instances::rng(seed);
-        let sys = if spread {
-            crate::generators::families::spread(&mut rng, 60, 1, 1, 5.0, true)
-        } else {
-            crate::generators::families::lightly_damped(&mut rng, 30, 1, 1, true)
-        };
-        let g = crate::kyp::hinf::hinf_norm(&sys).expect("stable").upper;
-        let supply = crate::supply::SupplyRate::l2_gain(1, 1, g * (1.0 + 1e-6)).expect("γ > 0");
+    for (seed, sys, supply) in sixty_state_cases() {
         let verdict = crate::kyp::verify(&sys, &supply, &crate::kyp::KypSettings::default())
             .expect("no error");
         let crate::kyp::Verdict::Dissipative(cert) = verdict else {
