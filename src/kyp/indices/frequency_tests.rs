@@ -181,3 +181,21 @@ fn only_a_proved_grid_bound_is_a_side() {
         None
     );
 }
+
+/// Where the θ-part $\Pi_1$ of the Popov function vanishes the frequency test constrains
+/// nothing: for the OSP family ($\Pi_1 = -G^*G$) of the strictly proper $1/(s + 1)$ at
+/// $\omega = \infty$ ($G = 0$) the bound is `None`; at $\omega = 1$ it is the bound of that
+/// frequency, $\operatorname{Re}G/|G|^2 = 1$.
+#[test]
+fn a_vanishing_theta_part_constrains_nothing() {
+    let lag = ss(dmatrix![-1.0], dmatrix![1.0], dmatrix![1.0], dmatrix![0.0]);
+    let f = family(&lag, &IndexKind::Osp).expect("square");
+    assert_eq!(bound_at(&lag, &f, f64::INFINITY).expect("evaluated"), None);
+    let at_one = bound_at(&lag, &f, 1.0)
+        .expect("evaluated")
+        .expect("a bound");
+    assert!(
+        approx::relative_eq!(at_one, 1.0, epsilon = 0.0, max_relative = 1e-12),
+        "{at_one}"
+    );
+}
