@@ -246,6 +246,29 @@ mod tests {
         }
     }
 
+    /// The union of break points merges points within `BREAKPOINT_RTOL`$\cdot(1 + |t|)$, an
+    /// absolute floor near $t = 0$ and relative far from it: on $[-1, 1]$ the breaks $0$ and
+    /// $5\cdot10^{-13}$ are one point, $0.5$ and $0.5 + 10^{-11}$ two; on $[0, 2\cdot10^{6}]$ the
+    /// breaks $10^6$ and $10^6 + 10^{-7}$ are one.
+    #[test]
+    fn the_union_of_break_points_merges_within_the_stated_tolerance() {
+        let sched = |times: Vec<f64>| {
+            let k = times.len() - 1;
+            Schedule::Sampled(SampledSchedule::scalar(times, &vec![1.0; k], 1).unwrap())
+        };
+        let (a, b) = (
+            sched(vec![-1.0, 0.0, 0.5, 1.0]),
+            sched(vec![-1.0, 5e-13, 0.5 + 1e-11, 1.0]),
+        );
+        let g = union_grid(&[&a, &b]).unwrap();
+        assert_eq!(g.len(), 5, "{g:?}");
+        let (c, d) = (
+            sched(vec![0.0, 1e6, 2e6]),
+            sched(vec![0.0, 1e6 + 1e-7, 2e6]),
+        );
+        assert_eq!(union_grid(&[&c, &d]).unwrap().len(), 3);
+    }
+
     /// Sampled schedules share the fast path only on one grid: on two grids, with $\Phi_1 = 1$
     /// on $[0, 1), [1, 2)$ and $\Phi_2 = 0.5, 0.5, 3$ on $[0, 0.5), [0.5, 1.5), [1.5, 2)$, the
     /// samples are not paired by index (which would give $\sup\sum\sigma^2 = 1.25$): the
