@@ -123,6 +123,21 @@ fn largest_eigenvalue_by_sdp() {
         p.solve(&one_step).unwrap().status,
         SolveStatus::MaxIterations
     );
+    // The absolute gap tolerance reaches the solver too: with the relative one at 1e-14, a
+    // loose absolute tolerance (0.1) stops in fewer iterations than the default 1e-9.
+    let tight_rel = LmiSettings {
+        tol_gap_rel: 1e-14,
+        ..LmiSettings::default()
+    };
+    let loose_abs = LmiSettings {
+        tol_gap_abs: 0.1,
+        ..tight_rel.clone()
+    };
+    let (tight, loose) = (
+        p.solve(&tight_rel).unwrap().iterations,
+        p.solve(&loose_abs).unwrap().iterations,
+    );
+    assert!(loose < tight, "{loose} vs {tight} iterations");
 }
 
 #[test]

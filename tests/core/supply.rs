@@ -61,6 +61,11 @@ fn special_cases_are_built_and_recognised() {
         max_relative = 1e-12
     ));
     assert_eq!(conic, SupplyRate::conic_cr(2, 1.0, 2.0).unwrap());
+    // A centre other than ±1 (a scaling by 1/c would pass above): a = 1, b = 3 is c = 2, r = 1.
+    assert_eq!(
+        SupplyRate::conic_ab(1, 1.0, 3.0).unwrap(),
+        SupplyRate::conic_cr(1, 2.0, 1.0).unwrap()
+    );
     assert!(conic.classify().iter().any(|c| matches!(c, SpecialCase::Conic { a, b, .. } if relative_eq!(*a, -1.0, epsilon = 1e-12, max_relative = 1e-12) && relative_eq!(*b, 3.0, epsilon = 1e-12, max_relative = 1e-12))));
     // A positive scaling of the triple is the same property.
     let scaled = SupplyRate::new(
