@@ -103,15 +103,7 @@ impl Problem {
         }
         let (q, a, b, cones) = self.compile();
         let p = CscMatrix::zeros((self.n_vars, self.n_vars));
-        let s = DefaultSettings::<f64> {
-            verbose: settings.verbose,
-            tol_gap_abs: settings.tol_gap_abs,
-            tol_gap_rel: settings.tol_gap_rel,
-            tol_feas: settings.tol_feas,
-            max_iter: settings.max_iter,
-            direct_solve_method: settings.direct_solve_method.to_string(),
-            ..DefaultSettings::<f64>::default()
-        };
+        let s = clarabel_settings(settings);
         // Clarabel can panic on a numerical failure inside LAPACK (e.g. "Eigval error"); that is
         // a solver failure, reported as an error, not a crash of the caller. (The library
         // installs no panic hook: a binary may keep such caught panics off stderr, see
@@ -141,5 +133,56 @@ impl Problem {
                 Err(LmiError::Solver(format!("Clarabel failed: {msg}")))
             }
         }
+    }
+}
+
+/// Clarabel's settings from ours: every field of [`LmiSettings`] reaches the solver, the rest are
+/// Clarabel's defaults.
+fn clarabel_settings(settings: &LmiSettings) -> DefaultSettings<f64> {
+    DefaultSettings::<f64> {
+        verbose: settings.verbose,
+        tol_gap_abs: settings.tol_gap_abs,
+        tol_gap_rel: settings.tol_gap_rel,
+        tol_feas: settings.tol_feas,
+        max_iter: settings.max_iter,
+        direct_solve_method: settings.direct_solve_method.to_string(),
+        ..DefaultSettings::<f64>::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each of our settings reaches Clarabel, each set away from Clarabel's default (the
+    /// library never prints: `verbose` is false unless asked for).
+    #[test]
+    fn every_setting_reaches_the_solver() {
+        let ours = LmiSettings {
+            verbose: true,
+            tol_gap_abs: 1e-3,
+            tol_gap_rel: 1e-4,
+            tol_feas: 1e-5,
+            max_iter: 7,
+            ..LmiSettings::default()
+        };
+        let d = DefaultSettings::<f64>::default();
+        let s = clarabel_settings(&ours);
+        assert!(s.verbose && !clarabel_settings(&LmiSettings::default()).verbose);
+        assert_ne!(d.max_iter, 7);
+        assert_eq!(s.max_iter, 7);
+        for (got, want, default) in [
+            (s.tol_gap_abs, 1e-3, d.tol_gap_abs),
+            (s.tol_gap_rel, 1e-4, d.tol_gap_rel),
+            (s.tol_feas, 1e-5, d.tol_feas),
+        ] {
+            assert!(
+                approx::abs_diff_eq!(got, want, epsilon = 0.0),
+                "{got} vs {want}"
+            );
+            assert!(!approx::abs_diff_eq!(default, want, epsilon = 0.0));
+        }
+        assert_eq!(s.direct_solve_method, ours.direct_solve_method.to_string());
+        assert_ne!(d.direct_solve_method, s.direct_solve_method);
     }
 }
