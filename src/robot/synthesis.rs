@@ -139,6 +139,9 @@ pub fn synthesis_lmi(design: &LqrDesign, p: &DMatrix<f64>, qc: &DMatrix<f64>) ->
     symmetrize(&m)
 }
 
+/// The step named in the synthesis SDP's errors.
+const SYNTHESIS_STEP: &str = "synthesis SDP eqn:SDP_with_R_eq_0";
+
 /// $P$ and $Q_c$ of a solved synthesis SDP (symmetrized), or the error naming why there is
 /// no usable solution: the solver's status, or a non-finite entry.
 fn solved_values(
@@ -147,7 +150,6 @@ fn solved_values(
     qc: &crate::lmi::SymVar,
     index: usize,
 ) -> Result<(DMatrix<f64>, DMatrix<f64>), RobotError> {
-    const STEP: &str = "synthesis SDP eqn:SDP_with_R_eq_0";
     if !sol.status.has_solution() {
         let what = if sol.status.is_infeasible() {
             "the solver reports the SDP infeasible"
@@ -155,7 +157,7 @@ fn solved_values(
             "the solver did not reach a solution"
         };
         return Err(RobotError::Synthesis {
-            step: STEP,
+            step: SYNTHESIS_STEP,
             subcontroller: index,
             reason: format!("{what} (status {:?})", sol.status),
         });
@@ -164,7 +166,7 @@ fn solved_values(
     let qc_val = symmetrize(&sol.sym(qc));
     if !crate::linalg::all_finite(&p_val) || !crate::linalg::all_finite(&qc_val) {
         return Err(RobotError::Synthesis {
-            step: STEP,
+            step: SYNTHESIS_STEP,
             subcontroller: index,
             reason: "non-finite solution".into(),
         });
@@ -182,13 +184,12 @@ pub fn synthesize(
     bound: QcBound,
     settings: &LmiSettings,
 ) -> Result<SynthesizedSubcontroller, RobotError> {
-    const STEP: &str = "synthesis SDP eqn:SDP_with_R_eq_0";
     let a_hat = to_dmatrix(&design.a_hat());
     let k = to_dmatrix(&design.k);
     let c = to_dmatrix(&design.model.c);
     let sc = to_dmatrix(&s_c());
     let f = k.transpose() * &sc;
-    let err = lmi_err(index, STEP);
+    let err = lmi_err(index, SYNTHESIS_STEP);
 
     let mut prob = Problem::new();
     let p = prob.symmetric(6);
