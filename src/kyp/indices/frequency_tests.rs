@@ -199,3 +199,21 @@ fn a_vanishing_theta_part_constrains_nothing() {
         "{at_one}"
     );
 }
+
+/// A bracket's sides are reported only in order: an inverted pair and a NaN on either side
+/// are refused (a NaN compares false, so `lower > upper` alone would pass it); equal and
+/// infinite sides are accepted.
+#[test]
+fn only_ordered_sides_are_reported() {
+    for (lower, upper) in [(1.0, 1.0), (0.0, f64::INFINITY), (f64::NEG_INFINITY, -1.0)] {
+        assert!(ordered_sides(lower, upper).is_ok(), "[{lower}, {upper}]");
+    }
+    for (lower, upper) in [
+        (2.0, 1.0),
+        (f64::NAN, 1.0),
+        (0.0, f64::NAN),
+        (f64::NAN, f64::NAN),
+    ] {
+        assert!(ordered_sides(lower, upper).is_err(), "[{lower}, {upper}]");
+    }
+}

@@ -450,16 +450,7 @@ fn certified_bracket(
         )
     };
     let exact = cert.eta == 0.0;
-    if lower > upper {
-        // The frequency side is a proof and the certified side starts inside it (an exact
-        // side is a proof too), so this can only be a defect: refuse rather than report it.
-        return Err(KypError::Numerical {
-            step: "index bracket",
-            reason: format!(
-                "the certified side contradicts the frequency side ([{lower:e}, {upper:e}])"
-            ),
-        });
-    }
+    ordered_sides(lower, upper)?;
     let b = IndexBracket {
         kind: kind.name(),
         lower,
@@ -474,6 +465,22 @@ fn certified_bracket(
         IndexAnswer::Certified(b)
     } else {
         IndexAnswer::Within(b)
+    })
+}
+
+/// A bracket's sides in order, `lower` ≤ `upper` (an infinite side is allowed). The frequency
+/// side is a proof and the certified side starts inside it (an exact side is a proof too), so
+/// an inverted bracket can only be a defect, and a NaN side is no claim: both are refused
+/// rather than reported.
+fn ordered_sides(lower: f64, upper: f64) -> Result<(), KypError> {
+    if lower <= upper {
+        return Ok(());
+    }
+    Err(KypError::Numerical {
+        step: "index bracket",
+        reason: format!(
+            "the certified side contradicts the frequency side ([{lower:e}, {upper:e}])"
+        ),
     })
 }
 

@@ -39,13 +39,16 @@ pub(super) fn sqrt_outward(v: f64, up: bool) -> f64 {
 /// $\gamma_2(|R| + c^2)$ of $R + c^2$, and $t \pm e$ with $e = 4u(|R| + \mathrm{fl}(c^2))$
 /// (as computed) covers that and the rounding of $t \pm e$ itself, at most $u|t \pm e| \le
 /// u(1 + 5u)(|R| + c^2)$: $e \ge 3.99u(|R| + c^2) > (\gamma_2 + u(1 + 5u))(|R| + c^2)$.
-/// The lower bound is at least 0.
+/// The lower bound is at least 0; a NaN stays NaN.
 pub(super) fn conic_radius_squared(r: f64, center: f64, up: bool) -> f64 {
     let c2 = center * center;
     let t = r + c2;
     let err = 4.0 * U * (r.abs() + c2);
     if up {
         t + err
+    } else if t.is_nan() {
+        // `max` would turn a NaN into the claim r² ≥ 0.
+        t
     } else {
         (t - err).max(0.0)
     }
@@ -155,6 +158,16 @@ mod tests {
         assert!(sqrt_outward(f64::NAN, true).is_nan());
         assert_eq!(sqrt_outward(-1.0, true).to_bits(), 0.0f64.to_bits());
         assert_eq!(sqrt_outward(f64::INFINITY, false), f64::INFINITY);
+        for up in [true, false] {
+            assert!(
+                conic_radius_squared(f64::NAN, 0.5, up).is_nan(),
+                "up = {up}"
+            );
+            assert!(
+                conic_radius_squared(1.0, f64::NAN, up).is_nan(),
+                "up = {up}"
+            );
+        }
         // The named threshold is 2^-960.
         assert_eq!(SQRT_EXACT_SIGN_MIN.to_bits(), 2f64.powi(-960).to_bits());
     }
