@@ -107,18 +107,7 @@ pub(crate) fn build(
     let qh = with_theta(&qh0, &qh1)?;
     let sh = with_theta(&sh0, &sh1)?;
     let rh = with_theta(&rh0, &rh1)?;
-    // Common null space of R̂0 and R̂1: directions in which R̂(θ) vanishes for every θ.
-    let stacked = if theta.is_some() {
-        &rh0 * &rh0 + &rh1 * &rh1
-    } else {
-        &rh0 * &rh0
-    };
-    let scale = crate::linalg::max_abs(&rh0)
-        .max(crate::linalg::max_abs(&rh1))
-        .max(crate::linalg::max_abs(&sh0))
-        .max(crate::linalg::max_abs(&qh0))
-        .max(sys.scale());
-    let w = null_space_with_scale(&stacked, null_rtol, scale * scale);
+    let w = r_hat_null_space(sys, fam, &rh0, theta.is_some().then_some(&rh1), null_rtol);
     let w_perp = crate::linalg::orthogonal_complement(&w, nu);
     let m11 = pe.rmul(sys.a())?.he()?.sub(&qh)?;
     let pb_s = pe.rmul(sys.b())?.sub(&sh)?;
@@ -140,6 +129,36 @@ pub(crate) fn build(
         equality,
         w,
     })
+}
+
+/// An orthonormal basis $W$ of the common null space of $\hat R_0$ and (when $\theta$ is a
+/// variable) $\hat R_1$: the directions in which $\hat R(\theta)$ vanishes for every $\theta$,
+/// eigenvalues of $\hat R_0^2 + \hat R_1^2$ at most `null_rtol` times the squared
+/// [`r_hat_term_scale`] times $n_u$. Judged against the size of the terms $\hat R$ is formed from, not
+/// against $\|A\|$ or $\|\hat Q\|$: a fast pole or a large $C$ must not make a definite
+/// $\hat R = R$ look singular.
+pub(crate) fn r_hat_null_space(
+    sys: &StateSpace,
+    fam: &SupplyFamily,
+    rh0: &DMatrix<f64>,
+    rh1: Option<&DMatrix<f64>>,
+    null_rtol: f64,
+) -> DMatrix<f64> {
+    let mut stacked = rh0 * rh0;
+    let mut scale = r_hat_term_scale(sys, &fam.q0, &fam.s0, &fam.r0);
+    if let Some(rh1) = rh1 {
+        stacked += rh1 * rh1;
+        scale = scale.max(r_hat_term_scale(sys, &fam.q1, &fam.s1, &fam.r1));
+    }
+    null_space_with_scale(&stacked, null_rtol, scale * scale)
+}
+
+/// The largest entry of $|D|^\top|Q||D| + |D|^\top|S| + |S|^\top|D| + |R|$: a bound on the
+/// terms $\hat R = D^\top QD + D^\top S + S^\top D + R$ is summed from, the scale of its rounding.
+fn r_hat_term_scale(sys: &StateSpace, q: &DMatrix<f64>, s: &DMatrix<f64>, r: &DMatrix<f64>) -> f64 {
+    let (d, q, s, r) = (sys.d().abs(), q.abs(), s.abs(), r.abs());
+    let dts = d.transpose() * &s;
+    crate::linalg::max_abs(&(d.transpose() * q * &d + &dts + dts.transpose() + r))
 }
 
 fn null_space_with_scale(m: &DMatrix<f64>, rtol: f64, scale: f64) -> DMatrix<f64> {
@@ -225,8 +244,85 @@ pub(crate) fn repair_equality(
 
 #[cfg(test)]
 mod tests {
-    use super::repair_equality;
+    use super::{hats, r_hat_null_space, r_hat_term_scale, repair_equality, SupplyFamily};
+    use crate::lti::StateSpace;
+    use crate::supply::SupplyRate;
+    use crate::tolerance::RANK_RTOL;
     use nalgebra::{dmatrix, DMatrix};
+
+    /// The rounding scale of $\hat R$ is the largest entry of
+    /// $|D|^\top|Q||D| + |D|^\top|S| + |S|^\top|D| + |R|$, here (by hand, in integers)
+    /// $\begin{bmatrix} 7 & 15 \\ 15 & 41 \end{bmatrix}$: 41, although signs cancel in $\hat R$.
+    #[test]
+    fn the_r_hat_term_scale_sums_absolute_terms() {
+        let eye = DMatrix::identity(2, 2);
+        let d = dmatrix![1.0, -2.0; 0.0, 3.0];
+        let sys = StateSpace::new(-&eye, eye.clone(), eye.clone(), d).unwrap();
+        let q = dmatrix![-1.0, 1.0; 1.0, -2.0];
+        let s = dmatrix![1.0, -1.0; 2.0, 0.0];
+        let r = dmatrix![4.0, 1.0; 1.0, -3.0];
+        let scale = r_hat_term_scale(&sys, &q, &s, &r);
+        assert!(approx::abs_diff_eq!(scale, 41.0, epsilon = 0.0), "{scale}");
+    }
+
+    fn null_dim(sys: &StateSpace, fam: &SupplyFamily, with_theta: bool) -> usize {
+        let (_, _, rh0) = hats(sys, &fam.q0, &fam.s0, &fam.r0);
+        let (_, _, rh1) = hats(sys, &fam.q1, &fam.s1, &fam.r1);
+        r_hat_null_space(sys, fam, &rh0, with_theta.then_some(&rh1), RANK_RTOL).ncols()
+    }
+
+    /// A fast pole and a large $C$ ($A = -10^9$, $C = 10^9$, so $\hat Q = -10^{18}$) leave the
+    /// $\mathcal L_2$ supply's $\hat R = \gamma^2 = 1.21$ definite: no null direction.
+    #[test]
+    fn a_fast_pole_leaves_a_definite_r_hat_definite() {
+        let sys = StateSpace::new(dmatrix![-1e9], dmatrix![1.0], dmatrix![1e9], dmatrix![0.0]);
+        let fam = SupplyFamily::fixed(&SupplyRate::l2_gain(1, 1, 1.1).unwrap());
+        assert_eq!(null_dim(&sys.unwrap(), &fam, false), 0);
+    }
+
+    /// $\hat R = I - D^\top D$ with $D = \operatorname{diag}(1, 0.5)\,V$, $V$ the rotation by 0.3
+    /// ($\gamma = 1$), is singular in exact arithmetic, with its zero eigenvalue left nonzero by
+    /// rounding: it has one null direction, $V^\top e_1 = (\cos 0.3, -\sin 0.3)$ to rounding.
+    #[test]
+    fn a_rounded_singular_r_hat_has_its_null_direction() {
+        let (c, s) = (0.3f64.cos(), 0.3f64.sin());
+        let d = dmatrix![1.0, 0.0; 0.0, 0.5] * dmatrix![c, -s; s, c];
+        let eye = DMatrix::identity(2, 2);
+        let sys = StateSpace::new(-&eye, eye.clone(), eye.clone(), d).unwrap();
+        let supply = SupplyRate::l2_gain(2, 2, 1.0).unwrap();
+        let fam = SupplyFamily::fixed(&supply);
+        let (_, _, rh0) = hats(&sys, &fam.q0, &fam.s0, &fam.r0);
+        let smallest = crate::linalg::sym_eig(&rh0)
+            .0
+            .iter()
+            .fold(f64::INFINITY, |m, v| m.min(v.abs()));
+        assert!(smallest > 0.0 && smallest < 1e-15, "{smallest}");
+        let w = r_hat_null_space(&sys, &fam, &rh0, None, RANK_RTOL);
+        assert_eq!(w.ncols(), 1);
+        let along = (w[(0, 0)] * c - w[(1, 0)] * s).abs();
+        assert!(approx::abs_diff_eq!(along, 1.0, epsilon = 1e-12), "{w}");
+    }
+
+    /// With $\theta$ a variable, a direction is null only if both $\hat R_0$ and $\hat R_1$
+    /// vanish on it: $R_0 = 0$, $R_1 = I$ ($D = 0$) has a two-dimensional null space at fixed
+    /// $\theta$ and none when $\theta$ varies.
+    #[test]
+    fn the_null_space_of_a_family_is_common_to_both_parts() {
+        let eye = DMatrix::identity(2, 2);
+        let sys = StateSpace::new(-&eye, eye.clone(), eye.clone(), DMatrix::zeros(2, 2));
+        let sys = sys.unwrap();
+        let zero = DMatrix::zeros(2, 2);
+        let fam = SupplyFamily {
+            q0: -&eye,
+            q1: zero.clone(),
+            s0: zero.clone(),
+            s1: zero.clone(),
+            r0: zero,
+            r1: eye,
+        };
+        assert_eq!(null_dim(&sys, &fam, false), 2);
+        assert_eq!(null_dim(&sys, &fam, true), 0);
+    }
 
     /// The repair solves $P'BW = T$ for a target reachable by a symmetric $P_0$ ($T = P_0BW$),
     /// keeps $P'$ symmetric, moves $P$ no further than $P_0$ is (least norm), and leaves $P$

@@ -484,3 +484,30 @@ fn a_partly_singular_r_hat_is_certified_exactly() {
     .unwrap();
     assert!(matches!(v, Verdict::Dissipative(_)), "{v:?}");
 }
+
+/// A fast pole does not make the SDP alone (Riccati route off) see a definite $\hat R$ as
+/// singular: $G = t/(s+t)$ has $\|G\|_\infty = 1$, so the $\mathcal L_2$ supply with
+/// $\gamma = 1.1$ ($\hat R = 1.21$) is strictly dissipative, and it is certified for
+/// $t = 10^3, 10^6$ in three realisations ($B = t, C = 1$; $B = C = \sqrt t$; $B = 1, C = t$)
+/// and for $t = 10^9$ in the balanced one. (The null space of $\hat R$ was judged against
+/// $\|A\|$ and $\|\hat Q\|$, which made $\hat R$ look zero from $t = 10^3$ with $C = t$.)
+#[test]
+fn the_sdp_alone_certifies_a_fast_pole() {
+    let settings = KypSettings {
+        riccati: false,
+        ..KypSettings::default()
+    };
+    let supply = SupplyRate::l2_gain(1, 1, 1.1).unwrap();
+    let mut cases = vec![(1e9, 1e9f64.sqrt())];
+    for t in [1e3f64, 1e6] {
+        cases.extend([(t, t), (t, t.sqrt()), (t, 1.0)]);
+    }
+    for (t, b) in cases {
+        let sys = StateSpace::new(dmatrix![-t], dmatrix![b], dmatrix![t / b], dmatrix![0.0]);
+        let v = verify(&sys.unwrap(), &supply, &settings).unwrap();
+        assert!(
+            matches!(v, Verdict::Dissipative(_)),
+            "t = {t:e}, B = {b:e}: {v:?}"
+        );
+    }
+}
