@@ -5,8 +5,8 @@
 use nalgebra::DMatrix;
 
 use super::{
-    assess, certificate_from, kyp_matrix, lmi, riccati, Certificate, CertificateCheck, KypError,
-    KypSettings,
+    assess, certificate_from, kyp_matrix, lmi, riccati, state_scaling, Certificate,
+    CertificateCheck, KypError, KypSettings,
 };
 use crate::linalg::max_abs;
 use crate::lmi::{LmiSettings, Problem};
@@ -151,13 +151,16 @@ pub(super) fn primal_rest(
     sdp_certificate(sys, supply, settings, out)
 }
 
-/// The margin SDP of [`primal_certificate`].
+/// The margin SDP of [`primal_certificate`], solved in balanced state coordinates
+/// ([`state_scaling`]); its storage is mapped back and checked in the user's coordinates.
 fn sdp_certificate(
-    sys: &StateSpace,
+    user_sys: &StateSpace,
     supply: &SupplyRate,
     settings: &KypSettings,
     mut out: PrimalAttempt,
 ) -> Result<PrimalAttempt, KypError> {
+    let scaled = state_scaling::balance_states(user_sys);
+    let sys = scaled.as_ref().map_or(user_sys, |s| &s.sys);
     let fam = lmi::SupplyFamily::fixed(supply);
     let (qh, sh, rh) = lmi::hats(sys, supply.q(), supply.s(), supply.r());
     let data_scale = sys
@@ -204,10 +207,13 @@ fn sdp_certificate(
             let target = &sh * &k.w;
             p = crate::linalg::symmetrize(&lmi::repair_equality(&p, &bw, &target));
         }
+        if let Some(s) = &scaled {
+            p = s.storage(&p);
+        }
         if !crate::linalg::all_finite(&p) {
             continue;
         }
-        if out.offer(sys, supply, p) {
+        if out.offer(user_sys, supply, p) {
             return Ok(out);
         }
     }

@@ -498,8 +498,8 @@ fn the_sdp_alone_certifies_a_fast_pole() {
         ..KypSettings::default()
     };
     let supply = SupplyRate::l2_gain(1, 1, 1.1).unwrap();
-    let mut cases = vec![(1e9, 1e9f64.sqrt())];
-    for t in [1e3f64, 1e6] {
+    let mut cases = vec![];
+    for t in [1e3f64, 1e6, 1e9] {
         cases.extend([(t, t), (t, t.sqrt()), (t, 1.0)]);
     }
     for (t, b) in cases {
