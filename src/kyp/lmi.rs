@@ -133,10 +133,10 @@ pub(crate) fn build(
 
 /// An orthonormal basis $W$ of the common null space of $\hat R_0$ and (when $\theta$ is a
 /// variable) $\hat R_1$: the directions in which $\hat R(\theta)$ vanishes for every $\theta$,
-/// eigenvalues of $\hat R_0^2 + \hat R_1^2$ at most `null_rtol` times the squared
-/// [`r_hat_term_scale`] times $n_u$. Judged against the size of the terms $\hat R$ is formed from, not
-/// against $\|A\|$ or $\|\hat Q\|$: a fast pole or a large $C$ must not make a definite
-/// $\hat R = R$ look singular.
+/// the eigenvalues of $\hat R_0^2 + \hat R_1^2$ at most $(\rho\, s\, n_u)^2$, with $\rho$ =
+/// `null_rtol` and $s$ the [`r_hat_term_scale`]. Judged against the size of the terms $\hat R$
+/// is formed from, not against $\|A\|$ or $\|\hat Q\|$: a fast pole or a large $C$ must not
+/// make a definite $\hat R = R$ look singular.
 pub(crate) fn r_hat_null_space(
     sys: &StateSpace,
     fam: &SupplyFamily,
@@ -150,7 +150,10 @@ pub(crate) fn r_hat_null_space(
         stacked += rh1 * rh1;
         scale = scale.max(r_hat_term_scale(sys, &fam.q1, &fam.s1, &fam.r1));
     }
-    null_space_with_scale(&stacked, null_rtol, scale * scale)
+    null_space_of_squares(
+        &stacked,
+        crate::tolerance::scaled(null_rtol, scale, sys.n_u()),
+    )
 }
 
 /// The largest entry of $|D|^\top|Q||D| + |D|^\top|S| + |S|^\top|D| + |R|$: a bound on the
@@ -161,14 +164,16 @@ fn r_hat_term_scale(sys: &StateSpace, q: &DMatrix<f64>, s: &DMatrix<f64>, r: &DM
     crate::linalg::max_abs(&(d.transpose() * q * &d + &dts + dts.transpose() + r))
 }
 
-fn null_space_with_scale(m: &DMatrix<f64>, rtol: f64, scale: f64) -> DMatrix<f64> {
-    let n = m.nrows();
+/// The eigenvectors of `squares` (a sum of squares $\sum_k \hat R_k^2$) whose eigenvalues are at
+/// most `tol`$^2$: the tolerance is on the singular values of the stacked $[\hat R_0; \hat R_1]$,
+/// not on their squares (which would make it $\sqrt{\texttt{tol}}$ relative).
+fn null_space_of_squares(squares: &DMatrix<f64>, tol: f64) -> DMatrix<f64> {
+    let n = squares.nrows();
     if n == 0 {
         return DMatrix::zeros(0, 0);
     }
-    let (vals, vecs) = crate::linalg::sym_eig(m);
-    let tol = crate::tolerance::scaled(rtol, scale, n);
-    let cols: Vec<usize> = (0..n).filter(|&i| vals[i].abs() <= tol).collect();
+    let (vals, vecs) = crate::linalg::sym_eig(squares);
+    let cols: Vec<usize> = (0..n).filter(|&i| vals[i].abs() <= tol * tol).collect();
     let mut out = DMatrix::zeros(n, cols.len());
     for (k, &i) in cols.iter().enumerate() {
         out.set_column(k, &vecs.column(i));
@@ -303,9 +308,26 @@ mod tests {
         assert!(approx::abs_diff_eq!(along, 1.0, epsilon = 1e-12), "{w}");
     }
 
+    /// The tolerance is on $|\lambda(\hat R)|$, not on $\lambda(\hat R)^2$: with $D = 0$ and
+    /// $R = \operatorname{diag}(10^6, r)$ the threshold is $10^{-9}\cdot 10^6\cdot 2 = 2\cdot
+    /// 10^{-3}$, so $r = 10^{-2}$ is definite and $r = 10^{-4}$ a null direction (on the
+    /// squares, $10^{-2}$ and even $r = 1$ would count as zero: $1 \le 2\cdot10^{3}$).
+    #[test]
+    fn the_null_tolerance_is_on_the_eigenvalues_of_r_hat() {
+        let eye = DMatrix::identity(2, 2);
+        let sys = StateSpace::new(-&eye, eye.clone(), eye.clone(), DMatrix::zeros(2, 2));
+        let sys = sys.unwrap();
+        for (r, null) in [(1.0, 0), (1e-2, 0), (1e-4, 1)] {
+            let supply = SupplyRate::new(-&eye, DMatrix::zeros(2, 2), dmatrix![1e6, 0.0; 0.0, r]);
+            let fam = SupplyFamily::fixed(&supply.unwrap());
+            assert_eq!(null_dim(&sys, &fam, false), null, "r = {r:e}");
+        }
+    }
+
     /// With $\theta$ a variable, a direction is null only if both $\hat R_0$ and $\hat R_1$
     /// vanish on it: $R_0 = 0$, $R_1 = I$ ($D = 0$) has a two-dimensional null space at fixed
-    /// $\theta$ and none when $\theta$ varies.
+    /// $\theta$ and none when $\theta$ varies; $R_0 = I$, $R_1 = -\tfrac12 I$ (where
+    /// $R_0^2 + 2R_1$ would vanish) has none.
     #[test]
     fn the_null_space_of_a_family_is_common_to_both_parts() {
         let eye = DMatrix::identity(2, 2);
@@ -318,10 +340,16 @@ mod tests {
             s0: zero.clone(),
             s1: zero.clone(),
             r0: zero,
-            r1: eye,
+            r1: eye.clone(),
         };
         assert_eq!(null_dim(&sys, &fam, false), 2);
         assert_eq!(null_dim(&sys, &fam, true), 0);
+        let opposed = SupplyFamily {
+            r0: eye.clone(),
+            r1: -0.5 * eye,
+            ..fam
+        };
+        assert_eq!(null_dim(&sys, &opposed, true), 0);
     }
 
     /// The repair solves $P'BW = T$ for a target reachable by a symmetric $P_0$ ($T = P_0BW$),

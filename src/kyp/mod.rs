@@ -35,7 +35,7 @@ pub mod popov;
 mod primal;
 pub(crate) mod proof;
 pub(crate) mod riccati;
-mod state_scaling;
+pub(crate) mod state_scaling;
 pub mod verdict;
 pub(crate) mod witness_proof;
 

@@ -107,6 +107,23 @@ fn lower_bound_is_sound_near_underflow() {
     }
 }
 
+/// At sizes 1 and 2 the allowance is there too: for $X = \operatorname{diag}(1, 2)_{1..d}\cdot
+/// 2^{-1000}$ the bound exists and lies at least $\tau_d = (d + 2)^3 10^{-290}$ (27 and 64 times
+/// $10^{-290}$) and at most $8\tau_d$ below $\lambda_{\min} = 2^{-1000}$.
+#[test]
+fn the_underflow_allowance_holds_at_small_sizes() {
+    let lam = 2f64.powi(-1000);
+    for d in [1usize, 2] {
+        let tau = ((d + 2) as f64).powi(3) * 1e-290;
+        let x = DMatrix::from_fn(d, d, |i, j| if i == j { (i + 1) as f64 * lam } else { 0.0 });
+        let low = lambda_min_lower_bound(&x, 0.0).expect("finite");
+        assert!(
+            low <= lam - tau && low >= lam - 8.0 * tau,
+            "d = {d}: {low:e}"
+        );
+    }
+}
+
 /// A diagonal congruence $X = DX_0D$ ($D$ powers of two over 18 decades, exact) of an exactly
 /// known $X_0$: the entrywise bound (equilibrated) is at most the Rayleigh quotient of
 /// $D^{-1}w$ for the eigenvector $w$ of $\lambda_{\min}(X_0)$ and at most $\min_i x_{ii}$,

@@ -134,6 +134,25 @@ mod tests {
         assert!(approx::abs_diff_eq!(p[(0, 0)], 3.0 / t, epsilon = 0.0));
     }
 
+    /// Only the state that needs it is rescaled: with $A = \operatorname{diag}(-1, -2)$,
+    /// $B = (1, 2^{20})$, $C = (1, 1)$, $d = (1, 2^{10})$.
+    #[test]
+    fn one_unbalanced_state_is_rescaled_alone() {
+        let sys = StateSpace::new(
+            dmatrix![-1.0, 0.0; 0.0, -2.0],
+            dmatrix![1.0; 2f64.powi(20)],
+            dmatrix![1.0, 1.0],
+            dmatrix![0.0],
+        );
+        let scaled = balance_states(&sys.unwrap()).expect("rescaled");
+        assert!(approx::abs_diff_eq!(scaled.d[0], 1.0, epsilon = 0.0));
+        assert!(approx::abs_diff_eq!(
+            scaled.d[1],
+            2f64.powi(10),
+            epsilon = 0.0
+        ));
+    }
+
     /// Two states coupled through $A$: after balancing, each state's off-diagonal row and
     /// column sums of the system matrix agree within the factor 2 a power-of-two step leaves;
     /// a balanced system is left alone (`None`).

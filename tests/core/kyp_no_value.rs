@@ -442,3 +442,53 @@ fn assert_hidden_unstable_mode_is_no_proof(d: f64) {
         "D = {d}: {answer:?}"
     );
 }
+
+/// An imaginary-axis pole with a *bounded* Popov function is no proof of "no finite index":
+/// $G = 1/s + 1/(s + 1) + d$ has $\operatorname{He} G(j\omega) = 2d + 2/(1 + \omega^2)$ at every
+/// $\omega \ne 0$ ($1/s$ is lossless), so its ISP index is $\delta = d$ (approached as
+/// $\omega \to \infty$), bracketed, for $d = -500$ (where $\lambda_{\min}(\Pi_0) \approx -998$
+/// near the pole, negative but not growing) and $d = -0.5$. The control: $1/(s^2 + 1)$, whose
+/// $\operatorname{Re} G$ is unbounded below near $\omega = 1$, has no value; so has
+/// $G = CB/s$ with $A = 0$ and $CB = \begin{bmatrix} 0 & 1 \\ -1 & 0 \end{bmatrix}$, whose
+/// $\operatorname{He} G(j\omega) = CB/(j\omega) + (CB)^\top/(-j\omega)$ has the eigenvalues
+/// $\pm 2/\omega$ (with $A = 0$ there is no time scale to probe the pole at: it was probed at
+/// $10^{-4}\cdot$`f64::MIN_POSITIVE`, where $G$ overflows, and the index then failed in the SDP).
+#[test]
+fn a_bounded_popov_function_at_an_axis_pole_has_a_finite_index() {
+    for d in [-500.0, -0.5] {
+        let sys = ss(
+            dmatrix![0.0, 0.0; 0.0, -1.0],
+            dmatrix![1.0; 1.0],
+            dmatrix![1.0, 1.0],
+            dmatrix![d],
+        );
+        // The integrator's lossless state leaves M(P) singular: a bracket proved within η.
+        let answer = index(&sys, &IndexKind::Isp, &KypSettings::default()).unwrap();
+        let (IndexAnswer::Certified(b) | IndexAnswer::Within(b)) = &answer else {
+            panic!("d = {d}: {answer:?}")
+        };
+        assert!(bracket_contains(b.lower, b.upper, d), "d = {d}: {b:?}");
+    }
+    let resonator = ss(
+        dmatrix![0.0, 1.0; -1.0, 0.0],
+        dmatrix![0.0; 1.0],
+        dmatrix![1.0, 0.0],
+        dmatrix![0.0],
+    );
+    let skew = ss(
+        DMatrix::zeros(2, 2),
+        DMatrix::identity(2, 2),
+        dmatrix![0.0, 1.0; -1.0, 0.0],
+        DMatrix::zeros(2, 2),
+    );
+    for sys in [resonator, skew] {
+        let answer = index(&sys, &IndexKind::Isp, &KypSettings::default());
+        assert!(
+            matches!(
+                answer,
+                Ok(IndexAnswer::NoFiniteIndex(NoFiniteIndex::NoValue { .. }))
+            ),
+            "{answer:?}"
+        );
+    }
+}

@@ -276,6 +276,18 @@ fn bad_constraints_are_errors() {
             ..
         })
     ));
+    // A tolerance must be positive: zero is refused too (the solver cannot reach it).
+    let zero = LmiSettings {
+        tol_gap_abs: 0.0,
+        ..LmiSettings::default()
+    };
+    assert!(matches!(
+        zero.validate(),
+        Err(LmiError::Settings {
+            field: "tol_gap_abs",
+            ..
+        })
+    ));
     assert_eq!(p.constraint_names(), Vec::<&str>::new());
 }
 

@@ -373,7 +373,14 @@ fn horizon_is_the_first_and_last_time() {
     assert!(poly.sample_midpoints(&[-2.0, 0.0, 3.0]).is_ok());
     assert!(poly.sample_midpoints(&[-3.0, 0.0, 3.0]).is_err());
     assert!(poly.sample_midpoints(&[-2.0, 0.0, 4.0]).is_err());
-    assert!(poly.sample_midpoints(&[-1.0, 0.0, 2.0]).is_ok());
+    // Each interval holds the schedule's value at its midpoint: Φ(t) = 1 + (t + 2)/2 at −1/2 and 1.
+    let mid = poly.sample_midpoints(&[-1.0, 0.0, 2.0]).unwrap();
+    let held: Vec<f64> = mid.values().iter().map(|v| v[(0, 0)]).collect();
+    assert!(approx::abs_diff_eq!(
+        held.as_slice(),
+        [1.75, 2.5].as_slice(),
+        epsilon = 0.0
+    ));
 }
 
 /// User factors are accepted only if they reproduce $S = U\operatorname{diag}(\Sigma_1, 0)V^\top$

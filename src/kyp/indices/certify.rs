@@ -158,14 +158,18 @@ pub(super) fn data_scale(sys: &StateSpace, f: &Family) -> f64 {
 }
 
 /// The optimum $\theta^\star$ of the index SDP (a loose cap from the frequency side keeps
-/// degenerate problems bounded).
+/// degenerate problems bounded), solved in balanced state coordinates: $\theta^\star$ does not
+/// depend on the coordinates ([`crate::kyp::state_scaling`]), and it is certified afterwards
+/// in the user's.
 fn sdp_optimum(
-    sys: &StateSpace,
+    user_sys: &StateSpace,
     kind: &IndexKind,
     f: &Family,
     freq: f64,
     settings: &KypSettings,
 ) -> Result<f64, KypError> {
+    let scaled = crate::kyp::state_scaling::balance_states(user_sys);
+    let sys = scaled.as_ref().map_or(user_sys, |s| &s.sys);
     let data_cap = sys.scale().max(f64::MIN_POSITIVE);
     let mut prob = Problem::new();
     let theta = prob.scalar();

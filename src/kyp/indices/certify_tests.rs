@@ -157,6 +157,32 @@ fn the_index_sdp_is_the_index_under_a_loose_cap() {
     }
 }
 
+/// The index SDP does not depend on the realisation: $G = t/(s + t)$, $t = 10^6$, realised
+/// with $B = t^2$, $C = 1/t$ has $\gamma^2 = 1$ and OSP index $\varepsilon = 1$ ($\operatorname{Re}
+/// G = |G|^2$), found to the solver's accuracy because the SDP is solved in balanced
+/// coordinates ($B = C = \sqrt t$).
+#[test]
+fn the_index_sdp_balances_a_fast_pole() {
+    let t = 1e6;
+    let sys = StateSpace::new(
+        nalgebra::dmatrix![-t],
+        nalgebra::dmatrix![t * t],
+        nalgebra::dmatrix![1.0 / t],
+        nalgebra::dmatrix![0.0],
+    )
+    .expect("valid");
+    let settings = KypSettings::default();
+    for kind in [IndexKind::L2Gain, IndexKind::Osp] {
+        let f = super::super::family(&sys, &kind).expect("square");
+        let got = sdp_optimum(&sys, &kind, &f, 1.0, &settings).expect("solved");
+        assert!(
+            approx::relative_eq!(got, 1.0, epsilon = 0.0, max_relative = 1e-6),
+            "{}: {got}",
+            kind.name()
+        );
+    }
+}
+
 /// A singular pencil takes the fallback (grid bound and index SDP) up to the SDP's size limit
 /// and no further. For $G = \operatorname{diag}(1/(s + 1), 0)$ the second channel leaves the
 /// pencil singular for every θ (a column $(0, 0, e_2)$ in its kernel), and the level set fails

@@ -178,11 +178,14 @@ fn stability_unbounded(f: &Family) -> Result<Option<String>, KypError> {
     }
     for p in axis_poles {
         for side in [1.0, -1.0] {
+            // A pole at 0 is probed at η‖A‖, or at η when A = 0 (no time scale to take: at
+            // η·MIN_POSITIVE, G would overflow and no probe be taken).
+            let zero_pole_scale = if max_abs(sys.a()) > 0.0 { a_scale } else { 1.0 };
             let at = |eta: f64| {
                 if p.im > 0.0 {
                     p.im * (1.0 + side * eta)
                 } else {
-                    eta * a_scale
+                    eta * zero_pole_scale
                 }
             };
             let mut lams = Vec::new();
