@@ -77,6 +77,30 @@ pub(crate) fn bracket_contains(lower: f64, upper: f64, exact: f64) -> bool {
     lower <= exact + tol && upper >= exact - tol && (upper - lower) <= 2.0 * tol + 1e-12
 }
 
+/// The first back-off is $5\cdot10^{-10}$ of the *reported* index: for $1/(s+1)$ the certified
+/// gain is $\sqrt{1 + 10^{-9}} \approx 1 + 5\cdot10^{-10}$ (the back-off doubled in
+/// $\theta = \gamma^2$), and for $(s + 1/4)/(s + 1)$ the certified ISP index is
+/// $\delta(1 - 5\cdot10^{-10})$ with $\delta = 1/4$; each within the level set's $10^{-10}$ of
+/// that, so each bracket is narrower than issue 8's $10^{-9}$.
+#[test]
+fn the_first_back_off_is_half_a_nanounit_of_the_reported_index() {
+    let gain = certified(&first_order_lag(), &IndexKind::L2Gain);
+    let isp = certified(
+        &ss(
+            dmatrix![-1.0],
+            dmatrix![1.0],
+            dmatrix![-0.75],
+            dmatrix![1.0],
+        ),
+        &IndexKind::Isp,
+    );
+    for (b, exact, sign) in [(&gain, 1.0, 1.0), (&isp, 0.25, -1.0)] {
+        let offset = sign * (b.value - exact) / exact;
+        assert!((4e-10..=6e-10).contains(&offset), "{b:?}: {offset:e}");
+        assert!((b.upper - b.lower) / exact <= 1e-9, "{b:?}");
+    }
+}
+
 #[test]
 fn first_order_lag_indices() {
     let sys = first_order_lag();

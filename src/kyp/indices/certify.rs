@@ -7,7 +7,8 @@
 //! with the frequency side proved by a witness, the bracket contains the index.
 //!
 //! *Outline.* The level set ([`crate::kyp::levelset`]) gives a feasible level $\theta_f$ and a
-//! proved infeasible one. Certification tries $\theta_f$ backed off by $10^{-9}$ relative, then
+//! proved infeasible one. Certification tries $\theta_f$ backed off by $5\cdot10^{-10}$ of the reported index
+//! (relative; $10^{-9}$ in $\theta = \gamma^2$ for the gain), then
 //! bisects over larger back-offs. Before its first level test the level set is offered the
 //! certificate at the smallest back-off from the level that test would take: when the first
 //! bound is already at the peak (the usual case), that is the Riccati solve certification would
@@ -27,9 +28,11 @@ use crate::tolerance::RANK_RTOL;
 /// Relative width asked of the level-set bracket (the frequency side).
 const LEVEL_SET_RTOL: f64 = 1e-10;
 
-/// Relative back-off steps from the frequency side (or the SDP optimum), searched by bisection
-/// when certifying the index.
-const BACKOFF_STEPS: [f64; 7] = [1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3];
+/// Relative back-off steps of the reported index from the frequency side (or the SDP optimum),
+/// searched by bisection when certifying the index: the first, with the level set's
+/// [`LEVEL_SET_RTOL`], keeps the bracket within issue 8's relative width $10^{-9}$ (in $\theta$
+/// the steps are doubled where the index is $\sqrt\theta$, [`Family::reports_square_root`]).
+const BACKOFF_STEPS: [f64; 7] = [5e-10, 5e-9, 5e-8, 5e-7, 5e-6, 5e-5, 5e-4];
 
 /// Relative back-offs beyond [`BACKOFF_STEPS`], tried when none of those proves a storage: where
 /// the frequency optimum admits only indefinite storages (a family with $Q \not\preceq 0$, such
@@ -142,6 +145,11 @@ pub(super) fn frequency_side<'a>(
 /// $\theta^\star$ backed off by the relative step `beta` towards the feasible side (relative to
 /// $\max(|\theta^\star|, 10^{-3}\cdot\text{data scale})$).
 fn backed_off(sys: &StateSpace, f: &Family, theta_star: f64, beta: f64) -> f64 {
+    let beta = if f.reports_square_root {
+        2.0 * beta
+    } else {
+        beta
+    };
     let step = beta * theta_star.abs().max(data_scale(sys, f) * 1e-3);
     if f.maximize {
         theta_star - step
@@ -294,7 +302,7 @@ pub(super) fn certify_near(
     })
 }
 
-/// When no back-off up to $10^{-3}$ proves a storage: the larger back-offs of
+/// When no back-off up to $5\cdot10^{-4}$ of the reported index proves a storage: the larger back-offs of
 /// [`STORAGE_BACKOFF_STEPS`] (Riccati and regularised storages only, each through the rigorous
 /// check), then bisection between the last that failed and the first that proved, so that the
 /// certified side approaches the best $\theta$ with a storage the check accepts. `None` when

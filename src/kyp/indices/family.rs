@@ -13,6 +13,10 @@ use crate::supply::SupplyRate;
 pub(super) struct Family {
     pub(super) fam: SupplyFamily,
     pub(super) maximize: bool,
+    /// The index reported is $\sqrt\theta$ ($\gamma$, the conic radius $r$), whose relative
+    /// change is half that of $\theta$: back-offs in $\theta$ are doubled for the same
+    /// precision of the reported index.
+    pub(super) reports_square_root: bool,
 }
 
 /// The family $(Q_0 + \theta Q_1, S_0 + \theta S_1, R_0 + \theta R_1)$.
@@ -32,6 +36,7 @@ fn affine(
             r1: r.1,
         },
         maximize,
+        reports_square_root: false,
     }
 }
 
@@ -55,7 +60,8 @@ pub(super) fn family(sys: &StateSpace, kind: &IndexKind) -> Result<Family, KypEr
     let (nu, ny) = (sys.n_u(), sys.n_y());
     let z = |r, c| DMatrix::<f64>::zeros(r, c);
     let eye = |n| DMatrix::<f64>::identity(n, n);
-    Ok(match kind {
+    let reports_square_root = matches!(kind, IndexKind::L2Gain | IndexKind::Conic { .. });
+    let f = match kind {
         IndexKind::Osp => {
             let n = square(sys, kind)?;
             let half = eye(n) * 0.5;
@@ -115,5 +121,9 @@ pub(super) fn family(sys: &StateSpace, kind: &IndexKind) -> Result<Family, KypEr
                 true,
             )
         }
+    };
+    Ok(Family {
+        reports_square_root,
+        ..f
     })
 }
