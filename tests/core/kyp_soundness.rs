@@ -511,3 +511,49 @@ fn the_sdp_alone_certifies_a_fast_pole() {
         );
     }
 }
+
+/// A collocated flexible structure is passive, and the SDP proves it at least within a
+/// rounding-level η. The system (`tests/data/systems/collocated_8_modes.json`, from the outside
+/// sweep `paper-checks/baselines/certificate_sweep.py`, seed 2, system 5) has 8 modes
+/// $\ddot q_k + 2\zeta_k\omega_k\dot q_k + \omega_k^2 q_k = b_k^\top u$, $y = \sum_k b_k\dot q_k$,
+/// $\zeta_k$ from $2\cdot10^{-4}$ to $6.5\cdot10^{-3}$, $\omega_k^2$ up to $3\cdot10^3$, $D = 0$.
+/// The test's own reference: the energy storage $P = \tfrac12\operatorname{blkdiag}(\omega_k^2, 1)$
+/// has $PB = C^\top/2$ and $PA + A^\top P = \operatorname{blkdiag}(0, -2\zeta_k\omega_k)$, exactly
+/// in floating point here. `verify` answers `dissipative_within` with $\eta \le 10^{-9}$ and a
+/// proved $P \succ 0$ (exactly `dissipative` needs $M(P) \preceq 0$ with zero eigenvalues, which
+/// the shifted Cholesky cannot prove), and the OSP index is bracketed; before the SDP was solved
+/// in balanced coordinates its iterate was indefinite ($\lambda_{\min}(P) \ge -0.17$): `inconclusive`,
+/// and the index failed (status 1).
+#[test]
+fn a_collocated_structure_is_proved_passive_within_rounding() {
+    let path = format!(
+        "{}/tests/data/systems/collocated_8_modes.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let v: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+    let m = |k: &str| {
+        let rows: Vec<Vec<f64>> = serde_json::from_value(v["system"][k].clone()).expect(k);
+        DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
+    };
+    let sys = StateSpace::new(m("A"), m("B"), m("C"), m("D")).unwrap();
+    let passive = SupplyRate::passive(2).unwrap();
+    let energy = DMatrix::from_fn(16, 16, |i, j| match (i == j, i % 2) {
+        (true, 0) => -sys.a()[(i + 1, i)] / 2.0,
+        (true, _) => 0.5,
+        _ => 0.0,
+    });
+    let reference = qsr_sched::kyp::kyp_matrix(&sys, &passive, &energy);
+    let top = reference.symmetric_eigenvalues().max();
+    assert!(top <= 0.0, "the energy storage's λ_max(M(P)) = {top:e}");
+    let v = verify(&sys, &passive, &KypSettings::default()).unwrap();
+    let Verdict::DissipativeWithin(c) = &v else {
+        panic!("{v:?}")
+    };
+    assert!(c.p_lower_bound > 0.0 && c.eta <= 1e-9, "{c:?}");
+    let osp = index(&sys, &IndexKind::Osp, &KypSettings::default()).unwrap();
+    assert!(
+        matches!(osp, IndexAnswer::Certified(_) | IndexAnswer::Within(_)),
+        "{osp:?}"
+    );
+}
