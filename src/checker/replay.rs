@@ -148,19 +148,19 @@ pub fn replay(
         .collect())
 }
 
-fn replay_once(
-    plant: &ScheduledLti,
-    supply: &SupplyRate,
-    weights: &[f64],
-    x0: &[DVector<f64>],
-    inputs: &[DVector<f64>],
-    m: usize,
-) -> Result<Vec<f64>, CheckerError> {
-    let grid = plant.times();
-    let k = inputs.len();
-    let mut times = Vec::new();
-    let mut owner = Vec::new(); // interval of the sub-interval starting at each refined time
-    let mut marks = Vec::new(); // refined index of t_{j+1}
+/// The refined times of [`replay_once`] on `grid` ($t_0 < \dots < t_K$): $m$ equal sub-steps of
+/// each interval, then one more at $t_{j+1} - $[`REPLAY_JUMP_FRACTION]$\cdot h_j$, and $t_K$.
+struct RefinedGrid {
+    times: Vec<f64>,
+    /// The interval of the sub-interval that starts at each refined time (the last: $K - 1$).
+    owner: Vec<usize>,
+    /// The refined index of each $t_{j+1}$.
+    marks: Vec<usize>,
+}
+
+fn refined_grid(grid: &[f64], m: usize) -> RefinedGrid {
+    let k = grid.len() - 1;
+    let (mut times, mut owner, mut marks) = (Vec::new(), Vec::new(), Vec::new());
     for j in 0..k {
         let (a, b) = (grid[j], grid[j + 1]);
         let h = b - a;
@@ -174,6 +174,26 @@ fn replay_once(
     }
     times.push(grid[k]);
     owner.push(k - 1);
+    RefinedGrid {
+        times,
+        owner,
+        marks,
+    }
+}
+
+fn replay_once(
+    plant: &ScheduledLti,
+    supply: &SupplyRate,
+    weights: &[f64],
+    x0: &[DVector<f64>],
+    inputs: &[DVector<f64>],
+    m: usize,
+) -> Result<Vec<f64>, CheckerError> {
+    let RefinedGrid {
+        times,
+        owner,
+        marks,
+    } = refined_grid(&plant.times()[..=inputs.len()], m);
     let u_samples: Vec<Vec<f64>> = owner
         .iter()
         .map(|&j| inputs[j].iter().copied().collect())

@@ -1,6 +1,7 @@
 //! The Monte Carlo: its normal samples (Box–Muller) and its invariance under shifting time.
 
 use super::rand_distr_free::standard_normal;
+use super::REPLAY_JUMP_FRACTION;
 
 /// Box–Muller gives standard normal samples: over 40 000 seeded draws the mean is within
 /// 0.03 of 0, the variance within 0.04 of 1, the fourth moment within 0.2 of 3, and
@@ -58,4 +59,33 @@ fn the_monte_carlo_is_invariant_under_shifting_time() {
         epsilon = 1e-15,
         max_relative = 1e-6
     ));
+}
+
+/// The refined grid of the replay: on $0 < 0.5 < 2$ with $m = 2$, the sub-steps $0, 0.25$ and
+/// $0.5, 1.25$, each interval's extra sample at $t_{j+1} - 10^{-9}h_j$ ($0.5 - 0.5\cdot10^{-9}$,
+/// $2 - 1.5\cdot10^{-9}$: relative to the interval, so it stays inside a short one), the end
+/// time, the owners of the sub-intervals and the marks of $t_1, t_2$.
+#[test]
+fn the_refined_grid_places_the_jump_sample_relative_to_its_interval() {
+    let g = super::refined_grid(&[0.0, 0.5, 2.0], 2);
+    let want = [
+        0.0,
+        0.25,
+        0.5 - 0.5 * REPLAY_JUMP_FRACTION,
+        0.5,
+        1.25,
+        2.0 - 1.5 * REPLAY_JUMP_FRACTION,
+        2.0,
+    ];
+    assert_eq!(g.times.len(), want.len());
+    for (got, want) in g.times.iter().zip(want) {
+        assert!(approx::relative_eq!(
+            *got,
+            want,
+            epsilon = 0.0,
+            max_relative = 1e-15
+        ));
+    }
+    assert_eq!(g.owner, vec![0, 0, 0, 1, 1, 1, 1]);
+    assert_eq!(g.marks, vec![3, 6]);
 }

@@ -134,4 +134,18 @@ mod tests {
             |s| even.ordered_basis(s).unwrap(),
         );
     }
+
+    /// An eigenvalue within [`RICCATI_AXIS_RTOL`]$\cdot n$ of the axis, relative to the scale,
+    /// is on it: $\pm j$ (a rotation block) is, and beside $\pm 2$ at scale 1 so is
+    /// $\pm 10^{-14}$ (the tolerance is $4\cdot10^{-13}$); $\pm 10^{-12}$ and $\pm 1$ are not.
+    #[test]
+    fn axis_eigenvalues_are_found_within_the_tolerance() {
+        use crate::kyp::riccati::schur::tests::diag;
+        let rotation = schur(dmatrix![0.0, 1.0; -1.0, 0.0]).unwrap();
+        assert!(rotation.has_axis_eigenvalue(1.0));
+        for (re, axis) in [(1e-14, true), (1e-12, false), (1.0, false)] {
+            let s = schur(diag([-re, re, -2.0, 2.0])).unwrap();
+            assert_eq!(s.has_axis_eigenvalue(1.0), axis, "±{re:e}");
+        }
+    }
 }
