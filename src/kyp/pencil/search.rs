@@ -194,7 +194,8 @@ mod tests {
     /// than any grid spacing) and the ISP supply just inside its index $1 - c/(2\zeta)$, the
     /// minimum found on the pole's bracket is at most the least of a brute-force scan of 20 001
     /// points over the resonance (to a relative 1e-9 of the function's range), and lies within
-    /// two half-widths of the pole. A well damped pole ($\zeta = 0.3$) gets no bracket.
+    /// two half-widths of the pole. A well damped pole ($\zeta = 0.3$, and $\zeta = 0.06$ just
+    /// above [`LIGHT_DAMPING`]) gets no bracket.
     #[test]
     fn a_pole_bracket_finds_the_least_margin_on_a_narrow_resonance() {
         let (zeta, c) = (1e-4, 0.5);
@@ -220,6 +221,9 @@ mod tests {
         assert!(v <= least + 1e-9 * range, "{v:e} vs scan {least:e}");
         assert!((w - 1.0).abs() <= 2.0 * zeta, "at ω = {w}");
         assert!(pole_minima(&Evaluator::new(&resonator(0.3)), &supply).is_empty());
+        // ζ = 0.06, just above LIGHT_DAMPING, gets none either, although its bracket
+        // (half-width 8ζ = 0.48) would fit below the pole's frequency.
+        assert!(pole_minima(&Evaluator::new(&resonator(0.06)), &supply).is_empty());
     }
 
     /// The relative margin is $\lambda_{\min}(\Pi)$ over the size of its terms, so it does not
