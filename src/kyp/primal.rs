@@ -233,6 +233,35 @@ mod tests {
     use super::super::Acceptance;
     use super::*;
 
+    /// Clarabel 0.11.1's chordal decomposition panics (an index out of bounds in
+    /// `augment_compact`; it prints its message) on the margin SDP of $G = CB/s$, $A = 0$,
+    /// $CB = \begin{bmatrix} 0 & 1 \\ -1 & 0 \end{bmatrix}$, for the supply $(0, \tfrac12 I,
+    /// 3.36\cdot10^{161} I)$, which the ISP level set once ran off to. The solve is repeated
+    /// without the decomposition, so the attempt ends with a solver status, not an error.
+    #[test]
+    fn a_chordal_decomposition_panic_is_solved_without_it() {
+        use nalgebra::dmatrix;
+        let eye = DMatrix::identity(2, 2);
+        let skew = dmatrix![0.0, 1.0; -1.0, 0.0];
+        let sys = StateSpace::new(
+            DMatrix::zeros(2, 2),
+            eye.clone(),
+            skew,
+            DMatrix::zeros(2, 2),
+        );
+        let supply = SupplyRate::new(
+            DMatrix::zeros(2, 2),
+            &eye * 0.5,
+            &eye * 3.358243309590752e161,
+        );
+        let settings = KypSettings {
+            riccati: false,
+            ..KypSettings::default()
+        };
+        let out = primal_certificate(&sys.unwrap(), &supply.unwrap(), &settings, &[]);
+        assert!(out.is_ok(), "{:?}", out.err());
+    }
+
     /// A solved point is always checked; an unsolved one only if finite and not called
     /// infeasible.
     #[test]

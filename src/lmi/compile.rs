@@ -104,36 +104,65 @@ impl Problem {
         let (q, a, b, cones) = self.compile();
         let p = CscMatrix::zeros((self.n_vars, self.n_vars));
         let s = clarabel_settings(settings);
-        // Clarabel can panic on a numerical failure inside LAPACK (e.g. "Eigval error"); that is
-        // a solver failure, reported as an error, not a crash of the caller. (The library
-        // installs no panic hook: a binary may keep such caught panics off stderr, see
-        // `cli::quiet_caught_panics`.)
-        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(
-            || -> Result<LmiSolution, LmiError> {
-                let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, s)
-                    .map_err(|e| LmiError::Solver(format!("{e:?}")))?;
-                solver.solve();
-                let sol = &solver.solution;
-                Ok(LmiSolution {
-                    status: SolveStatus::from_clarabel(sol.status),
-                    x: sol.x.clone(),
-                    objective: sol.obj_val + self.objective_constant,
-                    iterations: sol.iterations,
-                })
-            },
-        ));
-        match outcome {
-            Ok(r) => r,
-            Err(payload) => {
-                let msg = payload
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| payload.downcast_ref::<String>().cloned())
-                    .unwrap_or_else(|| "unknown panic".into());
-                Err(LmiError::Solver(format!("Clarabel failed: {msg}")))
+        // Clarabel 0.11.1 can panic inside its chordal decomposition (`augment_compact`, an index
+        // out of bounds, seen on data near 1e161): such a problem is solved once more without
+        // the decomposition, which changes how the solver factors, not the problem.
+        match run_clarabel(&p, &q, &a, &b, &cones, s.clone(), self.objective_constant) {
+            Err(panic) if s.chordal_decomposition_enable => {
+                let plain = DefaultSettings {
+                    chordal_decomposition_enable: false,
+                    ..s
+                };
+                run_clarabel(&p, &q, &a, &b, &cones, plain, self.objective_constant).map_err(
+                    |again| {
+                        panic_error(&format!("{panic}; without chordal decomposition: {again}"))
+                    },
+                )?
             }
+            other => other.map_err(|panic| panic_error(&panic))?,
         }
     }
+}
+
+/// The solver's failure message for a panic caught inside Clarabel.
+fn panic_error(msg: &str) -> LmiError {
+    LmiError::Solver(format!("Clarabel failed: {msg}"))
+}
+
+/// One Clarabel solve. Clarabel can panic on a numerical failure inside LAPACK (e.g. "Eigval
+/// error"); that is a solver failure, returned as the panic's message (`Err`), not a crash of
+/// the caller. (The library installs no panic hook: a binary may keep such caught panics off
+/// stderr, see `cli::quiet_caught_panics`.)
+fn run_clarabel(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+    s: DefaultSettings<f64>,
+    objective_constant: f64,
+) -> Result<Result<LmiSolution, LmiError>, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(
+        || -> Result<LmiSolution, LmiError> {
+            let mut solver = DefaultSolver::new(p, q, a, b, cones, s)
+                .map_err(|e| LmiError::Solver(format!("{e:?}")))?;
+            solver.solve();
+            let sol = &solver.solution;
+            Ok(LmiSolution {
+                status: SolveStatus::from_clarabel(sol.status),
+                x: sol.x.clone(),
+                objective: sol.obj_val + objective_constant,
+                iterations: sol.iterations,
+            })
+        },
+    ))
+    .map_err(|payload| {
+        payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".into())
+    })
 }
 
 /// Clarabel's settings from ours: every field of [`LmiSettings`] reaches the solver, the rest are
