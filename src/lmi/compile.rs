@@ -105,8 +105,9 @@ impl Problem {
         let p = CscMatrix::zeros((self.n_vars, self.n_vars));
         let s = clarabel_settings(settings);
         // Clarabel 0.11.1 can panic inside its chordal decomposition (`augment_compact`, an index
-        // out of bounds, seen on data near 1e161): such a problem is solved once more without
-        // the decomposition, which changes how the solver factors, not the problem.
+        // out of bounds, seen on data near 1e161). After any panic the problem is solved once
+        // more without the decomposition, which changes how the solver splits the cones, not the
+        // problem; a second panic is the error.
         match run_clarabel(&p, &q, &a, &b, &cones, s.clone(), self.objective_constant) {
             Err(panic) if s.chordal_decomposition_enable => {
                 let plain = DefaultSettings {
