@@ -153,6 +153,9 @@ fn stability_unbounded(f: &Family) -> Result<Option<String>, KypError> {
     let q_fixed = max_abs(&qh1) == 0.0;
     let abscissa = sys.spectral_abscissa();
     let a_scale = max_abs(sys.a()).max(f64::MIN_POSITIVE);
+    // A pole at 0 is probed at η‖A‖, or at η when A = 0 (no time scale to take: at
+    // η·MIN_POSITIVE, G would overflow and no probe be taken).
+    let zero_pole_scale = if max_abs(sys.a()) > 0.0 { a_scale } else { 1.0 };
     // Ŝ_θ is constant only when its θ-part vanishes; otherwise only Q̂ may be relied on.
     let sh_fixed = if max_abs(&sh1) == 0.0 {
         sh0
@@ -178,9 +181,6 @@ fn stability_unbounded(f: &Family) -> Result<Option<String>, KypError> {
     }
     for p in axis_poles {
         for side in [1.0, -1.0] {
-            // A pole at 0 is probed at η‖A‖, or at η when A = 0 (no time scale to take: at
-            // η·MIN_POSITIVE, G would overflow and no probe be taken).
-            let zero_pole_scale = if max_abs(sys.a()) > 0.0 { a_scale } else { 1.0 };
             let at = |eta: f64| {
                 if p.im > 0.0 {
                     p.im * (1.0 + side * eta)
