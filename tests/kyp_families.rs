@@ -526,3 +526,39 @@ fn osp_supply(n: usize, epsilon: f64) -> qsr_sched::SupplyRate {
     let eye = DMatrix::<f64>::identity(n, n);
     qsr_sched::SupplyRate::new(&eye * -epsilon, &eye * 0.5, DMatrix::zeros(n, n)).unwrap()
 }
+
+/// How wide the certified brackets are (issue 8 asks each relative width ≤ 1e-9): on the first
+/// 300 systems, the share of certified L2 and ISP brackets within 1e-9 of the larger side in
+/// absolute value (γ for the gain) is at least 95 % each, and every bracket is ordered. Prints
+/// the counts and medians for L2, OSP and ISP (OSP is reported, not asserted: its brackets below an
+/// indefinite frequency optimum are wider). Ignored; the README's figures come from
+/// `cargo test --release --test kyp_families -- --ignored --exact bracket_widths_300 --nocapture`.
+#[test]
+#[ignore]
+fn bracket_widths_300() {
+    for kind in [IndexKind::L2Gain, IndexKind::Osp, IndexKind::Isp] {
+        let mut widths = Vec::new();
+        for id in 0..300 {
+            let (_, sys) = system(id);
+            if matches!(kind, IndexKind::Isp) && sys.n_u() != sys.n_y() {
+                continue;
+            }
+            if let Ok(IndexAnswer::Certified(b)) = index(&sys, &kind, &KypSettings::default()) {
+                assert!(b.lower <= b.upper, "system {id}: {b:?}");
+                let size = b.lower.abs().max(b.upper.abs()).max(f64::MIN_POSITIVE);
+                widths.push((b.upper - b.lower) / size);
+            }
+        }
+        widths.sort_by(f64::total_cmp);
+        let within = widths.iter().filter(|&&w| w <= 1e-9).count();
+        let median = widths.get(widths.len() / 2).copied().unwrap_or(f64::NAN);
+        println!(
+            "{}: {within} of {} certified brackets within 1e-9, median {median:.2e}",
+            kind.name(),
+            widths.len()
+        );
+        if !matches!(kind, IndexKind::Osp) {
+            assert!(20 * within >= 19 * widths.len(), "{}", kind.name());
+        }
+    }
+}
