@@ -5,10 +5,13 @@
 //! **Algorithm.** Gaussian elimination with partial pivoting between adjacent rows (the only
 //! rows with an entry in the pivot column), then back substitution. The pivot is chosen by
 //! $|\operatorname{Re} z| + |\operatorname{Im} z|$ (no overflow or underflow of a square). The
-//! matrix is held row by row (the elimination and the back substitution run along rows), one
-//! allocation per solve; the arithmetic is the textbook one, in the textbook order, so its
-//! rounding is that of the error analysis the callers' thresholds assume (backward stable
-//! with a growth factor at most $2^{n-1}$, in practice $O(n)$; Wilkinson).
+//! elimination is the textbook one, entry by entry, but reads each row of $-H$ only when it
+//! is reached (no copy of the shifted matrix per frequency); the back substitution sums each
+//! row's products in four interleaved partial sums. Both are backward stable with the
+//! textbook bounds, which the callers' thresholds assume: $(K + \Delta K)\hat Y = R$ with
+//! $|\Delta K|$ of order $\gamma_n$ times $|L||U|$, the growth factor at most $2^{n-1}$ and in
+//! practice $O(n)$ (Wilkinson; the triangular solve's bound does not depend on the order of
+//! its sums: Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., Theorem 8.5).
 
 use nalgebra::{Complex, DMatrix};
 
@@ -42,19 +45,206 @@ impl ShiftedHessenberg {
 
     /// $Y = (j\omega I - H)^{-1}R$ for finite `omega`; `None` on an exactly zero pivot or a
     /// non-finite entry of $Y$ (a pole on the axis in floating point).
+    ///
+    /// The elimination at column $c$ only touches the pivot row it carries over and the
+    /// original row $c + 1$, so the shifted matrix is never copied: row $c + 1$ is read from
+    /// $-H$ when it is reached, and each row of the triangular factor $U$ is stored, packed,
+    /// once it is final. Real and imaginary parts are held apart so that the updates vectorise.
     pub(crate) fn solve(&self, omega: f64, rhs: &CMatrix) -> Option<CMatrix> {
         let (n, m) = (self.n, rhs.ncols());
         if n == 0 {
             return Some(rhs.clone());
         }
+        let mut u = Rows::new(n);
+        // The pivot row carried from column to column (entries c..n at step c).
+        let (mut wr, mut wi) = (self.neg_rows[..n].to_vec(), vec![0.0; n]);
+        wi[0] = omega;
+        // The original row c + 1, restricted to the columns c..n.
+        let (mut or, mut oi) = (vec![0.0; n], vec![0.0; n]);
+        let mut y = ColumnMajor::from(rhs);
+        for c in 0..n - 1 {
+            let len = n - c;
+            or[..len].copy_from_slice(&self.neg_rows[(c + 1) * n + c..(c + 2) * n]);
+            oi[..len].fill(0.0);
+            oi[1] = omega;
+            let (o, w) = (
+                (&mut or[..len], &mut oi[..len]),
+                (&mut wr[c..], &mut wi[c..]),
+            );
+            // Swap when the next row's leading entry is larger: the pivot row is then the
+            // original one and the carried row is updated.
+            let swap = o.0[0].abs() + o.1[0].abs() > w.0[0].abs() + w.1[0].abs();
+            let ((pr, pi), (xr, xi)) = if swap {
+                y.swap_rows(c);
+                (o, w)
+            } else {
+                (w, o)
+            };
+            let pivot = Complex::new(pr[0], pi[0]);
+            if l1(pivot) == 0.0 {
+                return None;
+            }
+            let l = Complex::new(xr[0], xi[0]) / pivot;
+            u.push_row(pr, pi);
+            if l1(l) != 0.0 {
+                sub_scaled(xr, xi, l, pr, pi);
+                y.eliminate(c, l);
+            }
+            if !swap {
+                // The updated original row is carried to the next column.
+                wr[c..].copy_from_slice(&or[..len]);
+                wi[c..].copy_from_slice(&oi[..len]);
+            }
+        }
+        u.push_row(&wr[n - 1..], &wi[n - 1..]);
+        u.back_substitute(&mut y)?;
+        if !y.re.iter().chain(&y.im).all(|v| v.is_finite()) {
+            return None;
+        }
+        Some(CMatrix::from_fn(n, m, |i, j| {
+            Complex::new(y.re[j * n + i], y.im[j * n + i])
+        }))
+    }
+}
+
+/// $x \leftarrow x - l v$ entrywise for complex vectors held as real and imaginary parts, with
+/// the products of `Complex`'s `Mul` ($\operatorname{Re} = ac - bd$, $\operatorname{Im} = ad + bc$).
+fn sub_scaled(xr: &mut [f64], xi: &mut [f64], l: Complex<f64>, vr: &[f64], vi: &[f64]) {
+    for (((xr, xi), vr), vi) in xr.iter_mut().zip(xi.iter_mut()).zip(vr).zip(vi) {
+        let (pr, pi) = (l.re * vr - l.im * vi, l.re * vi + l.im * vr);
+        *xr -= pr;
+        *xi -= pi;
+    }
+}
+
+/// The right-hand sides, then the solution, column by column (real and imaginary parts apart).
+struct ColumnMajor {
+    n: usize,
+    re: Vec<f64>,
+    im: Vec<f64>,
+}
+
+impl ColumnMajor {
+    fn from(rhs: &CMatrix) -> Self {
+        Self {
+            n: rhs.nrows(),
+            re: rhs.iter().map(|z| z.re).collect(),
+            im: rhs.iter().map(|z| z.im).collect(),
+        }
+    }
+
+    /// Rows `c` and `c + 1` exchanged.
+    fn swap_rows(&mut self, c: usize) {
+        for col in 0..self.re.len() / self.n {
+            self.re.swap(col * self.n + c, col * self.n + c + 1);
+            self.im.swap(col * self.n + c, col * self.n + c + 1);
+        }
+    }
+
+    /// Row `c + 1` minus `l` times row `c`.
+    fn eliminate(&mut self, c: usize, l: Complex<f64>) {
+        for col in 0..self.re.len() / self.n {
+            let (a, b) = (col * self.n + c, col * self.n + c + 1);
+            let v = Complex::new(self.re[a], self.im[a]);
+            let x = Complex::new(self.re[b], self.im[b]) - l * v;
+            (self.re[b], self.im[b]) = (x.re, x.im);
+        }
+    }
+}
+
+/// The upper triangular factor $U$, row by row: row $i$ holds the columns $i..n$, packed.
+struct Rows {
+    n: usize,
+    re: Vec<f64>,
+    im: Vec<f64>,
+}
+
+impl Rows {
+    fn new(n: usize) -> Self {
+        let len = n * (n + 1) / 2;
+        Self {
+            n,
+            re: Vec::with_capacity(len),
+            im: Vec::with_capacity(len),
+        }
+    }
+
+    /// The next row of $U$ (rows are set in order), from its entries in the columns `i..n`.
+    fn push_row(&mut self, re: &[f64], im: &[f64]) {
+        self.re.extend_from_slice(re);
+        self.im.extend_from_slice(im);
+    }
+
+    /// $Y \leftarrow U^{-1}Y$ (`None` on an exactly zero diagonal entry).
+    fn back_substitute(&self, y: &mut ColumnMajor) -> Option<()> {
+        let n = self.n;
+        for col in 0..y.re.len() / n {
+            let (yr, yi) = (
+                &mut y.re[col * n..(col + 1) * n],
+                &mut y.im[col * n..(col + 1) * n],
+            );
+            let mut end = self.re.len();
+            for i in (0..n).rev() {
+                let start = end - (n - i);
+                let (ur, ui) = (&self.re[start..end], &self.im[start..end]);
+                end = start;
+                let diag = Complex::new(ur[0], ui[0]);
+                if l1(diag) == 0.0 {
+                    return None;
+                }
+                let s = dot(&ur[1..], &ui[1..], &yr[i + 1..], &yi[i + 1..]);
+                let v = (Complex::new(yr[i], yi[i]) - s) / diag;
+                (yr[i], yi[i]) = (v.re, v.im);
+            }
+        }
+        Some(())
+    }
+}
+
+/// $\sum_j u_j y_j$ for complex vectors held as real and imaginary parts, in four interleaved
+/// partial sums (independent chains that vectorise; any order of summation has the same error
+/// bound).
+fn dot(ur: &[f64], ui: &[f64], yr: &[f64], yi: &[f64]) -> Complex<f64> {
+    const LANES: usize = 4;
+    let (mut sr, mut si) = ([0.0; LANES], [0.0; LANES]);
+    let chunks = ur
+        .chunks_exact(LANES)
+        .zip(ui.chunks_exact(LANES))
+        .zip(yr.chunks_exact(LANES).zip(yi.chunks_exact(LANES)));
+    for ((a, b), (c, d)) in chunks {
+        for l in 0..LANES {
+            sr[l] += a[l] * c[l] - b[l] * d[l];
+            si[l] += a[l] * d[l] + b[l] * c[l];
+        }
+    }
+    let (mut re, mut im) = (
+        (sr[0] + sr[1]) + (sr[2] + sr[3]),
+        (si[0] + si[1]) + (si[2] + si[3]),
+    );
+    let tail = ur.len() / LANES * LANES;
+    for j in tail..ur.len() {
+        re += ur[j] * yr[j] - ui[j] * yi[j];
+        im += ur[j] * yi[j] + ui[j] * yr[j];
+    }
+    Complex::new(re, im)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::{assert_abs_diff_eq, assert_relative_eq};
+
+    /// The textbook elimination on the full shifted matrix, copied whole (the solve before the
+    /// copy-free version): the reference the solve must match to the bit.
+    fn textbook_solve(h: &ShiftedHessenberg, omega: f64, rhs: &CMatrix) -> Option<CMatrix> {
+        let (n, m) = (h.n, rhs.ncols());
         let mut k = vec![Complex::new(0.0, 0.0); n * n];
         for i in 0..n {
             for j in i.saturating_sub(1)..n {
-                k[i * n + j] = Complex::new(self.neg_rows[i * n + j], 0.0);
+                k[i * n + j] = Complex::new(h.neg_rows[i * n + j], 0.0);
             }
             k[i * n + i].im = omega;
         }
-        // Y row by row as well (row swaps and row updates are then contiguous).
         let mut y: Vec<Complex<f64>> = (0..n * m).map(|t| rhs[(t / m, t % m)]).collect();
         for c in 0..n - 1 {
             let (top, bottom) = k.split_at_mut((c + 1) * n);
@@ -91,17 +281,86 @@ impl ShiftedHessenberg {
                 y[i * m + col] = acc / row[i];
             }
         }
-        if !y.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
-            return None;
-        }
-        Some(CMatrix::from_fn(n, m, |i, j| y[i * m + j]))
+        y.iter()
+            .all(|z| z.re.is_finite() && z.im.is_finite())
+            .then(|| CMatrix::from_fn(n, m, |i, j| y[i * m + j]))
     }
-}
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use approx::assert_relative_eq;
+    /// The componentwise backward error of $Y$: $\max_{ij} |R - KY|_{ij} / (|K||Y| + |R|)_{ij}$
+    /// with $K = j\omega I - H$ (the residual formed in the test, in plain arithmetic).
+    fn backward_error(h: &DMatrix<f64>, omega: f64, rhs: &CMatrix, y: &CMatrix) -> f64 {
+        let n = h.nrows();
+        let mut k: CMatrix = h.map(|v| Complex::new(-v, 0.0));
+        for i in 0..n {
+            k[(i, i)] += Complex::new(0.0, omega);
+        }
+        let r = rhs - &k * y;
+        let size = k.map(|z| z.norm()) * y.map(|z| z.norm()) + rhs.map(|z| z.norm());
+        r.iter()
+            .zip(size.iter())
+            .map(|(r, s)| if *s > 0.0 { r.norm() / s } else { 0.0 })
+            .fold(0.0, f64::max)
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// The copy-free solve with column-free storage and interleaved sums is as accurate as
+        /// the textbook elimination on the full matrix: both fail together (the same pivots),
+        /// and its componentwise backward error is at most four times the textbook's plus
+        /// $8nu$, on Hessenberg matrices with entries over six decades, exact zeros (which force
+        /// swaps and skipped updates), one to three right-hand sides and frequencies from 0 to
+        /// $10^6$.
+        #[test]
+        fn the_solve_is_as_accurate_as_the_textbook_elimination(
+            n in 1usize..13,
+            m in 1usize..4,
+            entries in proptest::collection::vec((-3i32..4, -1.0f64..1.0, 0u8..5), 144),
+            rhs in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0), 36),
+            omega_exp in -7i32..7,
+            omega_zero in proptest::bool::ANY,
+        ) {
+            let h = DMatrix::from_fn(n, n, |i, j| {
+                let (e, v, z) = entries[i * 12 + j];
+                if j + 1 < i || z == 0 { 0.0 } else { v * 10f64.powi(e) }
+            });
+            let rhs = CMatrix::from_fn(n, m, |i, j| {
+                let (re, im) = rhs[i * 3 + j];
+                Complex::new(re, im)
+            });
+            let omega = if omega_zero { 0.0 } else { 10f64.powi(omega_exp) };
+            let sh = ShiftedHessenberg::new(&h);
+            let (fast, slow) = (sh.solve(omega, &rhs), textbook_solve(&sh, omega, &rhs));
+            proptest::prop_assert_eq!(fast.is_some(), slow.is_some());
+            if let (Some(fast), Some(slow)) = (fast, slow) {
+                let (ef, es) = (
+                    backward_error(&h, omega, &rhs, &fast),
+                    backward_error(&h, omega, &rhs, &slow),
+                );
+                let u = f64::EPSILON / 2.0;
+                proptest::prop_assert!(ef <= 4.0 * es + 8.0 * n as f64 * u, "{ef:e} vs {es:e}");
+            }
+        }
+    }
+
+    /// The four-lane dot product is the exact sum on integer data (no rounding at all), at
+    /// lengths around the lane count (the tail loop).
+    #[test]
+    fn the_interleaved_dot_product_sums_every_term() {
+        for len in 0..11 {
+            let ur: Vec<f64> = (0..len).map(|j| j as f64 + 1.0).collect();
+            let ui: Vec<f64> = (0..len).map(|j| 2.0 - j as f64).collect();
+            let yr: Vec<f64> = (0..len).map(|j| 3.0 * j as f64 - 4.0).collect();
+            let yi: Vec<f64> = (0..len).map(|j| (j % 3) as f64).collect();
+            let (mut re, mut im) = (0.0, 0.0);
+            for j in 0..len {
+                re += ur[j] * yr[j] - ui[j] * yi[j];
+                im += ur[j] * yi[j] + ui[j] * yr[j];
+            }
+            let s = dot(&ur, &ui, &yr, &yi);
+            assert_abs_diff_eq!(s.re, re, epsilon = 0.0);
+            assert_abs_diff_eq!(s.im, im, epsilon = 0.0);
+        }
+    }
 
     /// The solve agrees with a dense LU solve of the same system (to rounding).
     #[test]

@@ -188,18 +188,20 @@ pub fn check_certificate(
 /// The decision of [`check_certificate`] for a symmetric, finite, well-sized `p`.
 pub(crate) fn assess(sys: &StateSpace, supply: &SupplyRate, p: &DMatrix<f64>) -> CertificateCheck {
     let eval = proof::kyp_with_error(sys, supply, p);
-    let p_lower_bound =
-        proof::lambda_min_lower_bound_entrywise(p, &DMatrix::zeros(p.nrows(), p.ncols()));
+    // The diagnostics λ_min(P) and λ_max(M(P)) are the eigenvalues the proofs computed to
+    // place their shifts, where they did.
+    let (p_lower_bound, p_eig) =
+        proof::entrywise_bound_and_estimate(p, &DMatrix::zeros(p.nrows(), p.ncols()));
     // Small systems: M(P) evaluated exactly (exact zeros stay zero); otherwise the a-priori
     // bound on the error of forming it.
-    let lmi_upper_bound = match exact::kyp_exact(sys, supply, p) {
-        Some((m, err)) => proof::lmi_upper_bound_exact(&m, &err),
+    let (lmi_upper_bound, neg_m_eig) = match exact::kyp_exact(sys, supply, p) {
+        Some((m, err)) => (proof::lmi_upper_bound_exact(&m, &err), None),
         None => larger_system_bound(sys, supply, p, &eval),
     };
     let p_ok = p_lower_bound.is_some_and(|b| b > 0.0);
     let mut check = CertificateCheck {
-        p_min_eig: lambda_min(p),
-        lmi_max_eig: lambda_max(&eval.m),
+        p_min_eig: p_eig.unwrap_or_else(|| lambda_min(p)),
+        lmi_max_eig: neg_m_eig.map_or_else(|| lambda_max(&eval.m), |v| -v),
         p_lower_bound,
         lmi_upper_bound,
         formation_error: eval.error,
@@ -228,24 +230,26 @@ pub(crate) fn assess(sys: &StateSpace, supply: &SupplyRate, p: &DMatrix<f64>) ->
 /// a-priori bound on forming $M(P)$ in floating point, and, when that does not prove
 /// $M(P) \preceq 0$, from the compensated evaluation ([`exact::kyp_compensated`], about
 /// $O(n^3)$ more work, whose error is about $u|M(P)|$ rather than $\gamma_K|P||A|$): the
-/// smaller of the two proved bounds.
+/// smaller of the two proved bounds; with the computed $\lambda_{\min}(-M(P))$ the first proof
+/// placed its shifts from.
 fn larger_system_bound(
     sys: &StateSpace,
     supply: &SupplyRate,
     p: &DMatrix<f64>,
     eval: &proof::KypEvaluation,
-) -> Option<f64> {
-    let plain =
-        proof::lambda_min_lower_bound_entrywise(&(-&eval.m), &eval.error_entries).map(|l| -l);
+) -> (Option<f64>, Option<f64>) {
+    let (lower, neg_m_eig) = proof::entrywise_bound_and_estimate(&(-&eval.m), &eval.error_entries);
+    let plain = lower.map(|l| -l);
     if plain.is_some_and(|b| b <= 0.0) {
-        return plain;
+        return (plain, neg_m_eig);
     }
     let compensated = exact::kyp_compensated(sys, supply, p)
         .and_then(|(m, err)| proof::lmi_upper_bound_exact(&m, &err));
-    match (plain, compensated) {
+    let bound = match (plain, compensated) {
         (Some(a), Some(b)) => Some(a.min(b)),
         (a, b) => a.or(b),
-    }
+    };
+    (bound, neg_m_eig)
 }
 
 /// The exact certificate of a storage `p` when the rigorous check proves it (`None` otherwise).

@@ -98,42 +98,61 @@ fn cholesky_error_bound(y: &DMatrix<f64>, err: f64) -> f64 {
 
 /// An estimate of $\lambda_{\min}$ used only to place the shift (never trusted): a capped
 /// symmetric eigenvalue computation (LAPACK `dsyev`, no eigenvectors), or Gershgorin's bound
-/// when it does not converge.
-fn lambda_min_estimate(x: &DMatrix<f64>) -> f64 {
+/// when it does not converge; with the `dsyev` value itself (what [`crate::linalg::lambda_min`]
+/// returns for `x`, NaN when it failed), which callers may report as a diagnostic.
+fn lambda_min_estimate(x: &DMatrix<f64>) -> (f64, f64) {
     let sym = crate::linalg::symmetrize(x);
-    match crate::linalg::sym_eigenvalues(&sym).first() {
-        Some(v) if v.is_finite() => *v,
-        _ => (0..sym.nrows())
-            .map(|i| {
-                sym[(i, i)]
-                    - (0..sym.ncols())
-                        .filter(|&j| j != i)
-                        .map(|j| sym[(i, j)].abs())
-                        .sum::<f64>()
-            })
-            .fold(f64::INFINITY, f64::min),
+    let computed = crate::linalg::sym_eigenvalues(&sym)
+        .first()
+        .copied()
+        .unwrap_or(f64::NAN);
+    if computed.is_finite() {
+        return (computed, computed);
     }
+    let gershgorin = (0..sym.nrows())
+        .map(|i| {
+            sym[(i, i)]
+                - (0..sym.ncols())
+                    .filter(|&j| j != i)
+                    .map(|j| sym[(i, j)].abs())
+                    .sum::<f64>()
+        })
+        .fold(f64::INFINITY, f64::min);
+    (gershgorin, computed)
 }
 
 /// A proved lower bound on $\lambda_{\min}(X)$ for every symmetric $X$ with
 /// $\|X - \tilde X\|_2 \le$ `err` (see the module statement), or `None` when no shift tried let
 /// the factorization complete or the data are not finite. An empty matrix gives $+\infty$.
 pub(crate) fn lambda_min_lower_bound(x_tilde: &DMatrix<f64>, err: f64) -> Option<f64> {
+    bound_and_estimate(x_tilde, err).0
+}
+
+/// [`lambda_min_lower_bound`] and the `dsyev` value of $\lambda_{\min}(\tilde X)$ it placed
+/// its shifts from (`None` when it did not get that far).
+fn bound_and_estimate(x_tilde: &DMatrix<f64>, err: f64) -> (Option<f64>, Option<f64>) {
     let d = x_tilde.nrows();
     if d == 0 {
-        return Some(f64::INFINITY);
+        return (Some(f64::INFINITY), None);
     }
     if !crate::linalg::all_finite(x_tilde) || !err.is_finite() || err < 0.0 {
-        return None;
+        return (None, None);
     }
     // Exactly symmetric input: the proof reads one triangle.
     let x = crate::linalg::symmetrize(x_tilde);
-    let est = lambda_min_estimate(&x);
+    let (est, computed) = lambda_min_estimate(&x);
+    (shifted_bound(&x, err, est), Some(computed))
+}
+
+/// The bound from shifts just below the estimate `est` of $\lambda_{\min}$ of the exactly
+/// symmetric `x` (`None` when `est` is not finite or no shift lets the factorization complete).
+fn shifted_bound(x: &DMatrix<f64>, err: f64, est: f64) -> Option<f64> {
+    let d = x.nrows();
     if !est.is_finite() {
         return None;
     }
-    let scale = crate::linalg::max_abs(&x).max(err).max(f64::MIN_POSITIVE);
-    let base = cholesky_error_bound(&x, 0.0);
+    let scale = crate::linalg::max_abs(x).max(err).max(f64::MIN_POSITIVE);
+    let base = cholesky_error_bound(x, 0.0);
     // Shifts from just below the estimate downwards: the first that completes gives the bound.
     for k in 0..8 {
         let slack = (4.0 * base + 1e-12 * est.abs() + scale * 1e-15 * d as f64) * 100f64.powi(k);
@@ -171,12 +190,22 @@ pub(crate) fn lambda_min_lower_bound_entrywise(
     x_tilde: &DMatrix<f64>,
     err: &DMatrix<f64>,
 ) -> Option<f64> {
+    entrywise_bound_and_estimate(x_tilde, err).0
+}
+
+/// [`lambda_min_lower_bound_entrywise`] and the `dsyev` value of $\lambda_{\min}(\tilde X)$
+/// (unscaled) it computed on the way, for a caller that reports it as a diagnostic (`None`
+/// when it did not get that far).
+pub(crate) fn entrywise_bound_and_estimate(
+    x_tilde: &DMatrix<f64>,
+    err: &DMatrix<f64>,
+) -> (Option<f64>, Option<f64>) {
     let d = x_tilde.nrows();
     if d == 0 {
-        return Some(f64::INFINITY);
+        return (Some(f64::INFINITY), None);
     }
     if err.shape() != x_tilde.shape() || !crate::linalg::all_finite(err) {
-        return None;
+        return (None, None);
     }
     let x = crate::linalg::symmetrize(x_tilde);
     let scale: Vec<f64> = (0..d).map(|i| equilibrating_power(x[(i, i)])).collect();
@@ -191,7 +220,7 @@ pub(crate) fn lambda_min_lower_bound_entrywise(
         })
     });
     if !exact {
-        return lambda_min_lower_bound(&x, row_sum_norm(err));
+        return bound_and_estimate(&x, row_sum_norm(err));
     }
     let (smin, smax) = scale.iter().fold((f64::INFINITY, 0.0_f64), |(a, b), &v| {
         (a.min(v * v), b.max(v * v))
@@ -204,10 +233,12 @@ pub(crate) fn lambda_min_lower_bound_entrywise(
         }
     });
     // A negative bound through D⁻² can be far weaker than the plain one: keep the better.
-    match (scaled_bound, lambda_min_lower_bound(&x, row_sum_norm(err))) {
+    let (plain, computed) = bound_and_estimate(&x, row_sum_norm(err));
+    let better = match (scaled_bound, plain) {
         (Some(a), Some(b)) => Some(a.max(b)),
         (a, b) => a.or(b),
-    }
+    };
+    (better, computed)
 }
 
 /// A proved upper bound on $\lambda_{\max}(M)$ from an exactly evaluated KYP matrix
@@ -335,9 +366,17 @@ pub(crate) fn singular_case(
         return None;
     }
     let smin = smin2.sqrt() * (1.0 - 4.0 * U);
-    let smax = b.norm() * (1.0 + 2.0 * (n as f64 * m as f64 + 2.0) * U);
+    let smax = frobenius_upper(b);
     let delta = t_norm * (2.0 / smin + smax / (smin * smin)) * (1.0 + 8.0 * U);
     reduced_block_proof(sys, p, eval, delta)
+}
+
+/// An upper bound on the exact Frobenius norm of `m` from the computed one: the sum of its
+/// $N$ squares carries a relative error below $\gamma_N$ and the square root halves it and adds
+/// $u$ (Higham, *Accuracy and Stability of Numerical Algorithms*, §3.1), which the factor
+/// $1 + 2(N + 2)u$ covers with the rounding of the product.
+fn frobenius_upper(m: &DMatrix<f64>) -> f64 {
+    m.norm() * (1.0 + 2.0 * (m.len() as f64 + 2.0) * U)
 }
 
 /// With a correction of norm at most `delta` making $PB = \hat S$ exact: prove $\tilde P + \Delta
@@ -349,7 +388,7 @@ fn reduced_block_proof(
     delta: f64,
 ) -> Option<SingularProof> {
     let n = sys.n_x();
-    let a_fro = sys.a().norm() * (1.0 + 2.0 * (n as f64 * n as f64 + 2.0) * U);
+    let a_fro = frobenius_upper(sys.a());
     let zero = DMatrix::zeros(n, n);
     let p_low = lambda_min_lower_bound_entrywise(p, &zero)? - delta * (1.0 + 2.0 * U);
     let e11 = eval.error_entries.view((0, 0), (n, n)).into_owned();

@@ -490,6 +490,48 @@ fn a_strict_certificate_keeps_its_negative_bound() {
     }
 }
 
+/// The diagnostics of [`check_certificate`] are the eigenvalues as computed: `p_min_eig` is
+/// $\lambda_{\min}(P)$ and `lmi_max_eig` is $\lambda_{\max}(M(P))$ (nalgebra's symmetric eigensolver
+/// in the test, to $10^{-12}$ of the matrix's size), for an indefinite $M(P)$ on a small system
+/// (exact evaluation) and on one with $n + m > 40$ (the a-priori bound and the compensated
+/// evaluation), where the proofs reuse the eigenvalues they place their shifts from.
+#[test]
+fn the_check_reports_the_computed_eigenvalues() {
+    for (n, m) in [(3, 1), (38, 4)] {
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                -1.0 - i as f64
+            } else {
+                0.3 * (((3 * i + 7 * j) % 5) as f64 - 2.0) / n as f64
+            }
+        });
+        let b = DMatrix::from_fn(n, m, |i, j| ((i + 2 * j) % 3) as f64 - 1.0);
+        let c = DMatrix::from_fn(m, n, |i, j| ((2 * i + j) % 4) as f64 - 1.5);
+        let sys = ss(a, b, c, DMatrix::zeros(m, m));
+        let supply = SupplyRate::l2_gain(m, m, 0.1).unwrap();
+        let p = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                2.0 + (i % 3) as f64
+            } else {
+                0.1 / (1.0 + (i as f64 - j as f64).abs())
+            }
+        });
+        let check = check_certificate(&sys, &supply, &p).unwrap();
+        let lmi = qsr_sched::kyp::kyp_matrix(&sys, &supply, &p);
+        let (p_eigs, m_eigs) = (
+            p.clone().symmetric_eigen().eigenvalues,
+            lmi.clone().symmetric_eigen().eigenvalues,
+        );
+        let (p_min, m_max) = (p_eigs.min(), m_eigs.max());
+        assert!(
+            m_eigs.min() < 0.0 && m_max > 0.0,
+            "M(P) indefinite: {m_max:e}"
+        );
+        approx::assert_abs_diff_eq!(check.p_min_eig, p_min, epsilon = 1e-12 * p.norm());
+        approx::assert_abs_diff_eq!(check.lmi_max_eig, m_max, epsilon = 1e-12 * lmi.norm());
+    }
+}
+
 /// `KypSettings::validate` refuses a frequency grid of fewer than two points, naming the
 /// field, and accepts two (the smallest grid with both ends).
 #[test]

@@ -72,8 +72,8 @@ fn best_checked(sys: &StateSpace, supply: &SupplyRate) -> Result<RiccatiCandidat
                 c.stabilizing,
                 c.eta,
                 c.residual,
-                c.p_min_eig,
-                c.lmi_max_eig,
+                c.p_min_eig(),
+                c.lmi_max_eig(),
                 c.balanced_lmi_max_eig,
                 c.p.norm(),
                 c.scaling
@@ -386,7 +386,7 @@ fn timed_chain(masses: usize, l2: bool) {
         dt,
         best.eta,
         best.residual,
-        best.p_min_eig,
+        best.p_min_eig(),
         best.p.norm(),
         accepted
     );
@@ -418,7 +418,7 @@ fn tightenings_step_tenfold_in_the_direction_of_the_first_ones() {
     use qsr_sched::riccati_search_hidden;
     use qsr_sched::tolerance::RICCATI_MARGIN_FRACTION;
     let lmi_ok = |c: &RiccatiCandidate| {
-        c.p_min_eig > 0.0 && c.balanced_lmi_max_eig <= -RICCATI_MARGIN_FRACTION * c.eta
+        c.p_min_eig() > 0.0 && c.balanced_lmi_max_eig <= -RICCATI_MARGIN_FRACTION * c.eta
     };
     let (mut ups, mut downs) = (0, 0);
     for seed in 0..48u64 {
@@ -487,9 +487,8 @@ fn a_working_candidate_meets_the_balanced_margin() {
         eta,
         stabilizing: true,
         residual: 1e-16,
-        p_min_eig: 1.0,
         p_unit_min_eig: 1.0,
-        lmi_max_eig: -1.0,
+        lmi: -DMatrix::identity(3, 3),
         scaling: vec![1.0; 3],
         balanced_lmi_max_eig: balanced,
     };

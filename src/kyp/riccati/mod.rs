@@ -109,13 +109,11 @@ pub struct RiccatiCandidate {
     /// Relative residual of the tightened Riccati equation: $\|\mathcal R_\eta(P)\|_F$ over the
     /// sum of the Frobenius norms of its terms.
     pub residual: f64,
-    /// $\lambda_{\min}(P)$.
-    pub p_min_eig: f64,
     /// $\lambda_{\min}$ of the unit-diagonal $P$, $\operatorname{diag}(P)^{-1/2}P\operatorname{diag}(P)^{-1/2}$:
     /// definiteness independent of the units of the states (what a shifted-Cholesky test sees).
     pub p_unit_min_eig: f64,
-    /// $\lambda_{\max}(M(P))$ for the original data.
-    pub lmi_max_eig: f64,
+    /// $M(P)$ for the original data.
+    pub lmi: DMatrix<f64>,
     /// The balancing $D = \operatorname{diag}(T, V)$ (length $n + m$).
     pub scaling: Vec<f64>,
     /// $\lambda_{\max}(DM(P)D)$, about $-\eta$.
@@ -123,6 +121,17 @@ pub struct RiccatiCandidate {
 }
 
 impl RiccatiCandidate {
+    /// $\lambda_{\min}(P)$ as computed (a diagnostic: computed on demand, since the search
+    /// decides by unit-invariant quantities only).
+    pub fn p_min_eig(&self) -> f64 {
+        lambda_min(&self.p)
+    }
+
+    /// $\lambda_{\max}(M(P))$ for the original data, as computed (a diagnostic, on demand).
+    pub fn lmi_max_eig(&self) -> f64 {
+        lambda_max(&self.lmi)
+    }
+
     /// $P \succ 0$ (Cholesky, and $\lambda_{\min}$ of the unit-diagonal $P$ above
     /// [`RICCATI_DEFINITE_RTOL`]$\cdot n$), and the balanced LMI holds with at least
     /// [`RICCATI_MARGIN_FRACTION`] of the tightening (so $M(P) \prec 0$: $DM(P)D$ is a
@@ -451,9 +460,8 @@ fn evaluate(
     };
     RiccatiCandidate {
         p_unit_min_eig,
-        p_min_eig: lambda_min(&p),
-        lmi_max_eig: lambda_max(&m),
         balanced_lmi_max_eig: lambda_max(&dm),
+        lmi: m,
         p,
         eta,
         stabilizing,

@@ -45,6 +45,29 @@ fn scalar_closed_form_and_signs() {
     }
 }
 
+/// A candidate's diagnostics are those of its $P$: `p_min_eig` is $P$ itself for the scalar
+/// lag (both solutions, of either sign), and `lmi_max_eig` is $\lambda_{\max}$ of the KYP matrix
+/// of $P$, which for the untightened equation is singular ($M(P)$ has the Schur complement 0):
+/// its largest eigenvalue is 0 to rounding and the other its trace $2ap + 1 - \gamma^2$.
+#[test]
+fn a_candidates_diagnostics_are_those_of_its_storage() {
+    let (a, gamma) = (-1.0, 2.0);
+    let sys = lag(a);
+    let supply = SupplyRate::l2_gain(1, 1, gamma).expect("valid");
+    for c in both(&sys, &supply, &data_of(&sys, &supply), &[1.0, 1.0]) {
+        approx::assert_abs_diff_eq!(c.p_min_eig(), c.p[(0, 0)], epsilon = 0.0);
+        let m = crate::kyp::kyp_matrix(&sys, &supply, &c.p);
+        approx::assert_abs_diff_eq!(c.lmi, m.clone(), epsilon = 0.0);
+        let scale = m.norm();
+        approx::assert_abs_diff_eq!(c.lmi_max_eig(), 0.0, epsilon = 1e-12 * scale);
+        approx::assert_abs_diff_eq!(
+            crate::linalg::lambda_min(&m),
+            2.0 * a * c.p[(0, 0)] + 1.0 - gamma * gamma,
+            epsilon = 1e-12 * scale
+        );
+    }
+}
+
 /// The QZ of the compressed pencil has an eigenvalue on the imaginary axis exactly when γ is
 /// below the L2 gain: for $1/(s+1)$ (gain 1), $\gamma^2 - |G(j\omega)|^2 = 0$ at
 /// $\omega = \sqrt{3}$ for $\gamma = 1/2$, and never for $\gamma = 2$.
