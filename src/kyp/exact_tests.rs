@@ -184,7 +184,8 @@ fn symmetry_is_decided_exactly() {
 }
 
 /// $C^\top S - PB = 0$ exactly for dyadic $P$, $B$ and $C = (PB S^{-1})^\top$ ($S = \tfrac12 I$):
-/// `Some(true)`; one ulp off in $P$: `Some(false)`; data outside the safe range: `None`.
+/// `Some(true)`; one ulp off in $P$: `Some(false)`; any one of the four matrices outside the
+/// safe range: `None`.
 #[test]
 fn ps_hat_equality_is_decided_exactly() {
     let p = DMatrix::from_row_slice(3, 3, &[2.0, 0.5, 0.0, 0.5, 1.0, 0.25, 0.0, 0.25, 3.0]);
@@ -205,6 +206,20 @@ fn ps_hat_equality_is_decided_exactly() {
         let mut s3 = s.clone();
         s3[(0, 1)] = big;
         assert_eq!(cts_minus_pb_is_zero(&c, &s3, &p, &b), None);
+        let mut b3 = b.clone();
+        b3[(1, 0)] = big;
+        assert_eq!(
+            cts_minus_pb_is_zero(&c, &s, &p, &b3),
+            None,
+            "B alone unsafe"
+        );
+        let mut c3 = c.clone();
+        c3[(0, 1)] = big;
+        assert_eq!(
+            cts_minus_pb_is_zero(&c3, &s, &p, &b),
+            None,
+            "C alone unsafe"
+        );
     }
 }
 

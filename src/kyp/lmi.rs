@@ -352,6 +352,31 @@ mod tests {
         assert_eq!(null_dim(&sys, &opposed, true), 0);
     }
 
+    /// The repair's cut-off is relative to the largest eigenvalue of $LL^\top$: for a $2 \times 2$
+    /// $BW$ (the map from the three coordinates of a symmetric $\Delta P$ into four, so $LL^\top$
+    /// has an exact zero eigenvalue that rounding makes tiny), scaling $BW$ and the target $T$
+    /// by $c = 10^{-4}, 1, 10^4$ leaves the problem $P'BW = T$ as it is, and the repaired $P'$ is
+    /// the same (to $10^{-10}$) and solves it.
+    #[test]
+    fn the_equality_repair_does_not_depend_on_the_scale_of_bw() {
+        let p = dmatrix![2.0, 0.5; 0.5, 1.0];
+        let p0 = dmatrix![1.0, -0.4; -0.4, 2.5];
+        let bw = dmatrix![1.0, 2.0; 3.0, 4.0];
+        let unscaled = repair_equality(&p, &bw, &(&p0 * &bw));
+        for c in [1e-4, 1.0, 1e4] {
+            let (bwc, target) = (&bw * c, &p0 * &bw * c);
+            let repaired = repair_equality(&p, &bwc, &target);
+            assert!(
+                (&repaired * &bwc - &target).amax() <= 1e-12 * target.amax(),
+                "c = {c}: {repaired}"
+            );
+            assert!(
+                (&repaired - &unscaled).amax() < 1e-10,
+                "c = {c}: {repaired}"
+            );
+        }
+    }
+
     /// The repair solves $P'BW = T$ for a target reachable by a symmetric $P_0$ ($T = P_0BW$),
     /// keeps $P'$ symmetric, moves $P$ no further than $P_0$ is (least norm), and leaves $P$
     /// as it is when $BW = 0$ (nothing can be corrected).

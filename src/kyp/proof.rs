@@ -412,6 +412,46 @@ pub(crate) struct SingularProof {
 mod tests {
     use super::*;
 
+    /// `frobenius_upper` is at least the exact Frobenius norm: on integer matrices whose norm
+    /// is an integer (3, 5, 13, 25: one entry, a row, a column, a full block), and on random
+    /// integer matrices up to 6 × 6, where $h^2 \ge \sum a_{ij}^2$ is decided exactly in integers
+    /// from the bits of $h$.
+    #[test]
+    fn the_frobenius_bound_is_above_the_exact_norm() {
+        let cases: [(usize, usize, &[f64], f64); 4] = [
+            (1, 1, &[3.0], 3.0),
+            (1, 2, &[3.0, 4.0], 5.0),
+            (2, 1, &[5.0, 12.0], 13.0),
+            (2, 2, &[7.0, 24.0, 0.0, 0.0], 25.0),
+        ];
+        for (r, c, v, exact) in cases {
+            assert!(
+                frobenius_upper(&DMatrix::from_row_slice(r, c, v)) >= exact,
+                "{v:?}"
+            );
+        }
+        let mut rng = crate::generators::instances::rng(91);
+        for n in 1..=6 {
+            for _ in 0..50 {
+                let a = DMatrix::from_fn(n, n, |_, _| {
+                    (rand::Rng::gen_range(&mut rng, -1000i64..=1000)) as f64
+                });
+                let sum: u128 = a.iter().map(|v| (*v as i128 * *v as i128) as u128).sum();
+                let h = frobenius_upper(&a);
+                // h = mant · 2^exp exactly; h² ≥ sum ⟺ mant² · 2^(2 exp) ≥ sum.
+                let bits = h.to_bits();
+                let exp = ((bits >> 52) & 0x7ff) as i64 - 1075;
+                let mant = ((bits & ((1u64 << 52) - 1)) | (1u64 << 52)) as u128;
+                let holds = if exp >= 0 {
+                    true
+                } else {
+                    mant * mant >= sum << (-2 * exp) as u32
+                };
+                assert!(holds, "n = {n}: {h} below the norm of {a}");
+            }
+        }
+    }
+
     #[test]
     fn bound_is_below_the_smallest_eigenvalue_and_close_to_it() {
         let x = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.0, 1.0, 3.0, 0.5, 0.0, 0.5, 2.0]);
