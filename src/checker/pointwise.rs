@@ -8,7 +8,7 @@ use nalgebra::DMatrix;
 
 use super::CheckerError;
 use crate::linalg::{block_diag, lambda_max, norm2, symmetrize};
-use crate::scheduling::pseudo_commute::residual_unchecked;
+use crate::scheduling::pseudo_commute::{ratio_of, residual_unchecked};
 use crate::scheduling::SampledSchedule;
 use crate::tolerance::{scaled, POINTWISE_RTOL};
 
@@ -137,13 +137,7 @@ pub fn pseudo_commute_pointwise(
     for k in 0..kk {
         for i in 0..s.len() {
             let pc = residual_unchecked(&phi_u[i].values()[k], &phi_y[i].values()[k], &s[i]);
-            let r = if pc.tolerance > 0.0 {
-                pc.residual / pc.tolerance
-            } else if pc.residual > 0.0 {
-                f64::INFINITY
-            } else {
-                0.0
-            };
+            let r = ratio_of(&pc);
             if r > worst.worst_relative {
                 worst.worst_relative = r;
                 worst.worst_interval = k;

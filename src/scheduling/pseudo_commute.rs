@@ -50,25 +50,60 @@ pub fn pseudo_commutes(
     Ok(residual_unchecked(phi_u, phi_y, s))
 }
 
+///
+/// Decided on $2^aS$ and $(2^b\Phi_u, 2^b\Phi_y)$ with powers of two that bring their largest
+/// entries near 1 (exact, and the condition is homogeneous in each): with entries of $10^{-160}$
+/// the residual $10^{-320}$ would square to 0 in the Frobenius norm beside a tolerance that
+/// underflows too, and with entries of $10^{160}$ both would overflow, either way a `holds`
+/// that is not true. The residual and tolerance reported are scaled back (and may under- or
+/// overflow; the verdict does not).
 pub(crate) fn residual_unchecked(
     phi_u: &DMatrix<f64>,
     phi_y: &DMatrix<f64>,
     s: &DMatrix<f64>,
 ) -> PseudoCommutation {
-    let residual = (phi_y.transpose() * s - s * phi_u).norm();
+    let a = unit_scale(crate::linalg::max_abs(s));
+    let b = unit_scale(crate::linalg::max_abs(phi_u).max(crate::linalg::max_abs(phi_y)));
+    let (s, phi_u, phi_y) = (s * a, phi_u * b, phi_y * b);
+    let residual = (phi_y.transpose() * &s - &s * phi_u.clone()).norm();
     let tolerance = scaled(
         PSEUDO_COMMUTE_RTOL,
-        (norm2(phi_y) + norm2(phi_u)) * norm2(s),
+        (norm2(&phi_y) + norm2(&phi_u)) * norm2(&s),
         s.nrows().max(s.ncols()),
     );
+    let back = 1.0 / (a * b);
     PseudoCommutation {
-        residual,
-        tolerance,
+        residual: residual * back,
+        tolerance: tolerance * back,
         holds: residual <= tolerance,
     }
 }
 
-fn ratio_of(p: &PseudoCommutation) -> f64 {
+/// The power of two $2^{-e}$ with $2^e \le x < 2^{e+1}$, the exponent clamped to $\pm1000$ (so
+/// that it is a finite double); 1 for 0 or a non-finite $x$.
+pub(crate) fn unit_scale(x: f64) -> f64 {
+    if x > 0.0 && x.is_finite() {
+        2f64.powi(-(x.log2().floor().clamp(-1000.0, 1000.0) as i32))
+    } else {
+        1.0
+    }
+}
+
+/// Whether products of entries of sizes `phi` and `s` (the largest of each) and their sums
+/// stay far from underflow and overflow, so that the streamed check needs no scaling.
+fn in_safe_range(phi: f64, s: f64) -> bool {
+    let p = phi * s;
+    p == 0.0 || (p > SAFE_PRODUCT_MIN && p < SAFE_PRODUCT_MAX)
+}
+
+/// Products of entries between these bounds leave the residual's squares and the tolerance
+/// representable with room to spare (2⁻⁴⁰⁰ and 2⁴⁰⁰; squares at 2^±800, far from 2^±1022).
+const SAFE_PRODUCT_MIN: f64 = 3.872_591_914_849_318_3e-121;
+const SAFE_PRODUCT_MAX: f64 = 2.582_249_878_086_908_6e120;
+
+/// The residual over its tolerance; $+\infty$ for a nonzero residual whose tolerance is zero
+/// (underflowed: $(\|\Phi_y\| + \|\Phi_u\|)\|S\|$ below the smallest double), 0 for none.
+pub(crate) fn ratio_of(p: &PseudoCommutation) -> f64 {
     if p.tolerance > 0.0 {
         p.residual / p.tolerance
     } else if p.residual > 0.0 {
@@ -208,7 +243,19 @@ fn sampled_commute(
     let mut sc = SvScratch::default();
     let mut best: Option<(PseudoCommutation, f64, f64)> = None; // (pair, time, ratio)
     let mut every = true;
+    let s_max = crate::linalg::max_abs(s);
     for (k, (pu, py)) in a.values().iter().zip(b.values()).enumerate() {
+        let phi_max = crate::linalg::max_abs(pu).max(crate::linalg::max_abs(py));
+        if !in_safe_range(phi_max, s_max) {
+            // Tiny or huge entries: the scaled check of `residual_unchecked`.
+            let pc = residual_unchecked(pu, py, s);
+            every &= pc.holds;
+            let r = ratio_of(&pc);
+            if best.as_ref().map_or(true, |(_, _, w)| r > *w) {
+                best = Some((pc, a.times()[k], r));
+            }
+            continue;
+        }
         let residual = residual_fro(pu, py, s);
         let tol_lo = scaled(
             PSEUDO_COMMUTE_RTOL,

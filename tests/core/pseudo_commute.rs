@@ -254,3 +254,41 @@ fn a_failing_sample_after_a_holding_one_is_seen_at_any_scale_of_s() {
         assert!(!r.worst.holds, "σ = {sigma}");
     }
 }
+
+/// Pseudo-commutation is decided whatever the size of the entries: for $\Phi_y = c\Phi$,
+/// $\Phi_u = c\Phi^\top$ and $S = cI$ the pair holds and for $\Phi_y = 2c\Phi$ it does not,
+/// at $c = 10^{-160}$ (where the residual $\approx 10^{-320}$ squares to 0 and the tolerance
+/// underflows: an unscaled check says `holds`), $c = 1$ and $c = 10^{160}$ (where both
+/// overflow), for one pair ([`pseudo_commutes`]), for sampled schedules on one grid (the
+/// streamed check) and for polynomial schedules on common break points.
+#[test]
+fn pseudo_commutation_is_decided_at_any_scale_of_the_entries() {
+    let phi = DMatrix::from_row_slice(2, 2, &[1.0, 0.25, -0.5, 2.0]);
+    for c in [1e-160, 1.0, 1e160] {
+        let s = DMatrix::identity(2, 2) * c;
+        for (factor, holds) in [(1.0, true), (2.0, false)] {
+            let (pu, py) = (phi.transpose() * c, &phi * (c * factor));
+            let one = pseudo_commutes(&pu, &py, &s).unwrap();
+            assert_eq!(one.holds, holds, "c = {c:e}, factor {factor}: {one:?}");
+            let sampled = |m: &DMatrix<f64>| {
+                Schedule::Sampled(
+                    SampledSchedule::constant(vec![0.0, 1.0, 2.0], m.clone()).unwrap(),
+                )
+            };
+            let r = pseudo_commute::schedules_pseudo_commute(&sampled(&pu), &sampled(&py), &s, 4)
+                .unwrap();
+            assert_eq!(r.holds, holds, "c = {c:e}, factor {factor}: {r:?}");
+            let poly = |m: &DMatrix<f64>| {
+                Schedule::Polynomial(
+                    PolySchedule::new(vec![0.0, 2.0], vec![vec![m.clone()]]).unwrap(),
+                )
+            };
+            let r =
+                pseudo_commute::schedules_pseudo_commute(&poly(&pu), &poly(&py), &s, 4).unwrap();
+            assert_eq!(
+                r.holds, holds,
+                "polynomial, c = {c:e}, factor {factor}: {r:?}"
+            );
+        }
+    }
+}
