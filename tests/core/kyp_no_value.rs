@@ -443,6 +443,39 @@ fn assert_hidden_unstable_mode_is_no_proof(d: f64) {
     );
 }
 
+/// Only poles on the axis are probed for a divergence: $G = 1/s + 1/(s^2 + 2\zeta s + 1)$ with
+/// $\zeta = 3\cdot10^{-8}$ (three times the axis tolerance: a stable pole) has the finite ISP
+/// index $\min_\omega \operatorname{Re} G_m(j\omega) \approx -1/(4\zeta)$, since
+/// $\operatorname{Re}(1/j\omega) = 0$; its resonance looks divergent at the probe distances
+/// ($\operatorname{Re} G_m \approx -1/(2\delta)$ for $\zeta \ll \delta$), so taking it for an
+/// axis pole would answer "no finite index". The index is a bracket, containing the least
+/// value of $\operatorname{Re} G_m$ found by a dense scan in the test.
+#[test]
+fn a_light_stable_resonance_beside_an_integrator_is_not_an_axis_pole() {
+    let zeta = 3e-8;
+    let sys = ss(
+        dmatrix![0.0, 0.0, 0.0; 0.0, 0.0, 1.0; 0.0, -1.0, -2.0 * zeta],
+        dmatrix![1.0; 0.0; 1.0],
+        dmatrix![1.0, 1.0, 0.0],
+        dmatrix![0.0],
+    );
+    let re_gm = |w: f64| {
+        let x = 1.0 - w * w;
+        x / (x * x + 4.0 * zeta * zeta * w * w)
+    };
+    let least = (-4000..=4000)
+        .map(|k| re_gm(1.0 + k as f64 * 1e-11))
+        .fold(f64::INFINITY, f64::min);
+    let answer = index(&sys, &IndexKind::Isp, &KypSettings::default()).unwrap();
+    let (IndexAnswer::Certified(b) | IndexAnswer::Within(b)) = &answer else {
+        panic!("{answer:?}")
+    };
+    assert!(
+        b.lower <= least * (1.0 - 1e-9) + 1e-9 && b.lower >= least * 1.01,
+        "{b:?} vs {least:e}"
+    );
+}
+
 /// An imaginary-axis pole with a *bounded* Popov function is no proof of "no finite index":
 /// $G = 1/s + 1/(s + 1) + d$ has $\operatorname{He} G(j\omega) = 2d + 2/(1 + \omega^2)$ at every
 /// $\omega \ne 0$ ($1/s$ is lossless), so its ISP index is $\delta = d$ (approached as
