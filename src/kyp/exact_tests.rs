@@ -200,25 +200,31 @@ fn ps_hat_equality_is_decided_exactly() {
     c2[(1, 2)] = -c2[(1, 2)];
     assert_eq!(cts_minus_pb_is_zero(&c2, &s, &p, &b), Some(false));
     for big in [1e100, 1e-100] {
-        let mut p3 = p.clone();
-        p3[(0, 2)] = big;
-        assert_eq!(cts_minus_pb_is_zero(&c, &s, &p3, &b), None);
-        let mut s3 = s.clone();
-        s3[(0, 1)] = big;
-        assert_eq!(cts_minus_pb_is_zero(&c, &s3, &p, &b), None);
-        let mut b3 = b.clone();
-        b3[(1, 0)] = big;
+        // One entry of one matrix outside the safe range, the others as they were.
+        let with = |m: &DMatrix<f64>, (i, j): (usize, usize)| {
+            let mut x = m.clone();
+            x[(i, j)] = big;
+            x
+        };
         assert_eq!(
-            cts_minus_pb_is_zero(&c, &s, &p, &b3),
+            cts_minus_pb_is_zero(&c, &s, &with(&p, (0, 2)), &b),
             None,
-            "B alone unsafe"
+            "P"
         );
-        let mut c3 = c.clone();
-        c3[(0, 1)] = big;
         assert_eq!(
-            cts_minus_pb_is_zero(&c3, &s, &p, &b),
+            cts_minus_pb_is_zero(&c, &with(&s, (0, 1)), &p, &b),
             None,
-            "C alone unsafe"
+            "S"
+        );
+        assert_eq!(
+            cts_minus_pb_is_zero(&c, &s, &p, &with(&b, (1, 0))),
+            None,
+            "B"
+        );
+        assert_eq!(
+            cts_minus_pb_is_zero(&with(&c, (0, 1)), &s, &p, &b),
+            None,
+            "C"
         );
     }
 }
