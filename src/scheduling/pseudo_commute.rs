@@ -50,6 +50,7 @@ pub fn pseudo_commutes(
     Ok(residual_unchecked(phi_u, phi_y, s))
 }
 
+/// [`pseudo_commutes`] without its shape and finiteness checks.
 ///
 /// Decided on $2^aS$ and $(2^b\Phi_u, 2^b\Phi_y)$ with powers of two that bring their largest
 /// entries near 1 (exact, and the condition is homogeneous in each): with entries of $10^{-160}$
@@ -65,23 +66,22 @@ pub(crate) fn residual_unchecked(
     let a = unit_scale(crate::linalg::max_abs(s));
     let b = unit_scale(crate::linalg::max_abs(phi_u).max(crate::linalg::max_abs(phi_y)));
     let (s, phi_u, phi_y) = (s * a, phi_u * b, phi_y * b);
-    let residual = (phi_y.transpose() * &s - &s * phi_u.clone()).norm();
+    let residual = (phi_y.transpose() * &s - &s * &phi_u).norm();
     let tolerance = scaled(
         PSEUDO_COMMUTE_RTOL,
         (norm2(&phi_y) + norm2(&phi_u)) * norm2(&s),
         s.nrows().max(s.ncols()),
     );
-    let back = 1.0 / (a * b);
     PseudoCommutation {
-        residual: residual * back,
-        tolerance: tolerance * back,
+        residual: residual / a / b,
+        tolerance: tolerance / a / b,
         holds: residual <= tolerance,
     }
 }
 
 /// The power of two $2^{-e}$ with $2^e \le x < 2^{e+1}$, the exponent clamped to $\pm1000$ (so
 /// that it is a finite double); 1 for 0 or a non-finite $x$.
-pub(crate) fn unit_scale(x: f64) -> f64 {
+fn unit_scale(x: f64) -> f64 {
     if x > 0.0 && x.is_finite() {
         2f64.powi(-(x.log2().floor().clamp(-1000.0, 1000.0) as i32))
     } else {
