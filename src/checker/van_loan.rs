@@ -47,3 +47,43 @@ pub(crate) fn supply_form(
     }
     (w, ef)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A long step of a stiff, non-normal $F$ ($\|F\|h \approx 5\cdot10^5$): $W(h)$ equals
+    /// $X - e^{F^\top h}Xe^{Fh}$ with $F^\top X + XF = -M$ (a Lyapunov solve, independent of the
+    /// exponential), to $10^{-10}$ relative; here $e^{Fh}$ underflows, so $W(h) = X$.
+    #[test]
+    fn a_stiff_long_step_meets_the_lyapunov_solution() {
+        let f = DMatrix::from_row_slice(2, 2, &[-100.0, 500.0, 0.0, -2.0]);
+        let m = DMatrix::from_row_slice(2, 2, &[1.0, 0.5, 0.5, 2.0]);
+        let (w, ef) = supply_form(&f, &m, 1000.0);
+        let x = crate::linalg::lyapunov(&f, &(-&m)).unwrap().unwrap();
+        approx::assert_abs_diff_eq!(ef.amax(), 0.0, epsilon = 0.0);
+        approx::assert_relative_eq!(w, x, max_relative = 1e-10);
+    }
+
+    /// $W(h)$ and $e^{Fh}$ against their closed forms for a diagonal
+    /// $F = -\operatorname{diag}(f_i)$: $W_{ij} = M_{ij}(1 - e^{-(f_i + f_j)h})/(f_i + f_j)$ and
+    /// $e^{-f_ih}$, to $10^{-12}$ relative, for a short step (no doubling), a moderate one and a
+    /// stiff, long one ($\|F\|h = 10^5$: the step must be halved until $\|F\|h_0 \le 1/2$, or
+    /// the block exponential's $e^{\|F\|h_0}$ growth swamps $W$).
+    #[test]
+    fn the_supply_form_meets_its_closed_form() {
+        let m = DMatrix::from_row_slice(2, 2, &[1.0, 0.5, 0.5, 2.0]);
+        for (f, h) in [([1.0, 2.0], 0.1), ([3.0, 0.5], 2.0), ([100.0, 1.0], 1000.0)] {
+            let fm = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![-f[0], -f[1]]));
+            let (w, ef) = supply_form(&fm, &m, h);
+            for i in 0..2 {
+                for j in 0..2 {
+                    let s = f[i] + f[j];
+                    let exact = m[(i, j)] * (1.0 - (-s * h).exp()) / s;
+                    approx::assert_relative_eq!(w[(i, j)], exact, max_relative = 1e-12);
+                }
+                approx::assert_relative_eq!(ef[(i, i)], (-f[i] * h).exp(), max_relative = 1e-12);
+            }
+        }
+    }
+}
