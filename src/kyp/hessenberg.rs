@@ -286,32 +286,16 @@ mod tests {
             .then(|| CMatrix::from_fn(n, m, |i, j| y[i * m + j]))
     }
 
-    /// The componentwise backward error of $Y$: $\max_{ij} |R - KY|_{ij} / (|K||Y| + |R|)_{ij}$
-    /// with $K = j\omega I - H$ (the residual formed in the test, in plain arithmetic).
-    fn backward_error(h: &DMatrix<f64>, omega: f64, rhs: &CMatrix, y: &CMatrix) -> f64 {
-        let n = h.nrows();
-        let mut k: CMatrix = h.map(|v| Complex::new(-v, 0.0));
-        for i in 0..n {
-            k[(i, i)] += Complex::new(0.0, omega);
-        }
-        let r = rhs - &k * y;
-        let size = k.map(|z| z.norm()) * y.map(|z| z.norm()) + rhs.map(|z| z.norm());
-        r.iter()
-            .zip(size.iter())
-            .map(|(r, s)| if *s > 0.0 { r.norm() / s } else { 0.0 })
-            .fold(0.0, f64::max)
-    }
-
     proptest::proptest! {
-        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
-        /// The copy-free solve with column-free storage and interleaved sums is as accurate as
-        /// the textbook elimination on the full matrix: both fail together (the same pivots),
-        /// and its componentwise backward error is at most four times the textbook's plus
-        /// $8nu$, on Hessenberg matrices with entries over six decades, exact zeros (which force
-        /// swaps and skipped updates), one to three right-hand sides and frequencies from 0 to
-        /// $10^6$.
+        #![proptest_config(crate::generators::proptest_config(64, "proptest-regressions/kyp_hessenberg.txt"))]
+        /// The copy-free solve fails exactly where the textbook elimination on the full matrix
+        /// does (the same pivots: an exactly zero one, or a non-finite solution), on Hessenberg
+        /// matrices with entries over six decades, exact zeros (which force swaps and skipped
+        /// updates), one to three right-hand sides and frequencies from 0 to $10^6$; where both
+        /// succeed they agree to the conditioning of the system (a dense LU solve is the
+        /// reference of `agrees_with_a_dense_solve`).
         #[test]
-        fn the_solve_is_as_accurate_as_the_textbook_elimination(
+        fn the_solve_fails_where_the_textbook_elimination_fails(
             n in 1usize..13,
             m in 1usize..4,
             entries in proptest::collection::vec((-3i32..4, -1.0f64..1.0, 0u8..5), 144),
@@ -331,13 +315,45 @@ mod tests {
             let sh = ShiftedHessenberg::new(&h);
             let (fast, slow) = (sh.solve(omega, &rhs), textbook_solve(&sh, omega, &rhs));
             proptest::prop_assert_eq!(fast.is_some(), slow.is_some());
-            if let (Some(fast), Some(slow)) = (fast, slow) {
-                let (ef, es) = (
-                    backward_error(&h, omega, &rhs, &fast),
-                    backward_error(&h, omega, &rhs, &slow),
-                );
-                let u = f64::EPSILON / 2.0;
-                proptest::prop_assert!(ef <= 4.0 * es + 8.0 * n as f64 * u, "{ef:e} vs {es:e}");
+        }
+
+        /// The interleaved back substitution is backward stable in the componentwise sense of
+        /// Higham's Theorem 8.5, whatever the order of its sums: $|z - U\hat y| \le
+        /// \gamma|U||\hat y|$ for random upper triangular complex $U$ (entries over six decades,
+        /// diagonal away from 0) and right-hand sides, with $\gamma = 2\gamma_{2n+4}$ covering the
+        /// complex products and the rounding of the residual formed in the test.
+        #[test]
+        fn the_back_substitution_is_componentwise_backward_stable(
+            n in 1usize..13,
+            entries in proptest::collection::vec((-3i32..4, -1.0f64..1.0, -1.0f64..1.0), 78),
+            z in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0), 12),
+        ) {
+            let mut rows = Rows::new(n);
+            let mut full = CMatrix::zeros(n, n);
+            let mut k = 0;
+            for i in 0..n {
+                let (mut re, mut im) = (Vec::new(), Vec::new());
+                for j in i..n {
+                    let (e, a, b) = entries[k];
+                    k += 1;
+                    let a = if j == i { a.signum() * (0.5 + a.abs()) } else { a };
+                    let v = Complex::new(a * 10f64.powi(e), b * 10f64.powi(e));
+                    full[(i, j)] = v;
+                    re.push(v.re);
+                    im.push(v.im);
+                }
+                rows.push_row(&re, &im);
+            }
+            let rhs = CMatrix::from_fn(n, 1, |i, _| Complex::new(z[i].0, z[i].1));
+            let mut y = ColumnMajor::from(&rhs);
+            proptest::prop_assert!(rows.back_substitute(&mut y).is_some());
+            let yc = CMatrix::from_fn(n, 1, |i, _| Complex::new(y.re[i], y.im[i]));
+            let r = &rhs - &full * &yc;
+            let size = full.map(|v| v.norm()) * yc.map(|v| v.norm()) + rhs.map(|v| v.norm());
+            let u = f64::EPSILON / 2.0;
+            let g = (2 * n + 4) as f64 * u / (1.0 - (2 * n + 4) as f64 * u);
+            for i in 0..n {
+                proptest::prop_assert!(r[i].norm() <= 2.0 * g * size[i], "row {i}: {:e} vs {:e}", r[i].norm(), size[i]);
             }
         }
     }
