@@ -246,36 +246,31 @@ fn sampled_commute(
     let s_max = crate::linalg::max_abs(s);
     for (k, (pu, py)) in a.values().iter().zip(b.values()).enumerate() {
         let phi_max = crate::linalg::max_abs(pu).max(crate::linalg::max_abs(py));
-        if !in_safe_range(phi_max, s_max) {
+        let pc = if in_safe_range(phi_max, s_max) {
+            let residual = residual_fro(pu, py, s);
+            let tol_lo = scaled(
+                PSEUDO_COMMUTE_RTOL,
+                (smax_lower(py) + smax_lower(pu)) * snorm,
+                dim,
+            );
+            if let Some((_, _, w)) = best {
+                if tol_lo > 0.0 && residual <= tol_lo && residual / tol_lo <= w {
+                    continue;
+                }
+            }
+            let tolerance = scaled(
+                PSEUDO_COMMUTE_RTOL,
+                (sc.smax(py) + sc.smax(pu)) * snorm,
+                dim,
+            );
+            PseudoCommutation {
+                residual,
+                tolerance,
+                holds: residual <= tolerance,
+            }
+        } else {
             // Tiny or huge entries: the scaled check of `residual_unchecked`.
-            let pc = residual_unchecked(pu, py, s);
-            every &= pc.holds;
-            let r = ratio_of(&pc);
-            if best.as_ref().map_or(true, |(_, _, w)| r > *w) {
-                best = Some((pc, a.times()[k], r));
-            }
-            continue;
-        }
-        let residual = residual_fro(pu, py, s);
-        let tol_lo = scaled(
-            PSEUDO_COMMUTE_RTOL,
-            (smax_lower(py) + smax_lower(pu)) * snorm,
-            dim,
-        );
-        if let Some((_, _, w)) = best {
-            if tol_lo > 0.0 && residual <= tol_lo && residual / tol_lo <= w {
-                continue;
-            }
-        }
-        let tolerance = scaled(
-            PSEUDO_COMMUTE_RTOL,
-            (sc.smax(py) + sc.smax(pu)) * snorm,
-            dim,
-        );
-        let pc = PseudoCommutation {
-            residual,
-            tolerance,
-            holds: residual <= tolerance,
+            residual_unchecked(pu, py, s)
         };
         every &= pc.holds;
         let r = ratio_of(&pc);
