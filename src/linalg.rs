@@ -32,6 +32,35 @@ fn exact_scale(m: &DMatrix<f64>) -> f64 {
     pow2(s.log2().floor() as i32)
 }
 
+/// A power of two $2^{-e}$ with $2^e \le x < 2^{e+1}$ (clamped to $|e| \le 1000$), or 1 for a
+/// zero or non-finite $x$: multiplying data of largest entry $x$ by it is exact (barring entries
+/// below $2^{-1000}$ of the largest, which are below rounding) and brings that entry into
+/// $[1, 2)$, so that squares and products of entries neither under- nor overflow.
+pub(crate) fn unit_pow2(x: f64) -> f64 {
+    if x > 0.0 && x.is_finite() {
+        2f64.powi(-(x.log2().floor().clamp(-1000.0, 1000.0) as i32))
+    } else {
+        1.0
+    }
+}
+
+/// $\lfloor\log_2|x|\rfloor$ for a finite nonzero $x$ (to within one near powers of two, which
+/// is all its callers need), `None` for 0 or a non-finite $x$.
+pub(crate) fn exponent(x: f64) -> Option<i32> {
+    (x != 0.0 && x.is_finite()).then(|| x.abs().log2().floor() as i32)
+}
+
+/// $x\cdot2^k$, in steps of at most $2^{\pm1000}$ so that no factor overflows; exact unless
+/// the result is subnormal, zero or infinite.
+pub(crate) fn ldexp(mut x: f64, mut k: i32) -> f64 {
+    while k != 0 && x != 0.0 && x.is_finite() {
+        let step = k.clamp(-1000, 1000);
+        x *= 2f64.powi(step);
+        k -= step;
+    }
+    x
+}
+
 /// $2^e$ exactly for $-1074 \le e \le 1023$ (`powi` overflows in the reciprocal for $e < -1023$).
 fn pow2(e: i32) -> f64 {
     if e < -1000 {
@@ -303,19 +332,23 @@ pub(crate) fn singular_values_into(m: &DMatrix<f64>, work: &mut Vec<f64>, out: &
         return;
     }
     work.clear();
-    // Column-major copy with the long side as rows.
+    // Column-major copy with the long side as rows, scaled by an exact power of two to a
+    // largest entry in [1, 2): the dot products below would otherwise overflow for entries
+    // above about 1e77 (and skip every rotation) or underflow below 1e-154.
+    let a = unit_pow2(max_abs(m));
     let (rows, cols) = if r >= c {
-        work.extend_from_slice(m.as_slice());
+        work.extend(m.iter().map(|v| v * a));
         (r, c)
     } else {
         for i in 0..r {
             for j in 0..c {
-                work.push(m[(i, j)]);
+                work.push(m[(i, j)] * a);
             }
         }
         (c, r)
     };
     jacobi_column_norms(work, rows, cols, out);
+    out.iter_mut().for_each(|v| *v /= a);
     out.sort_by(|a, b| b.total_cmp(a));
 }
 
@@ -419,23 +452,27 @@ pub(crate) fn sv_bounds(m: &DMatrix<f64>) -> (f64, f64, f64) {
     if r == 0 || c == 0 {
         return (0.0, 0.0, 0.0);
     }
-    let fro = m.iter().map(|v| v * v).sum::<f64>().sqrt();
+    // On M·a, a an exact power of two with a largest entry in [1, 2): the squares and the
+    // determinant's products neither under- nor overflow; the bounds are divided back by a.
+    let a = unit_pow2(max_abs(m));
+    let e = |i: usize, j: usize| m[(i, j)] * a;
+    let fro = m.iter().map(|v| (v * a) * (v * a)).sum::<f64>().sqrt();
     let norm1 = (0..c)
-        .map(|j| m.column(j).iter().map(|v| v.abs()).sum::<f64>())
+        .map(|j| (0..r).map(|i| e(i, j).abs()).sum::<f64>())
         .fold(0.0, f64::max);
     let norminf = (0..r)
-        .map(|i| m.row(i).iter().map(|v| v.abs()).sum::<f64>())
+        .map(|i| (0..c).map(|j| e(i, j).abs()).sum::<f64>())
         .fold(0.0, f64::max);
     let hi = fro.min((norm1 * norminf).sqrt()) * (1.0 + WIDEN);
     let lo = fro / (r.min(c) as f64).sqrt() * (1.0 - WIDEN);
     let det = match (r, c) {
-        (1, 1) => m[(0, 0)].abs(),
-        (2, 2) => (m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)]).abs(),
-        (3, 3) => (m[(0, 0)] * (m[(1, 1)] * m[(2, 2)] - m[(1, 2)] * m[(2, 1)])
-            - m[(0, 1)] * (m[(1, 0)] * m[(2, 2)] - m[(1, 2)] * m[(2, 0)])
-            + m[(0, 2)] * (m[(1, 0)] * m[(2, 1)] - m[(1, 1)] * m[(2, 0)]))
-            .abs(),
-        _ => return (lo, hi, 0.0),
+        (1, 1) => e(0, 0).abs(),
+        (2, 2) => (e(0, 0) * e(1, 1) - e(0, 1) * e(1, 0)).abs(),
+        (3, 3) => (e(0, 0) * (e(1, 1) * e(2, 2) - e(1, 2) * e(2, 1))
+            - e(0, 1) * (e(1, 0) * e(2, 2) - e(1, 2) * e(2, 0))
+            + e(0, 2) * (e(1, 0) * e(2, 1) - e(1, 1) * e(2, 0)))
+        .abs(),
+        _ => return (lo / a, hi / a, 0.0),
     };
     // The determinant's own rounding is ~ n·ε·‖M‖^n: subtract it before dividing.
     let det_err = 8.0 * f64::EPSILON * fro.powi(r as i32);
@@ -444,21 +481,24 @@ pub(crate) fn sv_bounds(m: &DMatrix<f64>) -> (f64, f64, f64) {
     } else {
         0.0
     };
-    (lo, hi, lo_min)
+    (lo / a, hi / a, lo_min / a)
 }
 
 /// A lower bound on $\sigma_{\max}(M)$ from two power steps on $M^\top M$ started at the
 /// column of largest norm: $\sigma_{\max} \ge \|Mv\|/\|v\|$ for every $v \ne 0$; widened by a
-/// relative $10^{-10}$ against rounding. Usually within a percent of $\sigma_{\max}$.
+/// relative $10^{-10}$ against rounding. Usually within a percent of $\sigma_{\max}$. Computed
+/// on $M$ times an exact power of two, as [`sv_bounds`], so that no square under- or overflows.
 pub(crate) fn smax_lower(m: &DMatrix<f64>) -> f64 {
     let (r, c) = (m.nrows(), m.ncols());
     if r == 0 || c == 0 || r > 8 || c > 8 {
         return crate::linalg::max_col_norm(m) * (1.0 - 1e-10);
     }
+    let a = unit_pow2(max_abs(m));
+    let e = |i: usize, j: usize| m[(i, j)] * a;
     let mut best_j = 0;
     let mut best = -1.0;
     for j in 0..c {
-        let n2: f64 = m.column(j).iter().map(|v| v * v).sum();
+        let n2: f64 = (0..r).map(|i| e(i, j) * e(i, j)).sum();
         if n2 > best {
             best = n2;
             best_j = j;
@@ -470,22 +510,23 @@ pub(crate) fn smax_lower(m: &DMatrix<f64>) -> f64 {
     // v = Mᵀ a_j (a_j the largest column), then w = M v: σ_max ≥ ‖w‖/‖v‖.
     let mut v = [0.0f64; 8];
     for (k, vk) in v.iter_mut().enumerate().take(c) {
-        *vk = (0..r).map(|i| m[(i, k)] * m[(i, best_j)]).sum();
+        *vk = (0..r).map(|i| e(i, k) * e(i, best_j)).sum();
     }
     let vn: f64 = v[..c].iter().map(|x| x * x).sum::<f64>().sqrt();
     let mut wn2 = 0.0;
     for i in 0..r {
-        let wi: f64 = (0..c).map(|k| m[(i, k)] * v[k]).sum();
+        let wi: f64 = (0..c).map(|k| e(i, k) * v[k]).sum();
         wn2 += wi * wi;
     }
     let est = if vn > 0.0 { wn2.sqrt() / vn } else { 0.0 };
-    est.max(best.sqrt()) * (1.0 - 1e-10)
+    est.max(best.sqrt()) * (1.0 - 1e-10) / a
 }
 
+/// The largest column norm, computed on $M$ times an exact power of two ([`unit_pow2`]).
 fn max_col_norm(m: &DMatrix<f64>) -> f64 {
-    (0..m.ncols())
-        .map(|j| m.column(j).norm())
-        .fold(0.0, f64::max)
+    let a = unit_pow2(max_abs(m));
+    let col = |j: usize| m.column(j).iter().map(|v| (v * a) * (v * a)).sum::<f64>();
+    (0..m.ncols()).map(|j| col(j).sqrt()).fold(0.0, f64::max) / a
 }
 
 /// Iteration cap of the Schur decompositions behind [`eigenvalues`]; nalgebra's own
@@ -510,6 +551,9 @@ pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     };
     attempt(m.clone()).or_else(|| attempt(m.transpose()))
 }
+
+#[cfg(test)]
+mod scale_tests;
 
 #[cfg(test)]
 mod extreme_scale_tests {

@@ -105,6 +105,25 @@ pub const PSEUDO_COMMUTE_RTOL: f64 = 1e-9;
 /// counting as full rank.
 pub const SCHEDULE_RANK_RTOL: f64 = 1e-10;
 
+/// The magnitudes of data the theorems accept: the largest entry of each $Q_i$, $S_i$, $R_i$,
+/// and each certified $\bar\sigma$ of the schedules they use ($\bar\sigma_{y,i}$,
+/// $\bar\sigma_{u,i}$, $\bar\sigma_\Psi$, $\bar\sigma_u^{1/2}$), must be 0 or within
+/// [`MAGNITUDE_MIN`, `MAGNITUDE_MAX`] $= [2^{-100}, 2^{100}] \approx [7.9\cdot10^{-31},
+/// 1.3\cdot10^{30}]$. The formulas multiply up to about ten of them (Theorem 1's
+/// $\bar\sigma_{y,i}^4\sigma_{S_i}^2/\varepsilon_i$, $\varepsilon_{\min}\nu_{\bar S}^2$), which then
+/// stay within $2^{\pm1000}$: no product underflows, where an underflowed upper bound would be
+/// a false conclusion (with entries of $10^{-80}$, $\bar\sigma_{y,i}^4 = 10^{-320}$ keeps three
+/// digits). An overflow shows as a non-finite conclusion, refused as well.
+pub const MAGNITUDE_MIN: f64 = 7.888_609_052_210_118e-31;
+/// See [`MAGNITUDE_MIN`] ($2^{100}$).
+pub const MAGNITUDE_MAX: f64 = 1.267_650_600_228_229_4e30;
+
+/// Smallest nonzero $\sup_k\|\Phi_{i,k}\|$ (estimated) for which the certified sums of squares
+/// $\bar\sigma_u$, $\bar\nu_u$ of [`crate::scheduling::bounds`] are returned ($2^{-450}$): their
+/// squares are then at least $2^{-900}$, so the terms that underflow (below $2^{-1022}$) are
+/// below rounding. Below it the sum could underflow to a value too small for an upper bound.
+pub const SQUARES_MIN: f64 = 3.439_552_567_074_349_4e-136;
+
 /// Relative slack of the exact dissipation checker: $J_k \succeq 0$ is accepted when
 /// $\lambda_{\min}(J_k) \ge -$`CHECKER_RTOL`$\cdot\mathrm{scale}(J_k)\cdot\dim$.
 pub const CHECKER_RTOL: f64 = 1e-9;

@@ -392,3 +392,36 @@ fn paper_checks_bad_input_writes_no_report() {
     assert_eq!(out.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `certify` refuses schedules beyond the theorems' magnitude range with status 2 and a
+/// message naming the quantity and saying what is accepted: the two-lag example with its
+/// schedules times $10^{80}$ (entries the input accepts; until 2026-12-23 Theorem 2's $R$
+/// came out halved on such data), while at $10^{20}$ it is certified.
+#[test]
+fn certify_refuses_schedules_beyond_the_theorems_range() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/two_lags_scheduled.json"
+    ))
+    .unwrap();
+    let at = |c: f64| {
+        let mut v: Value = serde_json::from_str(&text).unwrap();
+        for sub in v["subsystems"].as_array_mut().unwrap() {
+            for key in ["phi_u", "phi_y"] {
+                for sample in sub[key].as_array_mut().unwrap() {
+                    let x = sample[0][0].as_f64().unwrap();
+                    sample[0][0] = json!(x * c);
+                }
+            }
+        }
+        run(&["certify"], &v)
+    };
+    let (code, _, err) = at(1e80);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("outside what the theorems compute") && err.contains("rescale"),
+        "{err}"
+    );
+    let (code, _, err) = at(1e20);
+    assert_eq!(code, 0, "{err}");
+}

@@ -3,11 +3,18 @@
 //! ($\sum_i\Phi_{u,i,k}^\top R_i\Phi_{u,i,k}\preceq\delta\mathbf{1}$) and Lemma `lemma:AS_eq_SB`
 //! (pseudo-commutation at every sample). On piecewise-constant schedules these are exact
 //! checks of the lemmas for all $t$: they are the integrands of the lemmas' inequalities.
+//!
+//! **Scaling.** Each sample's inequality is decided on a copy multiplied by exact powers of two
+//! ([`Scales`]): the schedule by $2^{-e_\Phi}$ and the two terms by $2^{-E}$, $E$ the exponent of
+//! the larger. Both inequalities are homogeneous in these, so the verdict and the relative
+//! $\lambda_{\max}$ are unchanged; without it, schedules of $10^{-170}$ make
+//! $\Phi^\top R\Phi$ underflow to 0 beside a scale that underflows too, and a violated
+//! inequality would read as holding.
 
 use nalgebra::DMatrix;
 
 use super::CheckerError;
-use crate::linalg::{block_diag, lambda_max, norm2, symmetrize};
+use crate::linalg::{block_diag, exponent, lambda_max, ldexp, max_abs, norm2, symmetrize};
 use crate::scheduling::pseudo_commute::{ratio_of, residual_unchecked};
 use crate::scheduling::SampledSchedule;
 use crate::tolerance::{scaled, POINTWISE_RTOL};
@@ -53,6 +60,31 @@ fn report(vals: impl Iterator<Item = (f64, f64, usize)>) -> PointwiseReport {
     worst
 }
 
+/// Exact powers of two for one sample of $A + cB^\top XB$ (Lemma 2: $A = \operatorname{blkdiag}(Q_i)$,
+/// $c = \varepsilon$, $B = \Psi$, $X = \mathbf 1$; Lemma 3: $A = -\delta\mathbf 1$, and
+/// $\sum_i\Phi_i^\top R_i\Phi_i$ with $c = 1$): $B$ is multiplied by `b`, and $A$ and $cX$ by
+/// `a` and `x` chosen so that the larger of the two terms has its largest entry near 1.
+struct Scales {
+    b: i32,
+    a: i32,
+    x: i32,
+}
+
+impl Scales {
+    /// From the exponents of $\|A\|_{\max}$, of $\|cX\|_{\max}$ and of $\|B\|_{\max}$ (`None` for a
+    /// zero term).
+    fn new(a: Option<i32>, cx: Option<i32>, b: Option<i32>) -> Self {
+        let eb = b.unwrap_or(0);
+        let quad = cx.map(|e| e + 2 * eb);
+        let big = a.into_iter().chain(quad).max().unwrap_or(0);
+        Self {
+            b: -eb,
+            a: -big,
+            x: 2 * eb - big,
+        }
+    }
+}
+
 /// Lemma 2 at every sample.
 ///
 /// # Errors
@@ -73,16 +105,20 @@ pub fn lemma2_pointwise(
     let qrefs: Vec<&DMatrix<f64>> = qs.iter().collect();
     let bq = block_diag(&qrefs);
     let ny = phi_y[0].n();
+    let eq = exponent(max_abs(&bq));
     Ok(report((0..kk).map(|k| {
         let mut psi = DMatrix::zeros(ny, ny * phi_y.len());
         for (i, s) in phi_y.iter().enumerate() {
             psi.view_mut((0, i * ny), (ny, ny))
                 .copy_from(&s.values()[k]);
         }
-        let m = &bq + psi.transpose() * &psi * epsilon;
+        let sc = Scales::new(eq, exponent(epsilon), exponent(max_abs(&psi)));
+        let psi = psi.map(|v| ldexp(v, sc.b));
+        let (bq, eps) = (bq.map(|v| ldexp(v, sc.a)), ldexp(epsilon, sc.x));
+        let m = &bq + psi.transpose() * &psi * eps;
         (
             lambda_max(&symmetrize(&m)),
-            norm2(&bq) + epsilon.abs() * norm2(&psi).powi(2),
+            norm2(&bq) + eps.abs() * norm2(&psi).powi(2),
             m.nrows(),
         )
     })))
@@ -106,13 +142,25 @@ pub fn lemma3_pointwise(
         });
     }
     let nu = phi_u[0].n();
+    let er = exponent(rs.iter().map(max_abs).fold(0.0, f64::max));
     Ok(report((0..kk).map(|k| {
-        let mut m = DMatrix::identity(nu, nu) * -delta;
-        let mut scale = delta.abs();
+        let ep = exponent(
+            phi_u
+                .iter()
+                .map(|s| max_abs(&s.values()[k]))
+                .fold(0.0, f64::max),
+        );
+        let sc = Scales::new(exponent(delta), er, ep);
+        let d = ldexp(delta, sc.a);
+        let mut m = DMatrix::identity(nu, nu) * -d;
+        let mut scale = d.abs();
         for (r, s) in rs.iter().zip(phi_u) {
-            let p = &s.values()[k];
-            m += p.transpose() * r * p;
-            scale += norm2(r) * norm2(p).powi(2);
+            let (p, r) = (
+                s.values()[k].map(|v| ldexp(v, sc.b)),
+                r.map(|v| ldexp(v, sc.x)),
+            );
+            m += p.transpose() * &r * &p;
+            scale += norm2(&r) * norm2(&p).powi(2);
         }
         (lambda_max(&symmetrize(&m)), scale, nu)
     })))

@@ -17,6 +17,13 @@
 //! $\Psi = [\Phi_1\cdots\Phi_N]$, $\|\Psi'\|_2 \le (\sum_i\|\Phi_i'\|_2^2)^{1/2}$.
 //! Memory is independent of the number of samples for sampled schedules on one grid.
 //!
+//! **Scale.** Every bound is positively homogeneous in floating point, $b(2^k\Phi) = 2^kb(\Phi)$
+//! (the singular-value routines and the Gram matrix work on copies scaled by exact powers of
+//! two). The sums of squares are returned only when they are computed to full precision: for
+//! schedules whose size is below [`SQUARES_MIN`] (the squares could underflow, and an
+//! underflowed supremum is too small to be an upper bound) or a sum that overflows they are
+//! [`ScheduleError::Range`].
+//!
 //! **Sampled fast path.** For sampled schedules on one grid (the common case, and the one the
 //! benchmarks measure) every bound streams over the samples once, without allocating per
 //! sample: singular values come from [`singular_values_into`](crate::linalg::singular_values_into) (one-sided Jacobi into reused
@@ -28,8 +35,8 @@ use nalgebra::DMatrix;
 use super::grid::{sampled_values, scan, SvScratch};
 use super::schedule::Schedule;
 use super::ScheduleError;
-use crate::linalg::{norm2, singular_values, sv_bounds};
-use crate::tolerance::GERSHGORIN_PRUNE_RTOL;
+use crate::linalg::{max_abs, norm2, singular_values, sv_bounds, unit_pow2};
+use crate::tolerance::{GERSHGORIN_PRUNE_RTOL, SQUARES_MIN};
 
 /// A certified bound.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -69,6 +76,39 @@ impl Default for BoundSettings {
 
 fn smin(m: &DMatrix<f64>) -> f64 {
     singular_values(m).last().copied().unwrap_or(0.0)
+}
+
+/// $(\sigma_{\max}, \sigma_{\min})$ from one SVD.
+fn extremes(m: &DMatrix<f64>) -> (f64, f64) {
+    let sv = singular_values(m);
+    (
+        sv.first().copied().unwrap_or(0.0),
+        sv.last().copied().unwrap_or(0.0),
+    )
+}
+
+/// $(\sum_iv_i^2)^{1/2}$, scaled by the largest $|v_i|$ so that no square under- or overflows.
+fn norm_of(v: &[f64]) -> f64 {
+    let m = v.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
+    if m == 0.0 || !m.is_finite() {
+        return m;
+    }
+    m * v.iter().map(|x| (x / m) * (x / m)).sum::<f64>().sqrt()
+}
+
+/// A sum of squares of singular values is returned only when it is computed to full
+/// precision: `size` (the largest $\|\Phi\|_2$ seen, or an upper estimate of it) is 0 or at
+/// least [`SQUARES_MIN`], and the sum is finite (see [`ScheduleError::Range`]).
+fn squares_in_range(quantity: &'static str, size: f64, value: f64) -> Result<(), ScheduleError> {
+    if value.is_finite() && (size == 0.0 || size >= SQUARES_MIN) {
+        Ok(())
+    } else {
+        Err(ScheduleError::Range {
+            quantity,
+            size,
+            value,
+        })
+    }
 }
 
 struct Acc {
@@ -146,6 +186,9 @@ pub fn sigma_bar_psi(
             // singular values are its eigenvalues).
             let mut gram = DMatrix::<f64>::zeros(n, n);
             for k in 0..vals[0].len() {
+                // Of the samples times an exact power of two (largest entry in [1, 2)), so that
+                // the products neither under- nor overflow; σ is divided back by it.
+                let a = unit_pow2(vals.iter().map(|v| max_abs(&v[k])).fold(0.0, f64::max));
                 gram.fill(0.0);
                 for v in &vals {
                     let m = &v[k];
@@ -153,7 +196,7 @@ pub fn sigma_bar_psi(
                         for i in j..n {
                             let mut acc = 0.0;
                             for l in 0..n {
-                                acc += m[(i, l)] * m[(j, l)];
+                                acc += (m[(i, l)] * a) * (m[(j, l)] * a);
                             }
                             gram[(i, j)] += acc;
                         }
@@ -164,10 +207,10 @@ pub fn sigma_bar_psi(
                 let gersh = (0..n)
                     .map(|i| gram.row(i).iter().map(|v| v.abs()).sum::<f64>())
                     .fold(0.0, f64::max);
-                if gersh.sqrt() * (1.0 + GERSHGORIN_PRUNE_RTOL) <= best {
+                if gersh.sqrt() / a * (1.0 + GERSHGORIN_PRUNE_RTOL) <= best {
                     continue;
                 }
-                best = best.max(sc.smax(&gram).sqrt());
+                best = best.max(sc.smax(&gram).sqrt() / a);
             }
         }
         return Ok(Bound::exact(best));
@@ -179,7 +222,7 @@ pub fn sigma_bar_psi(
     };
     scan(schedules, settings.cells_per_piece, |c| {
         let hi = norm2(&hcat(&c.at_a)).max(norm2(&hcat(&c.at_b)));
-        let l = c.lips.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let l = norm_of(&c.lips);
         acc.seen = acc.seen.max(hi);
         acc.value = acc.value.max(hi + l * c.half());
         acc.exact &= c.exact;
@@ -194,16 +237,24 @@ pub fn sigma_bar_sum(
     schedules: &[&Schedule],
     settings: &BoundSettings,
 ) -> Result<Bound, ScheduleError> {
+    const QUANTITY: &str = "sup_t Σ_i σ_max²(Φ_i(t))";
     if let Some(vals) = sampled_values(schedules) {
         let mut sc = SvScratch::default();
-        let mut best = 0.0_f64;
+        let (mut best, mut size) = (0.0_f64, 0.0_f64);
         for k in 0..vals[0].len() {
             // Skip samples whose cheap upper bound cannot raise the maximum.
-            if vals.iter().map(|v| sv_bounds(&v[k]).1.powi(2)).sum::<f64>() <= best {
+            let mut upper = 0.0;
+            for v in &vals {
+                let hi = sv_bounds(&v[k]).1;
+                size = size.max(hi);
+                upper += hi * hi;
+            }
+            if upper <= best {
                 continue;
             }
             best = best.max(vals.iter().map(|v| sc.smax(&v[k]).powi(2)).sum::<f64>());
         }
+        squares_in_range(QUANTITY, size, best)?;
         return Ok(Bound::exact(best));
     }
     let mut acc = Acc {
@@ -211,6 +262,7 @@ pub fn sigma_bar_sum(
         seen: 0.0,
         exact: true,
     };
+    let mut size = 0.0_f64;
     scan(schedules, settings.cells_per_piece, |c| {
         let (mut seen_a, mut seen_b, mut cert) = (0.0, 0.0, 0.0);
         for i in 0..c.at_a.len() {
@@ -218,6 +270,7 @@ pub fn sigma_bar_sum(
             seen_a += sa * sa;
             seen_b += sb * sb;
             let up = sa.max(sb) + c.lips[i] * c.half();
+            size = size.max(up);
             cert += up * up;
         }
         acc.seen = acc.seen.max(f64::max(seen_a, seen_b));
@@ -225,6 +278,7 @@ pub fn sigma_bar_sum(
         acc.exact &= c.exact;
         Ok(())
     })?;
+    squares_in_range(QUANTITY, size, acc.value)?;
     Ok(finish(acc))
 }
 
@@ -237,16 +291,24 @@ pub fn nu_bar_sum(
     if schedules.is_empty() {
         return Ok(Bound::exact(0.0));
     }
+    const QUANTITY: &str = "inf_t Σ_i σ_min²(Φ_i(t))";
     if let Some(vals) = sampled_values(schedules) {
         let mut sc = SvScratch::default();
-        let mut best = f64::INFINITY;
+        let (mut best, mut size) = (f64::INFINITY, 0.0_f64);
         for k in 0..vals[0].len() {
             // Skip samples whose cheap lower bound cannot lower the minimum.
-            if vals.iter().map(|v| sv_bounds(&v[k]).2.powi(2)).sum::<f64>() >= best {
+            let mut lower = 0.0;
+            for v in &vals {
+                let (_, hi, lo_min) = sv_bounds(&v[k]);
+                size = size.max(hi);
+                lower += lo_min * lo_min;
+            }
+            if lower >= best {
                 continue;
             }
             best = best.min(vals.iter().map(|v| sc.smin(&v[k]).powi(2)).sum::<f64>());
         }
+        squares_in_range(QUANTITY, size, best)?;
         return Ok(Bound::exact(best));
     }
     let mut acc = Acc {
@@ -254,10 +316,12 @@ pub fn nu_bar_sum(
         seen: f64::INFINITY,
         exact: true,
     };
+    let mut size = 0.0_f64;
     scan(schedules, settings.cells_per_piece, |c| {
         let (mut seen_a, mut seen_b, mut cert) = (0.0, 0.0, 0.0);
         for i in 0..c.at_a.len() {
-            let (na, nb) = (smin(&c.at_a[i]), smin(&c.at_b[i]));
+            let ((xa, na), (xb, nb)) = (extremes(&c.at_a[i]), extremes(&c.at_b[i]));
+            size = size.max(xa).max(xb);
             seen_a += na * na;
             seen_b += nb * nb;
             let lo = (na.min(nb) - c.lips[i] * c.half()).max(0.0);
@@ -268,5 +332,6 @@ pub fn nu_bar_sum(
         acc.exact &= c.exact;
         Ok(())
     })?;
+    squares_in_range(QUANTITY, size, acc.value)?;
     Ok(finish(acc))
 }

@@ -58,6 +58,21 @@ pub enum ScheduleError {
     /// A parameter is out of range.
     #[error("parameter {name}: {reason}")]
     Parameter { name: &'static str, reason: String },
+    /// A certified sum of squares cannot be computed to full precision in doubles: the
+    /// schedules' size is below [`SQUARES_MIN`](crate::tolerance::SQUARES_MIN) (their squares
+    /// could underflow, and an underflowed supremum is too small to be an upper bound), or the
+    /// sum overflowed.
+    #[error(
+        "{quantity}: the schedules' size {size:e} gives a sum of squares {value:e} outside the \
+         range computed with full precision (sizes 0 or at least {min:e}, a finite sum); \
+         rescale the schedules",
+        min = crate::tolerance::SQUARES_MIN
+    )]
+    Range {
+        quantity: &'static str,
+        size: f64,
+        value: f64,
+    },
     /// A pair that must pseudo-commute does not.
     #[error(
         "the pair does not pseudo-commute with S: residual {residual:e} > tolerance {tolerance:e}"

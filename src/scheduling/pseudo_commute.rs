@@ -5,7 +5,7 @@ use nalgebra::DMatrix;
 use super::grid::{union_grid, SvScratch};
 use super::schedule::{SampledSchedule, Schedule};
 use super::{check_finite, ScheduleError};
-use crate::linalg::{norm2, smax_lower};
+use crate::linalg::{max_abs, norm2, smax_lower, unit_pow2};
 use crate::tolerance::{scaled, PSEUDO_COMMUTE_RTOL};
 
 /// The residual $\|\Phi_y^\top S - S\Phi_u\|_F$ of one pair, its scaled tolerance, the verdict.
@@ -63,8 +63,8 @@ pub(crate) fn residual_unchecked(
     phi_y: &DMatrix<f64>,
     s: &DMatrix<f64>,
 ) -> PseudoCommutation {
-    let a = unit_scale(crate::linalg::max_abs(s));
-    let b = unit_scale(crate::linalg::max_abs(phi_u).max(crate::linalg::max_abs(phi_y)));
+    let a = unit_pow2(max_abs(s));
+    let b = unit_pow2(max_abs(phi_u).max(max_abs(phi_y)));
     let (s, phi_u, phi_y) = (s * a, phi_u * b, phi_y * b);
     let residual = (phi_y.transpose() * &s - &s * &phi_u).norm();
     let tolerance = scaled(
@@ -76,16 +76,6 @@ pub(crate) fn residual_unchecked(
         residual: residual / a / b,
         tolerance: tolerance / a / b,
         holds: residual <= tolerance,
-    }
-}
-
-/// The power of two $2^{-e}$ with $2^e \le x < 2^{e+1}$, the exponent clamped to $\pm1000$ (so
-/// that it is a finite double); 1 for 0 or a non-finite $x$.
-fn unit_scale(x: f64) -> f64 {
-    if x > 0.0 && x.is_finite() {
-        2f64.powi(-(x.log2().floor().clamp(-1000.0, 1000.0) as i32))
-    } else {
-        1.0
     }
 }
 

@@ -80,6 +80,7 @@ pub fn corollary1(
     let case = match (has(RSign::Positive), has(RSign::Negative)) {
         (true, false) => {
             // 1.1: some Φ_u,i nonzero somewhere ⇔ the sampled sup of Σσ² is positive.
+            // Lemma 3 checked the magnitude of this sum (the same schedules).
             let b = sigma_bar_sum(&sel(RSign::Positive), &settings.bounds)?;
             if b.value - b.certified_margin > 0.0 {
                 CorollaryCase::Positive

@@ -21,8 +21,8 @@
 
 use super::hypothesis::failed;
 use super::{
-    dims, hyp_pseudo_commute, hyp_q_negative_definite, scalar_supply, CheckedHypothesis,
-    Hypothesis, ScheduledSubsystem, TheoremError, TheoremSettings,
+    check_magnitude, dims, hyp_pseudo_commute, hyp_q_negative_definite, scalar_supply,
+    CheckedHypothesis, Hypothesis, ScheduledSubsystem, TheoremError, TheoremSettings,
 };
 use crate::linalg::lambda_max;
 use crate::scheduling::{nu_bar, sigma_bar, Bound};
@@ -81,13 +81,15 @@ pub fn lemma1(
     index: usize,
     settings: &TheoremSettings,
 ) -> Result<Lemma1, TheoremError> {
-    let (nu, ny) = dims(std::slice::from_ref(sub))?;
+    let (nu, ny) = dims(std::slice::from_ref(sub)).map_err(|e| e.for_subsystem(index))?;
     let (q, s, r) = (sub.supply.q(), sub.supply.s(), sub.supply.r());
     let (hq, lq) = hyp_q_negative_definite(index, q);
     let hc = hyp_pseudo_commute(index, sub, s, settings)?;
     let sigma_bar_y = sigma_bar(&sub.phi_y, &settings.bounds)?;
     let sigma_bar_u = sigma_bar(&sub.phi_u, &settings.bounds)?;
     let nu_bar_u = nu_bar(&sub.phi_u, &settings.bounds)?;
+    check_magnitude("σ̄_y,i", Some(index), sigma_bar_y.value)?;
+    check_magnitude("σ̄_u,i", Some(index), sigma_bar_u.value)?;
     let hs = CheckedHypothesis {
         hypothesis: Hypothesis::OutputScheduleNonzero {
             subsystem: index,

@@ -21,8 +21,8 @@ use nalgebra::DMatrix;
 
 use super::hypothesis::failed;
 use super::{
-    dims, hyp_q_negative_semidefinite, CheckedHypothesis, Hypothesis, ScheduledSubsystem,
-    TheoremError, TheoremSettings,
+    check_magnitude, dims, hyp_q_negative_semidefinite, CheckedHypothesis, Hypothesis,
+    ScheduledSubsystem, TheoremError, TheoremSettings,
 };
 use crate::scheduling::{activity, sigma_bar_psi, Bound, Schedule};
 
@@ -81,6 +81,7 @@ pub fn lemma2(
     let ys: Vec<&Schedule> = subsystems.iter().map(|s| &s.phi_y).collect();
     let act = activity(&ys, &settings.bounds)?;
     let sbp = sigma_bar_psi(&ys, &settings.bounds)?;
+    check_magnitude("σ̄_Ψ", None, sbp.value)?;
     hypotheses.push(CheckedHypothesis {
         hypothesis: Hypothesis::OutputSchedulesActive {
             inactive_at: act.inactive_at,

@@ -22,7 +22,7 @@
 
 use nalgebra::DMatrix;
 
-use super::{dims, ScheduledSubsystem, TheoremError, TheoremSettings};
+use super::{check_magnitude, dims, ScheduledSubsystem, TheoremError, TheoremSettings};
 use crate::linalg::lambda_max;
 use crate::scheduling::{nu_bar_sum, sigma_bar_sum, Bound, Schedule};
 
@@ -127,6 +127,10 @@ pub fn lemma3(
     };
     let sigma_bar_u = sigma_bar_sum(&pos, &settings.bounds)?;
     let nu_bar_u = nu_bar_sum(&neg, &settings.bounds)?;
+    // σ̄_u is a sum of squares: its root is the schedules' magnitude. ν̄_u needs no check: a
+    // small one (a nearly singular Φ_u,i at some t) is data, an underflow in δ_min·ν̄_u raises
+    // δ (the safe side), and an overflow makes R non-finite, which `SupplyRate::new` refuses.
+    check_magnitude("σ̄_u^(1/2)", None, sigma_bar_u.value.sqrt())?;
     let delta = delta_max * sigma_bar_u.value - delta_min * nu_bar_u.value;
     Ok(Lemma3 {
         lambda_max_r,

@@ -37,7 +37,7 @@ use crate::linalg::{lambda_max, max_abs};
 use crate::scheduling::pseudo_commute::schedules_pseudo_commute;
 use crate::scheduling::{BoundSettings, Schedule, ScheduleError};
 use crate::supply::{SupplyError, SupplyRate};
-use crate::tolerance::{scaled, RANK_RTOL};
+use crate::tolerance::{scaled, MAGNITUDE_MAX, MAGNITUDE_MIN, RANK_RTOL};
 
 /// Errors of the theorem layer.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -63,6 +63,66 @@ pub enum TheoremError {
     /// A parameter is invalid.
     #[error("parameter {name}: {reason}")]
     Parameter { name: &'static str, reason: String },
+    /// A magnitude the theorems' formulas multiply is outside the range in which their
+    /// products neither under- nor overflow (see [`MAGNITUDE_MIN`]).
+    #[error(
+        "{quantity}{}: magnitude {value:e} is outside what the theorems compute with full \
+         precision (0, or within [{MAGNITUDE_MIN:e}, {MAGNITUDE_MAX:e}]); rescale the data",
+        subsystem.map_or(String::new(), |i| format!(" of subsystem {i}"))
+    )]
+    Range {
+        /// The quantity, e.g. `"R_i (largest entry)"` or `"σ̄_y,i"`.
+        quantity: &'static str,
+        /// The subsystem it belongs to, if one.
+        subsystem: Option<usize>,
+        /// Its value.
+        value: f64,
+    },
+}
+
+impl TheoremError {
+    /// The error with its subsystem index replaced by `index` (for a result computed on one
+    /// subsystem of a family, which `dims` sees as subsystem 0).
+    pub(crate) fn for_subsystem(self, index: usize) -> Self {
+        match self {
+            TheoremError::Dimension {
+                what,
+                expected,
+                got,
+                ..
+            } => TheoremError::Dimension {
+                index,
+                what,
+                expected,
+                got,
+            },
+            TheoremError::Range {
+                quantity, value, ..
+            } => TheoremError::Range {
+                quantity,
+                subsystem: Some(index),
+                value,
+            },
+            e => e,
+        }
+    }
+}
+
+/// `value` is 0 or within [[`MAGNITUDE_MIN`], [`MAGNITUDE_MAX`]], else [`TheoremError::Range`].
+pub(crate) fn check_magnitude(
+    quantity: &'static str,
+    subsystem: Option<usize>,
+    value: f64,
+) -> Result<(), TheoremError> {
+    if value == 0.0 || (MAGNITUDE_MIN..=MAGNITUDE_MAX).contains(&value.abs()) {
+        Ok(())
+    } else {
+        Err(TheoremError::Range {
+            quantity,
+            subsystem,
+            value,
+        })
+    }
 }
 
 /// A subsystem $\mathcal{G}_i$, QSR-dissipative with `supply` $(Q_i, S_i, R_i)$, scheduled by
@@ -113,6 +173,13 @@ pub(crate) fn dims(subsystems: &[ScheduledSubsystem]) -> Result<(usize, usize), 
                     got,
                 });
             }
+        }
+        for (quantity, m) in [
+            ("Q_i (largest entry)", s.supply.q()),
+            ("S_i (largest entry)", s.supply.s()),
+            ("R_i (largest entry)", s.supply.r()),
+        ] {
+            check_magnitude(quantity, Some(i), max_abs(m))?;
         }
     }
     Ok((nu, ny))

@@ -298,6 +298,8 @@ pub fn special_cases(
             .map(|s| sigma_bar(s, b).map(|x| x.value))
             .collect::<Result<_, _>>()?)
     };
+    // Every simplified formula below runs after Theorem 1 or 2, which refuse magnitudes
+    // outside the theorems' range (`TheoremError::Range`) before these are used.
     let (sy, su) = (sup(&ys)?, sup(&us)?);
     let d = Data {
         subsystems,

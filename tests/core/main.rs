@@ -22,6 +22,7 @@ mod lti;
 mod pseudo_commute;
 mod refuted_claims;
 mod registry;
+mod scale;
 mod scheduling;
 mod scheduling_bounds;
 mod special_cases;

@@ -461,29 +461,47 @@ fn corollary1_negative_from_a_certified_nu_bar() {
 }
 
 /// `consistent` compares the sign Corollary 1 claims with the δ computed, so that a claim the
-/// arithmetic cannot represent is flagged: case 2.1 with $R_i = -10^{-307}$ and schedules
-/// $10^{-9}$ (strongly active on every sample, so the case is `Negative`: δ < 0 in exact
-/// arithmetic) has $\delta = -10^{-307}\cdot 2\cdot10^{-18}$, which underflows to 0, so the
-/// claim δ < 0 is **not** consistent with the computed δ; with schedules $10^{-3}$ it is.
+/// arithmetic cannot represent is flagged: case 2.1 with $R_i = \operatorname{diag}(-10^{-307}c_i,
+/// -1)$, $c = (1, 2)$, and schedules $10^{-9}\mathbf 1$ (strongly active on every sample, so
+/// the case is `Negative`: δ < 0 in exact arithmetic) has
+/// $\delta = -10^{-307}\cdot 2\cdot10^{-18}$, which underflows to 0, so the claim δ < 0 is
+/// **not** consistent with the computed δ; with schedules $10^{-3}$ it is. The data are within
+/// the theorems' magnitude range (largest entries 1 and $10^{-9}$); with $R_i = -10^{-307}c_i$
+/// alone they are not, and are refused, naming $R_0$.
 #[test]
 fn corollary1_flags_a_strict_sign_lost_to_underflow() {
     let times = vec![0.0, 1.0, 2.0];
-    let at = |size: f64| {
-        let s = vec![vec![size, size], vec![size, size]];
-        let sup = vec![
-            SupplyRate::isp(1, 1e-307).unwrap(),
-            SupplyRate::isp(1, 2e-307).unwrap(),
-        ];
-        corollary1(&scalar_subs(sup, &s, &times, 1), &st()).unwrap()
+    let supply = |c: f64, n: usize| {
+        let r = DMatrix::from_fn(n, n, |i, j| match (i, j) {
+            (0, 0) => -1e-307 * c,
+            (i, j) if i == j => -1.0,
+            _ => 0.0,
+        });
+        SupplyRate::new(DMatrix::zeros(n, n), DMatrix::identity(n, n) * 0.5, r).unwrap()
     };
-    let c = at(1e-9);
+    let at = |size: f64, n: usize| {
+        let s = vec![vec![size, size], vec![size, size]];
+        corollary1(
+            &scalar_subs(vec![supply(1.0, n), supply(2.0, n)], &s, &times, n),
+            &st(),
+        )
+    };
+    let c = at(1e-9, 2).unwrap();
     assert_eq!(c.case, CorollaryCase::Negative);
     assert!(
         approx::abs_diff_eq!(c.lemma3.delta, 0.0, epsilon = 0.0) && !c.consistent,
         "{:?}",
         c.lemma3.delta
     );
-    let c = at(1e-3);
+    let c = at(1e-3, 2).unwrap();
     assert_eq!(c.case, CorollaryCase::Negative);
     assert!(c.lemma3.delta < 0.0 && c.consistent);
+    match at(1e-3, 1) {
+        Err(TheoremError::Range {
+            quantity,
+            subsystem: Some(0),
+            ..
+        }) => assert!(quantity.starts_with("R_i"), "{quantity}"),
+        other => panic!("{other:?}"),
+    }
 }
