@@ -525,3 +525,24 @@ fn a_bounded_popov_function_at_an_axis_pole_has_a_finite_index() {
         );
     }
 }
+
+/// The divergence rule at an imaginary-axis pole applies only when the θ-part of Π is
+/// constant: for OSP, $\hat Q_\varepsilon = -\varepsilon C^\top C$ varies with ε, and for
+/// $G = (s+1)/(s^2+1)$ the pole at $\omega = 1$ makes $\Pi_0 = \operatorname{Re}G(j\omega) =
+/// 1/(1-\omega^2)$ diverge to $-\infty$ from above, yet the index is finite: $\operatorname{Re}
+/// G - \varepsilon|G|^2 \ge 0 \iff \operatorname{Re}(1/G(j\omega)) = (1-\omega^2)/(1+\omega^2) \ge
+/// \varepsilon$, whose infimum over ω is $-1$. The bracket must contain $-1$.
+#[test]
+fn an_axis_pole_with_an_epsilon_dependent_q_has_a_finite_osp_index() {
+    let sys = ss(
+        dmatrix![0.0, 1.0; -1.0, 0.0],
+        dmatrix![0.0; 1.0],
+        dmatrix![1.0, 1.0],
+        dmatrix![0.0],
+    );
+    let answer = index(&sys, &IndexKind::Osp, &KypSettings::default()).unwrap();
+    let (IndexAnswer::Certified(b) | IndexAnswer::Within(b)) = &answer else {
+        panic!("{answer:?}")
+    };
+    assert!(bracket_contains(b.lower, b.upper, -1.0), "{b:?}");
+}

@@ -451,3 +451,21 @@ fn user_factors_must_reproduce_s_to_rounding() {
         );
     }
 }
+
+/// $\Sigma_1$ holds the $\varrho$ *positive* singular values: factors of a rank-1 $S$ that list a
+/// second value 0 reproduce $S$ exactly but claim rank 2, and are refused naming
+/// `factors.sigma1`, as are a negative and a NaN value.
+#[test]
+fn user_factors_with_a_zero_singular_value_are_refused() {
+    let mut g = rng(12);
+    let s = rank_matrix(&mut g, 3, 2, 1);
+    let b = free_blocks(&mut g, 2, 3, 2, 1.0);
+    for extra in [0.0, -1.0, f64::NAN] {
+        let mut f = svd_factors(&s).unwrap();
+        f.sigma1.push(extra);
+        match construct(&s, &b, Some(&f)) {
+            Err(ScheduleError::Parameter { name, .. }) => assert_eq!(name, "factors.sigma1"),
+            other => panic!("σ = {extra}: {other:?}"),
+        }
+    }
+}

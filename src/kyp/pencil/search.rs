@@ -286,12 +286,20 @@ mod tests {
         }
     }
 
-    /// The least sample's refinement lies strictly between its neighbouring sample frequencies
-    /// and is no larger than that sample (a resonance at $\omega = 3$, $\zeta = 0.02$, whose
-    /// minimum falls between samples; the neighbours are found here by a plain pass).
+    /// The least sample's refinement lies strictly between its neighbouring sample frequencies,
+    /// is no larger than that sample, and is the least value of a 4 001-point scan between the
+    /// neighbours (to $10^{-9}$ of its range), on either side of the least sample: resonances at
+    /// $\omega_n = 2.9 \ldots 3.3$, $\zeta = 0.02$, whose minima fall between samples (the
+    /// neighbours are found here by a plain pass).
     #[test]
     fn the_refined_minimum_lies_between_the_least_samples_neighbours() {
-        let a = dmatrix![0.0, 1.0; -9.0, -0.12];
+        for wn in [2.9, 3.0, 3.1, 3.2, 3.3] {
+            refined_minimum_at(wn);
+        }
+    }
+
+    fn refined_minimum_at(wn: f64) {
+        let a = dmatrix![0.0, 1.0; -wn * wn, -0.04 * wn];
         let sys =
             StateSpace::new(a, dmatrix![0.0; 1.0], dmatrix![0.0, -0.5], dmatrix![1.0]).unwrap();
         let supply = SupplyRate::new(DMatrix::zeros(1, 1), dmatrix![0.5], dmatrix![1.0]).unwrap();
@@ -313,5 +321,15 @@ mod tests {
         let (w, v) = refined_minimum(&ev, &supply, &samples).unwrap().unwrap();
         assert!(below < w && w < above, "{below} < {w} < {above}");
         assert!(v <= rel(&samples[0]), "{v:e} vs {:e}", rel(&samples[0]));
+        let (lo, hi) = (below.ln(), above.ln());
+        let scan: Vec<f64> = (0..=4_000)
+            .map(|k| relative_at(&ev, &supply, lo + (hi - lo) * k as f64 / 4_000.0).unwrap())
+            .collect();
+        let least = scan.iter().copied().fold(f64::INFINITY, f64::min);
+        let range = scan.iter().copied().fold(f64::NEG_INFINITY, f64::max) - least;
+        assert!(
+            v <= least + 1e-9 * range,
+            "ω_n = {wn}: {v:e} vs scan {least:e}"
+        );
     }
 }

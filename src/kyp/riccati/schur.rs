@@ -271,6 +271,21 @@ pub(super) mod tests {
         }
     }
 
+    /// The axis test is on the eigenvalue $\alpha/\beta$, not on $\alpha$: for the pencil
+    /// $(\operatorname{diag}(-x, x, -2, 2), cI)$ the eigenvalues are $\pm x/c, \pm 2/c$, on the axis
+    /// at scale 1 iff $x/c \le 4\cdot10^{-13}$ ([`RICCATI_AXIS_RTOL`]$\cdot 4$), for $c = 10^{-3}$
+    /// and $10^3$ alike.
+    #[test]
+    fn the_qz_axis_test_reads_the_eigenvalue_not_alpha() {
+        for c in [1e-3, 1e3] {
+            for (lambda, axis) in [(1e-13, true), (1e-12, false)] {
+                let x = lambda * c;
+                let qz = qz(diag([-x, x, -2.0, 2.0]), DMatrix::identity(4, 4) * c).unwrap();
+                assert_eq!(qz.has_axis_eigenvalue(1.0), axis, "c = {c}, λ = {lambda:e}");
+            }
+        }
+    }
+
     /// A reordering that does not split the spectrum $n/n$ gives no basis: the pencil
     /// $(\operatorname{diag}(-1, -2, -3, 4), I)$ has three stable eigenvalues of four. With two
     /// of each the stable basis spans the coordinates of the stable eigenvalues.
