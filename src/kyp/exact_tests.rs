@@ -185,9 +185,20 @@ fn symmetry_is_decided_exactly() {
 
 /// $C^\top S - PB = 0$ exactly for dyadic $P$, $B$ and $C = (PB S^{-1})^\top$ ($S = \tfrac12 I$):
 /// `Some(true)`; one ulp off in $P$: `Some(false)`; any one of the four matrices outside the
-/// safe range: `None`.
+/// safe range: `None`. More outputs than states is decided too: $n = 1$, $q = 3$,
+/// $C^\top S = 2\cdot\tfrac12 + 0 + 2\cdot\tfrac12 = 2 = PB$.
 #[test]
 fn ps_hat_equality_is_decided_exactly() {
+    let one = |v: &[f64]| DMatrix::from_column_slice(v.len(), 1, v);
+    let (c3, s3) = (one(&[2.0, 0.0, 2.0]), one(&[0.5, 0.5, 0.5]));
+    assert_eq!(
+        cts_minus_pb_is_zero(&c3, &s3, &one(&[2.0]), &one(&[1.0])),
+        Some(true)
+    );
+    assert_eq!(
+        cts_minus_pb_is_zero(&c3, &s3, &one(&[3.0]), &one(&[1.0])),
+        Some(false)
+    );
     let p = DMatrix::from_row_slice(3, 3, &[2.0, 0.5, 0.0, 0.5, 1.0, 0.25, 0.0, 0.25, 3.0]);
     let b = DMatrix::from_row_slice(3, 2, &[1.0, 0.5, -2.0, 0.25, 3.0, -1.5]);
     let s = DMatrix::identity(2, 2) * 0.5;

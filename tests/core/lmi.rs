@@ -65,8 +65,15 @@ proptest! {
                 prop_assert!(relative_eq!(sub.eval(&x), want, epsilon = 1e-14, max_relative = 1e-14));
             }
         }
-        prop_assert!(e.sub_block(rows - 1, 0, 2, 1).is_err());
-        prop_assert!(e.sub_block(0, cols, 1, 1).is_err());
+        // Out of range: the error names the shape and the block's far corner.
+        for ((r0, c0, h, w), corner) in [((rows - 1, 0, 2, 1), (rows + 1, 1)), ((0, cols, 1, 1), (1, cols + 1))] {
+            match e.sub_block(r0, c0, h, w) {
+                Err(LmiError::Dimension { op: "sub_block", left, right }) => {
+                    prop_assert_eq!((left, right), ((rows, cols), corner));
+                }
+                other => prop_assert!(false, "{:?}", other.map(|x| x.shape())),
+            }
+        }
     }
 
     /// The products of an affine expression are the products of its value at every point:
