@@ -332,12 +332,21 @@ pub(crate) fn singular_values_into(m: &DMatrix<f64>, work: &mut Vec<f64>, out: &
         return;
     }
     work.clear();
-    // Column-major copy with the long side as rows, scaled by an exact power of two to a
-    // largest entry in [1, 2): the dot products below would otherwise overflow for entries
-    // above about 1e77 (and skip every rotation) or underflow below 1e-154.
-    let a = unit_pow2(max_abs(m));
+    // Column-major copy with the long side as rows; outside 2^±200 scaled by an exact power of
+    // two to a largest entry in [1, 2): the dot products below would otherwise overflow for
+    // entries above about 1e77 (and skip every rotation) or underflow below 1e-154.
+    let s = max_abs(m);
+    let a = if (JACOBI_SAFE_MIN..=JACOBI_SAFE_MAX).contains(&s) {
+        1.0
+    } else {
+        unit_pow2(s)
+    };
     let (rows, cols) = if r >= c {
-        work.extend(m.iter().map(|v| v * a));
+        if a == 1.0 {
+            work.extend_from_slice(m.as_slice());
+        } else {
+            work.extend(m.iter().map(|v| v * a));
+        }
         (r, c)
     } else {
         for i in 0..r {
@@ -351,6 +360,11 @@ pub(crate) fn singular_values_into(m: &DMatrix<f64>, work: &mut Vec<f64>, out: &
     out.iter_mut().for_each(|v| *v /= a);
     out.sort_by(|a, b| b.total_cmp(a));
 }
+
+/// Largest entries between these ($2^{\pm200}$) leave the Jacobi dot products and their products
+/// ($2^{\pm800}$ times the dimension) representable: no scaling is needed.
+const JACOBI_SAFE_MIN: f64 = 6.223_015_277_861_142e-61;
+const JACOBI_SAFE_MAX: f64 = 1.606_938_044_258_990_3e60;
 
 /// One-sided Jacobi on the `rows`×`cols` column-major `a` (`rows ≥ cols`); column norms to `out`.
 fn jacobi_column_norms(a: &mut [f64], rows: usize, cols: usize, out: &mut Vec<f64>) {
@@ -447,32 +461,51 @@ mod jacobi_tests {
 /// $\|M\|_F/\sqrt{\min(r,c)} \le \sigma_{\max} \le \min(\|M\|_F, \sqrt{\|M\|_1\|M\|_\infty})$ and
 /// $\sigma_{\min} = |\det M| / \prod_{i<n}\sigma_i \ge |\det M| / \sigma_{\max}^{n-1}$.
 pub(crate) fn sv_bounds(m: &DMatrix<f64>) -> (f64, f64, f64) {
-    const WIDEN: f64 = 1e-10;
     let (r, c) = (m.nrows(), m.ncols());
     if r == 0 || c == 0 {
         return (0.0, 0.0, 0.0);
     }
-    // On M·a, a an exact power of two with a largest entry in [1, 2): the squares and the
-    // determinant's products neither under- nor overflow; the bounds are divided back by a.
-    let a = unit_pow2(max_abs(m));
-    let e = |i: usize, j: usize| m[(i, j)] * a;
-    let fro = m.iter().map(|v| (v * a) * (v * a)).sum::<f64>().sqrt();
+    let fro2 = m.iter().map(|v| v * v).sum::<f64>();
+    // ‖M‖_F within 2^±300: the squares and the determinant's products of three entries are
+    // far from under- and overflow (a product that underflows is far below `det_err`).
+    // Otherwise (rare) the bounds are those of M·a, a an exact power of two, divided by a.
+    if (SV_BOUNDS_FRO2_MIN..=SV_BOUNDS_FRO2_MAX).contains(&fro2) {
+        return sv_bounds_unscaled(m, fro2.sqrt());
+    }
+    let s = max_abs(m);
+    if s == 0.0 || !s.is_finite() {
+        return sv_bounds_unscaled(m, fro2.sqrt());
+    }
+    let a = unit_pow2(s);
+    let ms = m * a;
+    let (lo, hi, lo_min) = sv_bounds_unscaled(&ms, ms.iter().map(|v| v * v).sum::<f64>().sqrt());
+    (lo / a, hi / a, lo_min / a)
+}
+
+/// $\|M\|_F^2$ between these ($2^{\pm600}$) lets [`sv_bounds`] work on $M$ unscaled.
+const SV_BOUNDS_FRO2_MIN: f64 = 2.409_919_865_102_884e-181;
+const SV_BOUNDS_FRO2_MAX: f64 = 4.149_515_568_880_993e180;
+
+/// [`sv_bounds`] on data that need no scaling, with $\|M\|_F$ given.
+fn sv_bounds_unscaled(m: &DMatrix<f64>, fro: f64) -> (f64, f64, f64) {
+    const WIDEN: f64 = 1e-10;
+    let (r, c) = (m.nrows(), m.ncols());
     let norm1 = (0..c)
-        .map(|j| (0..r).map(|i| e(i, j).abs()).sum::<f64>())
+        .map(|j| m.column(j).iter().map(|v| v.abs()).sum::<f64>())
         .fold(0.0, f64::max);
     let norminf = (0..r)
-        .map(|i| (0..c).map(|j| e(i, j).abs()).sum::<f64>())
+        .map(|i| m.row(i).iter().map(|v| v.abs()).sum::<f64>())
         .fold(0.0, f64::max);
     let hi = fro.min((norm1 * norminf).sqrt()) * (1.0 + WIDEN);
     let lo = fro / (r.min(c) as f64).sqrt() * (1.0 - WIDEN);
     let det = match (r, c) {
-        (1, 1) => e(0, 0).abs(),
-        (2, 2) => (e(0, 0) * e(1, 1) - e(0, 1) * e(1, 0)).abs(),
-        (3, 3) => (e(0, 0) * (e(1, 1) * e(2, 2) - e(1, 2) * e(2, 1))
-            - e(0, 1) * (e(1, 0) * e(2, 2) - e(1, 2) * e(2, 0))
-            + e(0, 2) * (e(1, 0) * e(2, 1) - e(1, 1) * e(2, 0)))
-        .abs(),
-        _ => return (lo / a, hi / a, 0.0),
+        (1, 1) => m[(0, 0)].abs(),
+        (2, 2) => (m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)]).abs(),
+        (3, 3) => (m[(0, 0)] * (m[(1, 1)] * m[(2, 2)] - m[(1, 2)] * m[(2, 1)])
+            - m[(0, 1)] * (m[(1, 0)] * m[(2, 2)] - m[(1, 2)] * m[(2, 0)])
+            + m[(0, 2)] * (m[(1, 0)] * m[(2, 1)] - m[(1, 1)] * m[(2, 0)]))
+            .abs(),
+        _ => return (lo, hi, 0.0),
     };
     // The determinant's own rounding is ~ n·ε·‖M‖^n: subtract it before dividing.
     let det_err = 8.0 * f64::EPSILON * fro.powi(r as i32);
@@ -481,24 +514,39 @@ pub(crate) fn sv_bounds(m: &DMatrix<f64>) -> (f64, f64, f64) {
     } else {
         0.0
     };
-    (lo / a, hi / a, lo_min / a)
+    (lo, hi, lo_min)
 }
 
 /// A lower bound on $\sigma_{\max}(M)$ from two power steps on $M^\top M$ started at the
 /// column of largest norm: $\sigma_{\max} \ge \|Mv\|/\|v\|$ for every $v \ne 0$; widened by a
 /// relative $10^{-10}$ against rounding. Usually within a percent of $\sigma_{\max}$. Computed
-/// on $M$ times an exact power of two, as [`sv_bounds`], so that no square under- or overflows.
+/// on $M$ times an exact power of two when its entries are far from 1, so that no product
+/// under- or overflows.
 pub(crate) fn smax_lower(m: &DMatrix<f64>) -> f64 {
     let (r, c) = (m.nrows(), m.ncols());
     if r == 0 || c == 0 || r > 8 || c > 8 {
         return crate::linalg::max_col_norm(m) * (1.0 - 1e-10);
     }
-    let a = unit_pow2(max_abs(m));
-    let e = |i: usize, j: usize| m[(i, j)] * a;
+    // Its products have six factors: outside 2^±150 on M·a, a an exact power of two.
+    let s = max_abs(m);
+    if s == 0.0 || !s.is_finite() || (SMAX_LOWER_SAFE_MIN..=SMAX_LOWER_SAFE_MAX).contains(&s) {
+        return smax_lower_unscaled(m);
+    }
+    let a = unit_pow2(s);
+    smax_lower_unscaled(&(m * a)) / a
+}
+
+/// Largest entries between these ($2^{\pm150}$) keep [`smax_lower`]'s products of six entries
+/// within $2^{\pm900}$.
+const SMAX_LOWER_SAFE_MIN: f64 = 7.006_492_321_624_085e-46;
+const SMAX_LOWER_SAFE_MAX: f64 = 1.427_247_692_705_96e45;
+
+fn smax_lower_unscaled(m: &DMatrix<f64>) -> f64 {
+    let (r, c) = (m.nrows(), m.ncols());
     let mut best_j = 0;
     let mut best = -1.0;
     for j in 0..c {
-        let n2: f64 = (0..r).map(|i| e(i, j) * e(i, j)).sum();
+        let n2: f64 = m.column(j).iter().map(|v| v * v).sum();
         if n2 > best {
             best = n2;
             best_j = j;
@@ -510,16 +558,16 @@ pub(crate) fn smax_lower(m: &DMatrix<f64>) -> f64 {
     // v = Mᵀ a_j (a_j the largest column), then w = M v: σ_max ≥ ‖w‖/‖v‖.
     let mut v = [0.0f64; 8];
     for (k, vk) in v.iter_mut().enumerate().take(c) {
-        *vk = (0..r).map(|i| e(i, k) * e(i, best_j)).sum();
+        *vk = (0..r).map(|i| m[(i, k)] * m[(i, best_j)]).sum();
     }
     let vn: f64 = v[..c].iter().map(|x| x * x).sum::<f64>().sqrt();
     let mut wn2 = 0.0;
     for i in 0..r {
-        let wi: f64 = (0..c).map(|k| e(i, k) * v[k]).sum();
+        let wi: f64 = (0..c).map(|k| m[(i, k)] * v[k]).sum();
         wn2 += wi * wi;
     }
     let est = if vn > 0.0 { wn2.sqrt() / vn } else { 0.0 };
-    est.max(best.sqrt()) * (1.0 - 1e-10) / a
+    est.max(best.sqrt()) * (1.0 - 1e-10)
 }
 
 /// The largest column norm, computed on $M$ times an exact power of two ([`unit_pow2`]).

@@ -87,6 +87,29 @@ fn extremes(m: &DMatrix<f64>) -> (f64, f64) {
     )
 }
 
+/// The lower triangle of $\sum_i M_iM_i^\top$ into `gram`, mirrored to the upper.
+fn gram_into<'a>(gram: &mut DMatrix<f64>, ms: impl Iterator<Item = &'a DMatrix<f64>>) {
+    let n = gram.nrows();
+    gram.fill(0.0);
+    for m in ms {
+        for j in 0..n {
+            for i in j..n {
+                let mut acc = 0.0;
+                for l in 0..n {
+                    acc += m[(i, l)] * m[(j, l)];
+                }
+                gram[(i, j)] += acc;
+            }
+        }
+    }
+    gram.fill_upper_triangle_with_lower_triangle();
+}
+
+/// Diagonal entries of a Gram matrix between these ($2^{\pm800}$) come from squares that did
+/// not overflow, and beside which every underflowed product is below rounding.
+const GRAM_SAFE_MIN: f64 = 1.499_696_813_895_631e-241;
+const GRAM_SAFE_MAX: f64 = 6.668_014_432_879_854e240;
+
 /// $(\sum_iv_i^2)^{1/2}$, scaled by the largest $|v_i|$ so that no square under- or overflows.
 fn norm_of(v: &[f64]) -> f64 {
     let m = v.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
@@ -186,23 +209,19 @@ pub fn sigma_bar_psi(
             // singular values are its eigenvalues).
             let mut gram = DMatrix::<f64>::zeros(n, n);
             for k in 0..vals[0].len() {
-                // Of the samples times an exact power of two (largest entry in [1, 2)), so that
-                // the products neither under- nor overflow; σ is divided back by it.
-                let a = unit_pow2(vals.iter().map(|v| max_abs(&v[k])).fold(0.0, f64::max));
-                gram.fill(0.0);
-                for v in &vals {
-                    let m = &v[k];
-                    for j in 0..n {
-                        for i in j..n {
-                            let mut acc = 0.0;
-                            for l in 0..n {
-                                acc += (m[(i, l)] * a) * (m[(j, l)] * a);
-                            }
-                            gram[(i, j)] += acc;
-                        }
+                gram_into(&mut gram, vals.iter().map(|v| &v[k]));
+                // A largest diagonal entry (Σ of squares) outside 2^±800, or 0 from nonzero
+                // samples, may have under- or overflowed: then (rarely) the Gram matrix of the
+                // samples times an exact power of two, and σ divided back by it.
+                let dmax = (0..n).map(|i| gram[(i, i)]).fold(0.0, f64::max);
+                let mut a = 1.0;
+                if !(GRAM_SAFE_MIN..=GRAM_SAFE_MAX).contains(&dmax) {
+                    a = unit_pow2(vals.iter().map(|v| max_abs(&v[k])).fold(0.0, f64::max));
+                    if a != 1.0 {
+                        let scaled: Vec<DMatrix<f64>> = vals.iter().map(|v| &v[k] * a).collect();
+                        gram_into(&mut gram, scaled.iter());
                     }
                 }
-                gram.fill_upper_triangle_with_lower_triangle();
                 // λ_max(G) ≤ max row sum of |G| (Gershgorin): skip samples that cannot raise the max.
                 let gersh = (0..n)
                     .map(|i| gram.row(i).iter().map(|v| v.abs()).sum::<f64>())
