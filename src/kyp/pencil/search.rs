@@ -251,6 +251,25 @@ mod tests {
         }
     }
 
+    /// The least value of the relative Popov function on `points + 1` equally spaced $\ln\omega$
+    /// in $[lo, hi]$, and the range of its values there.
+    fn scan_least(
+        ev: &Evaluator,
+        supply: &SupplyRate,
+        lo: f64,
+        hi: f64,
+        points: usize,
+    ) -> (f64, f64) {
+        let scan: Vec<f64> = (0..=points)
+            .map(|k| relative_at(ev, supply, lo + (hi - lo) * k as f64 / points as f64).unwrap())
+            .collect();
+        let least = scan.iter().copied().fold(f64::INFINITY, f64::min);
+        (
+            least,
+            scan.iter().copied().fold(f64::NEG_INFINITY, f64::max) - least,
+        )
+    }
+
     /// On resonances of several frequencies and dampings the minimum found is the least value
     /// of a 20 001-point scan of the whole bracket, wherever it falls between the coarse
     /// samples (left or right of the least one).
@@ -274,11 +293,7 @@ mod tests {
             let z = sys.poles().into_iter().find(|z| z.im > 0.0).unwrap();
             let half = POLE_BRACKET_WIDTHS * z.re.abs();
             let (lo, hi) = ((z.im - half).ln(), (z.im + half).ln());
-            let scan: Vec<f64> = (0..=20_000)
-                .map(|k| relative_at(&ev, &supply, lo + (hi - lo) * k as f64 / 20_000.0).unwrap())
-                .collect();
-            let least = scan.iter().copied().fold(f64::INFINITY, f64::min);
-            let range = scan.iter().copied().fold(f64::NEG_INFINITY, f64::max) - least;
+            let (least, range) = scan_least(&ev, &supply, lo, hi, 20_000);
             assert!(
                 v <= least + 1e-9 * range,
                 "ω_n = {wn}, ζ = {zeta}: {v:e} vs scan {least:e}"
@@ -321,12 +336,7 @@ mod tests {
         let (w, v) = refined_minimum(&ev, &supply, &samples).unwrap().unwrap();
         assert!(below < w && w < above, "{below} < {w} < {above}");
         assert!(v <= rel(&samples[0]), "{v:e} vs {:e}", rel(&samples[0]));
-        let (lo, hi) = (below.ln(), above.ln());
-        let scan: Vec<f64> = (0..=4_000)
-            .map(|k| relative_at(&ev, &supply, lo + (hi - lo) * k as f64 / 4_000.0).unwrap())
-            .collect();
-        let least = scan.iter().copied().fold(f64::INFINITY, f64::min);
-        let range = scan.iter().copied().fold(f64::NEG_INFINITY, f64::max) - least;
+        let (least, range) = scan_least(&ev, &supply, below.ln(), above.ln(), 4_000);
         assert!(
             v <= least + 1e-9 * range,
             "ω_n = {wn}: {v:e} vs scan {least:e}"
