@@ -300,3 +300,33 @@ fn a_sum_of_squares_that_would_underflow_names_the_size() {
         other => panic!("{other:?}"),
     }
 }
+
+/// The pointwise pseudo-commutation report at entries of $10^{-160}$: the verdict is decided on
+/// scaled copies, while the residual and tolerance are reported in the user's units, where the
+/// tolerance ($\sim10^{-329}$) underflows to 0 beside a nonzero residual ($\sim10^{-320}$). The
+/// worst ratio is then $+\infty$ and the check fails; for a commuting pair at the same scale
+/// (residual exactly 0) the ratio is 0 and it holds.
+#[test]
+fn the_pointwise_pseudo_commutation_ratio_is_infinite_where_its_tolerance_underflows() {
+    use qsr_sched::checker::pointwise::pseudo_commute_pointwise;
+    let at = |pu: DMatrix<f64>, py: DMatrix<f64>| {
+        let one = |m: DMatrix<f64>| SampledSchedule::new(vec![0.0, 1.0], vec![m * 1e-160]).unwrap();
+        let (pu, py) = (one(pu), one(py));
+        let s = DMatrix::identity(2, 2) * 1e-160;
+        pseudo_commute_pointwise(std::slice::from_ref(&s), &[&pu], &[&py]).unwrap()
+    };
+    let diag = DMatrix::from_diagonal(&nalgebra::dvector![1.0, 2.0]);
+    let bad = at(
+        diag.clone(),
+        DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 0.0, 2.0]),
+    );
+    assert!(
+        !bad.holds && bad.worst_relative.is_infinite() && bad.worst_relative > 0.0,
+        "{bad:?}"
+    );
+    let good = at(diag.clone(), diag);
+    assert!(
+        good.holds && approx::abs_diff_eq!(good.worst_relative, 0.0, epsilon = 0.0),
+        "{good:?}"
+    );
+}
