@@ -405,16 +405,18 @@ fn jacobi_column_norms(a: &mut [f64], rows: usize, cols: usize, out: &mut Vec<f6
             }
         }
     }
-    out.extend((0..cols).map(|j| {
-        let col = &a[j * rows..(j + 1) * rows];
-        // Scaled norm: immune to overflow / underflow of the squares.
-        let s = col.iter().fold(0.0_f64, |acc, v| acc.max(v.abs()));
-        if s == 0.0 || !s.is_finite() {
-            s
-        } else {
-            s * col.iter().map(|v| (v / s) * (v / s)).sum::<f64>().sqrt()
-        }
-    }));
+    out.extend((0..cols).map(|j| scaled_norm(&a[j * rows..(j + 1) * rows])));
+}
+
+/// $(\sum_iv_i^2)^{1/2}$ computed as $s(\sum_i(v_i/s)^2)^{1/2}$, $s = \max_i|v_i|$: immune to
+/// overflow and underflow of the squares (0 or a non-finite $s$ is returned as is).
+pub(crate) fn scaled_norm(v: &[f64]) -> f64 {
+    let s = v.iter().fold(0.0_f64, |acc, x| acc.max(x.abs()));
+    if s == 0.0 || !s.is_finite() {
+        s
+    } else {
+        s * v.iter().map(|x| (x / s) * (x / s)).sum::<f64>().sqrt()
+    }
 }
 
 #[cfg(test)]
@@ -570,11 +572,12 @@ fn smax_lower_unscaled(m: &DMatrix<f64>) -> f64 {
     est.max(best.sqrt()) * (1.0 - 1e-10)
 }
 
-/// The largest column norm, computed on $M$ times an exact power of two ([`unit_pow2`]).
+/// The largest column norm, each by [`scaled_norm`].
 fn max_col_norm(m: &DMatrix<f64>) -> f64 {
-    let a = unit_pow2(max_abs(m));
-    let col = |j: usize| m.column(j).iter().map(|v| (v * a) * (v * a)).sum::<f64>();
-    (0..m.ncols()).map(|j| col(j).sqrt()).fold(0.0, f64::max) / a
+    let r = m.nrows();
+    (0..m.ncols())
+        .map(|j| scaled_norm(&m.as_slice()[j * r..(j + 1) * r]))
+        .fold(0.0, f64::max)
 }
 
 /// Iteration cap of the Schur decompositions behind [`eigenvalues`]; nalgebra's own

@@ -35,7 +35,7 @@ use nalgebra::DMatrix;
 use super::grid::{sampled_values, scan, SvScratch};
 use super::schedule::Schedule;
 use super::ScheduleError;
-use crate::linalg::{max_abs, norm2, singular_values, sv_bounds, unit_pow2};
+use crate::linalg::{max_abs, norm2, scaled_norm, singular_values, sv_bounds, unit_pow2};
 use crate::tolerance::{GERSHGORIN_PRUNE_RTOL, SQUARES_MIN};
 
 /// A certified bound.
@@ -74,10 +74,6 @@ impl Default for BoundSettings {
     }
 }
 
-fn smin(m: &DMatrix<f64>) -> f64 {
-    singular_values(m).last().copied().unwrap_or(0.0)
-}
-
 /// $(\sigma_{\max}, \sigma_{\min})$ from one SVD.
 fn extremes(m: &DMatrix<f64>) -> (f64, f64) {
     let sv = singular_values(m);
@@ -109,15 +105,6 @@ fn gram_into<'a>(gram: &mut DMatrix<f64>, ms: impl Iterator<Item = &'a DMatrix<f
 /// not overflow, and beside which every underflowed product is below rounding.
 const GRAM_SAFE_MIN: f64 = 1.499_696_813_895_631e-241;
 const GRAM_SAFE_MAX: f64 = 6.668_014_432_879_854e240;
-
-/// $(\sum_iv_i^2)^{1/2}$, scaled by the largest $|v_i|$ so that no square under- or overflows.
-fn norm_of(v: &[f64]) -> f64 {
-    let m = v.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
-    if m == 0.0 || !m.is_finite() {
-        return m;
-    }
-    m * v.iter().map(|x| (x / m) * (x / m)).sum::<f64>().sqrt()
-}
 
 /// A sum of squares of singular values is returned only when it is computed to full
 /// precision: `size` (the largest $\|\Phi\|_2$ seen, or an upper estimate of it) is 0 or at
@@ -165,7 +152,7 @@ pub fn nu_bar(schedule: &Schedule, settings: &BoundSettings) -> Result<Bound, Sc
         exact: true,
     };
     scan(&[schedule], settings.cells_per_piece, |c| {
-        let lo = smin(&c.at_a[0]).min(smin(&c.at_b[0]));
+        let lo = extremes(&c.at_a[0]).1.min(extremes(&c.at_b[0]).1);
         acc.seen = acc.seen.min(lo);
         acc.value = acc.value.min((lo - c.lips[0] * c.half()).max(0.0));
         acc.exact &= c.exact;
@@ -241,7 +228,7 @@ pub fn sigma_bar_psi(
     };
     scan(schedules, settings.cells_per_piece, |c| {
         let hi = norm2(&hcat(&c.at_a)).max(norm2(&hcat(&c.at_b)));
-        let l = norm_of(&c.lips);
+        let l = scaled_norm(&c.lips);
         acc.seen = acc.seen.max(hi);
         acc.value = acc.value.max(hi + l * c.half());
         acc.exact &= c.exact;
