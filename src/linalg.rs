@@ -420,41 +420,7 @@ pub(crate) fn scaled_norm(v: &[f64]) -> f64 {
 }
 
 #[cfg(test)]
-mod jacobi_tests {
-    use super::*;
-
-    #[test]
-    fn jacobi_matches_svd() {
-        let mut seed = 0x9E3779B97F4A7C15u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
-        let (mut w, mut o) = (Vec::new(), Vec::new());
-        for (r, c) in [(1, 1), (3, 3), (2, 5), (5, 2), (6, 6), (3, 9)] {
-            for _ in 0..200 {
-                let m = DMatrix::from_fn(r, c, |_, _| next());
-                singular_values_into(&m, &mut w, &mut o);
-                let s = singular_values(&m);
-                assert_eq!(o.len(), s.len());
-                for (a, b) in o.iter().zip(&s) {
-                    assert!(
-                        (a - b).abs() <= 1e-13 * s[0].max(1.0),
-                        "{r}x{c}: {o:?} vs {s:?}"
-                    );
-                }
-            }
-        }
-        // Rank-deficient and zero matrices.
-        let m = DMatrix::from_row_slice(3, 3, &[1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 0.0, 0.0]);
-        singular_values_into(&m, &mut w, &mut o);
-        assert!(o[1] <= 1e-15 && o[2] <= 1e-15 && (o[0] - 70f64.sqrt()).abs() < 1e-13);
-        singular_values_into(&DMatrix::zeros(3, 3), &mut w, &mut o);
-        assert_eq!(o, vec![0.0; 3]);
-    }
-}
+mod jacobi_tests;
 
 /// Cheap two-sided bounds on the extreme singular values of `m`, for pruning exact
 /// computations: `(lo_max, hi_max, lo_min)` with $lo_{\max} \le \sigma_{\max} \le hi_{\max}$ and
@@ -607,38 +573,4 @@ pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
 mod scale_tests;
 
 #[cfg(test)]
-mod extreme_scale_tests {
-    use super::*;
-
-    /// nalgebra's uncapped SVD panicked ("Singular value was NaN") or looped forever on entries
-    /// near 1e308: the capped, exactly scaled routine must return finite, correct values.
-    #[test]
-    fn norm2_and_singular_values_survive_extreme_entries() {
-        let big = DMatrix::from_row_slice(2, 2, &[1e308, -1e308, 1e308, 1e308]);
-        let s = singular_values(&big);
-        assert_eq!(s.len(), 2);
-        for v in &s {
-            assert!(
-                v.is_finite() && (v / (2f64.sqrt() * 1e308) - 1.0).abs() < 1e-12,
-                "{s:?}"
-            );
-        }
-        let mixed = DMatrix::from_row_slice(
-            3,
-            3,
-            &[-1e308, 1.0, 0.0, 0.0, 1e-300, 1e308, 2.0, 0.0, -1e307],
-        );
-        let n = norm2(&mixed);
-        assert!(n.is_finite() && n >= 1e308, "{n}");
-        let tiny = DMatrix::from_row_slice(1, 2, &[3e-310, 4e-310]);
-        assert!((norm2(&tiny) / 5e-310 - 1.0).abs() < 1e-6);
-        assert!(norm2(&DMatrix::from_row_slice(1, 1, &[f64::NAN])).is_nan());
-        let (vals, _) = sym_eig(&DMatrix::from_row_slice(
-            2,
-            2,
-            &[1e308, 1e308, 1e308, -1e308],
-        ));
-        assert!(vals.iter().all(|v| v.is_finite()), "{vals:?}");
-        assert!(sym_eig(&DMatrix::from_row_slice(1, 1, &[f64::INFINITY])).0[0].is_nan());
-    }
-}
+mod extreme_scale_tests;
