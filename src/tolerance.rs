@@ -128,6 +128,15 @@ pub const SQUARES_MIN: f64 = 3.439_552_567_074_349_4e-136;
 /// $\lambda_{\min}(J_k) \ge -$`CHECKER_RTOL`$\cdot\mathrm{scale}(J_k)\cdot\dim$.
 pub const CHECKER_RTOL: f64 = 1e-9;
 
+/// Smallest $\mathrm{scale}(J_k)$ the exact checker decides, relative to the claim's largest
+/// coefficient ($2^{-600}$; the checker divides the claim by a power of two near it first, so
+/// this is an absolute floor on the normalized form). A product of the data that underflows
+/// loses at most about $2^{-1022}$ per entry, far below the accepted slack
+/// [`CHECKER_RTOL`]$\cdot\mathrm{scale}\approx2^{-630}$; below the floor (an output matrix of
+/// $10^{-200}$ with a storage of zero, say) the lost terms could be the whole form and hide a
+/// negative eigenvalue, so the form is refused.
+pub const CHECKER_SCALE_MIN: f64 = 2.409_919_865_102_884e-181;
+
 /// Relative slack of the pointwise (per-sample) matrix inequalities of Lemmas 2 and 3.
 pub const POINTWISE_RTOL: f64 = 1e-10;
 

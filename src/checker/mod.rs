@@ -25,6 +25,7 @@
 //! [`SupplyRate::supply_integral`]) on a refined grid, with Richardson extrapolation of the
 //! trapezoid rule, and re-checked.
 
+mod normalize;
 pub mod pointwise;
 mod replay;
 mod van_loan;
@@ -34,11 +35,11 @@ pub use replay::{exact_values, monte_carlo, replay, MonteCarloReport, REPLAY_JUM
 use nalgebra::{DMatrix, DVector};
 use replay::split_z;
 
-use crate::linalg::{block_diag, norm2, sym_eig, symmetrize};
+use crate::linalg::{block_diag, ldexp, norm2, scaled_norm, sym_eig, symmetrize};
 use crate::lti::{LtiError, StateSpace};
 use crate::scheduling::SampledSchedule;
 use crate::supply::{SupplyError, SupplyRate};
-use crate::tolerance::{scaled, CHECKER_REPLAY_RTOL, CHECKER_RTOL};
+use crate::tolerance::{scaled, CHECKER_REPLAY_RTOL, CHECKER_RTOL, CHECKER_SCALE_MIN};
 
 /// Errors of the checker.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -74,6 +75,18 @@ pub enum CheckerError {
     /// The supply layer failed.
     #[error("supply: {0}")]
     Supply(#[from] SupplyError),
+    /// The exact form $J_k$ left the range where floating point decides it: it overflowed, or
+    /// it is so small (below [`CHECKER_SCALE_MIN`] of the claim's largest coefficient) that
+    /// products of the data that underflowed to zero could hide a negative eigenvalue.
+    #[error("horizon {horizon} (t = {time}): {reason}; rescale the data (time, states, inputs or outputs)")]
+    Range {
+        /// $k$.
+        horizon: usize,
+        /// $t_k$.
+        time: f64,
+        /// What left the range.
+        reason: &'static str,
+    },
 }
 
 /// An LTI subsystem with its storage matrix $P_i$ ($V_i = x^\top P_ix$).
@@ -360,9 +373,15 @@ impl CheckerSettings {
 
 /// Exact check of the claim $(Q, S, R)$ with storage $\sum_iw_iV_i$.
 ///
+/// The claim is first divided by a power of two near its largest coefficient (exact; it changes
+/// no verdict and no ratio, as every $J_k$ is linear in the claim), so that data of any magnitude meet the same
+/// floating-point range; a form that still overflows, or vanishes below
+/// [`CHECKER_SCALE_MIN`] of the claim, is refused ([`CheckerError::Range`]) rather than decided.
+///
 /// # Errors
 /// [`CheckerError`] when the settings are invalid ([`CheckerSettings::validate`]), the claim does
-/// not match the plant (shapes, weights) or the witness replay fails.
+/// not match the plant (shapes, weights), a form leaves the floating-point range or the witness
+/// replay fails.
 pub fn check(
     plant: &ScheduledLti,
     supply: &SupplyRate,
@@ -371,15 +390,55 @@ pub fn check(
 ) -> Result<CheckReport, CheckerError> {
     settings.validate()?;
     plant.check_claim(supply, weights)?;
+    let claim = normalize::normalized(plant, supply, weights)?;
+    let ones = vec![1.0; weights.len()];
+    let (rel, worst) = forms(&claim.plant, &claim.supply, claim.zero)?;
+    let min_relative = worst.relative;
+    let holds = min_relative >= -worst.tolerance;
+    let witness = if holds {
+        None
+    } else {
+        let mut w = find_witness(&claim.plant, &claim.supply, &ones, settings, &worst)?;
+        // Back to the user's units (exact: a power of two).
+        w.exact_value = ldexp(w.exact_value, claim.exponent);
+        w.replay_value = ldexp(w.replay_value, claim.exponent);
+        Some(w)
+    };
+    Ok(CheckReport {
+        relative_min_eigenvalues: rel,
+        min_relative,
+        worst_horizon: worst.horizon,
+        tolerance: worst.tolerance,
+        holds,
+        witness,
+    })
+}
+
+/// The horizon with the smallest $\lambda_{\min}(J_k)/\mathrm{scale}(J_k)$ (the first on a tie).
+struct Worst {
+    relative: f64,
+    horizon: usize,
+    tolerance: f64,
+    form: DMatrix<f64>,
+    scale: f64,
+}
+
+/// $\lambda_{\min}(J_k)/\mathrm{scale}(J_k)$ for $k = 1..K$ and the worst horizon, for a
+/// normalized claim (unit weights; `zero` when it is zero, and then every $J_k = 0$ exactly).
+fn forms(
+    plant: &ScheduledLti,
+    supply: &SupplyRate,
+    zero: bool,
+) -> Result<(Vec<f64>, Worst), CheckerError> {
     let (n, nu, kk) = (plant.n_x(), plant.n_u(), plant.intervals());
     let a = plant.a();
-    let pt = plant.p_tilde(weights);
+    let pt = plant.p_tilde(&vec![1.0; plant.subsystems.len()]);
     let pnorm = norm2(&pt);
     // X: z ↦ x(t_k); acc: accumulated supply form.
     let mut x = DMatrix::identity(n, n);
     let mut acc = DMatrix::zeros(n, n);
     let mut rel = Vec::with_capacity(kk);
-    let mut worst: Option<(f64, usize, f64, DMatrix<f64>, f64, f64)> = None;
+    let mut worst: Option<Worst> = None;
     for k in 0..kk {
         let (w, e22) = plant.interval(&a, supply, k);
         let d = x.ncols();
@@ -400,46 +459,52 @@ pub fn check(
             v0 += &pt;
         }
         let j = symmetrize(&j);
-        let scale = (acc.norm() + vend.norm() + pnorm).max(f64::MIN_POSITIVE);
+        // Frobenius norms scaled against overflow of the squares (an entry of 1e160 would
+        // otherwise make the scale infinite and every ratio zero).
+        let fro = |m: &DMatrix<f64>| scaled_norm(m.as_slice());
+        let scale = fro(&acc) + fro(&vend) + pnorm;
         // Eigenvalues only (the same symmetric QR iteration without accumulating vectors, so
         // λ_min is the value `sym_eig` returns); the eigenvector is computed once, for the worst
         // horizon, from a copy of its matrix.
         let lmin_k = crate::linalg::lambda_min(&j);
+        let range = |reason| CheckerError::Range {
+            horizon: k + 1,
+            time: plant.times()[k + 1],
+            reason,
+        };
+        // A non-finite entry of J_k makes λ_min NaN (`lambda_min`).
+        if !(lmin_k.is_finite() && scale.is_finite()) {
+            return Err(range(
+                "the exact form or its norm is not finite (the state or the supply overflowed)",
+            ));
+        }
+        let scale = if zero {
+            f64::MIN_POSITIVE
+        } else if scale < CHECKER_SCALE_MIN {
+            return Err(range(
+                "the exact form is below 2^-600 of the claim's largest coefficient (products of the data that underflowed could hide a negative eigenvalue)",
+            ));
+        } else {
+            scale
+        };
         let r = lmin_k / scale;
         rel.push(r);
-        let tol = scaled(CHECKER_RTOL, 1.0, dn);
-        if worst.as_ref().map_or(true, |w| r < w.0) {
-            worst = Some((r, k + 1, tol, j, lmin_k, scale));
+        if worst.as_ref().map_or(true, |w| r < w.relative) {
+            worst = Some(Worst {
+                relative: r,
+                horizon: k + 1,
+                tolerance: scaled(CHECKER_RTOL, 1.0, dn),
+                form: j,
+                scale,
+            });
         }
     }
-    let (min_relative, worst_horizon, tolerance, jw, _, scale) =
-        worst.ok_or(CheckerError::Count {
-            name: "intervals",
-            expected: 1,
-            got: 0,
-        })?;
-    let holds = min_relative >= -tolerance;
-    let witness = if holds {
-        None
-    } else {
-        Some(find_witness(
-            plant,
-            supply,
-            weights,
-            settings,
-            &jw,
-            worst_horizon,
-            scale,
-        )?)
-    };
-    Ok(CheckReport {
-        relative_min_eigenvalues: rel,
-        min_relative,
-        worst_horizon,
-        tolerance,
-        holds,
-        witness,
-    })
+    let worst = worst.ok_or(CheckerError::Count {
+        name: "intervals",
+        expected: 1,
+        got: 0,
+    })?;
+    Ok((rel, worst))
 }
 
 /// The witness of a failed check: the eigenvector of $\lambda_{\min}(J_k)$ at the worst
@@ -449,11 +514,10 @@ fn find_witness(
     supply: &SupplyRate,
     weights: &[f64],
     settings: &CheckerSettings,
-    jw: &DMatrix<f64>,
-    worst_horizon: usize,
-    scale: f64,
+    worst: &Worst,
 ) -> Result<Witness, CheckerError> {
-    let (vals, vecs) = sym_eig(jw);
+    let (worst_horizon, scale) = (worst.horizon, worst.scale);
+    let (vals, vecs) = sym_eig(&worst.form);
     let (vec, lmin) = (vecs.column(0).into_owned(), vals[0]);
     let (x0, inputs) = split_z(plant, &vec, worst_horizon);
     let replay = replay(

@@ -139,7 +139,7 @@ fn random_plant(
 }
 
 /// [`random_plant_sized`] at user sizes: N subsystems of up to min(6, 12/N) states (n_x ≤ 12).
-fn user_plant(
+pub(crate) fn user_plant(
     seed: u64,
     n: usize,
     nu: usize,
@@ -355,7 +355,7 @@ fn scaled_supply(s: &SupplyRate, c: f64) -> SupplyRate {
 }
 
 /// A claim that is false for the plant: the certified supply with $Q$ made larger by `by`·I.
-fn false_claim(claim: &SupplyRate, by: f64) -> SupplyRate {
+pub(crate) fn false_claim(claim: &SupplyRate, by: f64) -> SupplyRate {
     let ny = claim.n_y();
     SupplyRate::new(
         claim.q() - DMatrix::identity(ny, ny) * by,

@@ -10,6 +10,7 @@ mod common;
 
 mod checker;
 mod checker_reference;
+mod checker_scale;
 mod kyp;
 mod kyp_levelset;
 mod kyp_no_value;

@@ -292,3 +292,29 @@ fn pseudo_commutation_is_decided_at_any_scale_of_the_entries() {
         }
     }
 }
+
+/// Polynomial schedules on different break points are compared where both are defined, not
+/// piece by piece: $\Phi_u$ is $I$ then $2I$ with the switch at $t = 1$, $\Phi_y$ the same with
+/// the switch at $t = 1/2$, and $S = I$ (pseudo-commutation is then $\Phi_y^\top = \Phi_u$). On
+/// $[1/2, 1)$ the pair is $(I, 2I)$, which does not pseudo-commute: the check fails there,
+/// evaluated on the union of the break points (`exact = false`). Zipping the pieces would
+/// compare $(I, I)$ and $(2I, 2I)$ and report an exact pass.
+#[test]
+fn polynomial_schedules_on_different_breaks_are_compared_where_both_are_defined() {
+    let eye = DMatrix::<f64>::identity(2, 2);
+    let poly = |switch: f64| {
+        Schedule::Polynomial(
+            PolySchedule::new(
+                vec![0.0, switch, 2.0],
+                vec![vec![eye.clone()], vec![&eye * 2.0]],
+            )
+            .unwrap(),
+        )
+    };
+    let r = pseudo_commute::schedules_pseudo_commute(&poly(1.0), &poly(0.5), &eye, 4).unwrap();
+    assert!(!r.holds && !r.exact, "{r:?}");
+    assert!((0.5..=1.0).contains(&r.worst_time), "{r:?}");
+    // On common break points the same pieces pass, exactly.
+    let same = pseudo_commute::schedules_pseudo_commute(&poly(1.0), &poly(1.0), &eye, 4).unwrap();
+    assert!(same.holds && same.exact, "{same:?}");
+}
