@@ -374,9 +374,10 @@ impl CheckerSettings {
 /// Exact check of the claim $(Q, S, R)$ with storage $\sum_iw_iV_i$.
 ///
 /// The claim is first divided by a power of two near its largest coefficient (exact; it changes
-/// no verdict and no ratio, as every $J_k$ is linear in the claim), so that data of any magnitude meet the same
-/// floating-point range; a form that still overflows, or vanishes below
-/// [`CHECKER_SCALE_MIN`] of the claim, is refused ([`CheckerError::Range`]) rather than decided.
+/// no verdict and no ratio, as every $J_k$ is linear in the claim), so that data of any
+/// magnitude meet the same floating-point range; a form that still overflows, or vanishes
+/// below [`CHECKER_SCALE_MIN`] of the claim, is refused ([`CheckerError::Range`]) rather than
+/// decided.
 ///
 /// # Errors
 /// [`CheckerError`] when the settings are invalid ([`CheckerSettings::validate`]), the claim does
