@@ -505,3 +505,32 @@ fn corollary1_flags_a_strict_sign_lost_to_underflow() {
         other => panic!("{other:?}"),
     }
 }
+
+/// The literature bounds take one finite, non-empty signal per subsystem, all of one length:
+/// signals of unequal length, an empty signal, a missing one or a NaN sample are refused
+/// naming `s` (an unequal length used to be read past its end), by every bound alike.
+#[test]
+fn literature_bounds_refuse_signals_that_are_not_one_per_subsystem_of_one_length() {
+    let bounds: [fn(&[f64], &[Vec<f64>]) -> Result<f64, TheoremError>; 5] = [
+        isp_delta_base_case,
+        ryan_isp_delta,
+        l2_gamma_base_case,
+        l2_theorem1_r_base_case,
+        forbes_damaren_gamma,
+    ];
+    let bad: [Vec<Vec<f64>>; 4] = [
+        vec![vec![1.0, 0.5], vec![1.0]],
+        vec![vec![], vec![]],
+        vec![vec![1.0, 0.5]],
+        vec![vec![1.0, f64::NAN], vec![1.0, 0.5]],
+    ];
+    for f in bounds {
+        assert!(f(&[0.5, 2.0], &[vec![1.0, 0.5], vec![0.0, 1.0]]).is_ok());
+        for s in &bad {
+            match f(&[0.5, 2.0], s) {
+                Err(TheoremError::Parameter { name: "s", .. }) => {}
+                other => panic!("{s:?}: {other:?}"),
+            }
+        }
+    }
+}

@@ -354,6 +354,31 @@ fn classify_needs_r_above_the_rank_tolerance_for_a_gain_or_a_cone() {
     );
 }
 
+/// A finite L2 gain needs $-Q$ above the rank tolerance $\tau$ too: with $S = 0$ and $R = 1$,
+/// $Q = -\tau$ counts as $Q = 0$ (no gain supply: the strict threshold, as for $R$ and $S$),
+/// while $Q = -2\tau$ is one with $\gamma = \sqrt{R/(-Q)} = (2\tau)^{-1/2}$.
+#[test]
+fn classify_needs_minus_q_above_the_rank_tolerance_for_a_gain() {
+    let tau = qsr_sched::tolerance::RANK_RTOL;
+    let gain = |q: f64| {
+        let cases = SupplyRate::new(dmatrix![q], dmatrix![0.0], dmatrix![1.0])
+            .unwrap()
+            .classify();
+        let g = cases.iter().find_map(|c| match c {
+            SpecialCase::FiniteL2Gain { gamma } => Some(*gamma),
+            _ => None,
+        });
+        (g, cases)
+    };
+    let (g, cases) = gain(-tau);
+    assert_eq!(g, None, "{cases:?}");
+    let g = gain(-2.0 * tau).0.expect("Q = -2τ is a gain supply");
+    assert!(
+        relative_eq!(g, (2.0 * tau).sqrt().recip(), max_relative = 1e-12),
+        "{g}"
+    );
+}
+
 /// Very strict passivity needs both indices above the normalised tolerance $\tau_k$ (here
 /// $S = 1/2$, so $\tau_k = \tau = $ `RANK_RTOL`$\cdot 1/2$): with $\delta = 1/2$ and
 /// $Q = -\varepsilon$, $\varepsilon = \tau$ counts as $Q = 0$ (input strictly passive only),

@@ -1,6 +1,7 @@
 //! The Riccati route: closed forms, the pencil against the Hamiltonian, the definiteness of $\hat R$.
 
 use super::*;
+use approx::relative_eq;
 use nalgebra::dmatrix;
 
 fn lag(a: f64) -> StateSpace {
@@ -169,5 +170,26 @@ fn hamiltonian_route_matches_pencil_route() {
             max_abs(&(&ph - &pq)) < tol,
             "stabilizing = {stab}: {ph} vs {pq}"
         );
+    }
+}
+
+/// The balancing undoes a diagonal change of state coordinates: for the 3-state example in the
+/// coordinates $x = T\tilde x$, $T = \operatorname{diag}(2^{-12}, 2^{9}, 2^{20})$, the balancing
+/// $t'$ of the scaled data and $t$ of the original satisfy $t'_iT_i \approx t_i$ (to within
+/// $2^{\pm2}$: `dgebal` picks powers of two by a norm criterion), and the input part, set by
+/// $\hat R$ alone, is unchanged. Every balancing is a power of two.
+#[test]
+fn the_balancing_undoes_a_state_scaling() {
+    let sys = three_state_example();
+    let supply = SupplyRate::l2_gain(2, 2, 10.0).expect("valid");
+    let data = data_of(&sys, &supply);
+    let t = [2f64.powi(-12), 2f64.powi(9), 2f64.powi(20), 1.0, 1.0];
+    let d = balancing(&data).expect("dgebal");
+    let ds = balancing(&data.scaled(&t)).expect("dgebal");
+    assert_eq!((d.len(), ds.len()), (5, 5));
+    for i in 0..5 {
+        let ratio = ds[i] * t[i] / d[i];
+        assert!((0.25..=4.0).contains(&ratio), "{i}: {d:?} vs {ds:?}");
+        assert!(relative_eq!(ds[i], 2f64.powi(ds[i].log2().round() as i32)));
     }
 }
