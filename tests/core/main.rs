@@ -17,6 +17,7 @@ mod kyp_no_value;
 mod kyp_pencil;
 mod kyp_riccati;
 mod kyp_soundness;
+mod kyp_units;
 mod kyp_witness;
 mod lmi;
 mod lti;

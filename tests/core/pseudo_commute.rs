@@ -318,3 +318,45 @@ fn polynomial_schedules_on_different_breaks_are_compared_where_both_are_defined(
     let same = pseudo_commute::schedules_pseudo_commute(&poly(1.0), &poly(1.0), &eye, 4).unwrap();
     assert!(same.holds && same.exact, "{same:?}");
 }
+
+/// A scheduling matrix must be square of its side's size: for $S$ of $3\times2$, a $\Phi_u$ or
+/// $\Phi_y$ with only its row count wrong, or only its column count, is refused naming it and the
+/// accepted shape ($2\times2$ and $3\times3$); the right shapes are decided.
+#[test]
+fn a_scheduling_matrix_with_one_wrong_dimension_is_refused_naming_it() {
+    let s = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 1.0, 0.5, 0.5]);
+    let (eu, ey) = (DMatrix::identity(2, 2), DMatrix::identity(3, 3));
+    for (rows, cols) in [(2, 3), (3, 2), (1, 2), (2, 1)] {
+        let wrong = DMatrix::zeros(rows, cols);
+        let e = pseudo_commutes(&wrong, &ey, &s).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ScheduleError::Shape {
+                    name: "phi_u",
+                    expected_rows: 2,
+                    expected_cols: 2,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+    }
+    for (rows, cols) in [(3, 2), (2, 3), (3, 4), (4, 3)] {
+        let wrong = DMatrix::zeros(rows, cols);
+        let e = pseudo_commutes(&eu, &wrong, &s).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ScheduleError::Shape {
+                    name: "phi_y",
+                    expected_rows: 3,
+                    expected_cols: 3,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+    }
+    assert!(pseudo_commutes(&eu, &ey, &s).is_ok());
+}

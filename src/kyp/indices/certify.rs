@@ -83,7 +83,13 @@ pub(super) fn frequency_side<'a>(
         if !settings.riccati {
             return Ok(None);
         }
-        let th = backed_off(sys, f, theta, BACKOFF_STEPS[0]);
+        let th = backed_off(
+            sys,
+            f,
+            theta,
+            BACKOFF_STEPS[0],
+            !relative_first(sys, f, theta),
+        );
         let hints: Vec<f64> = [omega].into_iter().filter(|w| w.is_finite()).collect();
         let attempt = riccati_first_attempt(sys, &supply_at(&f.fam, th)?, &hints);
         let proved = attempt.out.certificate.is_some();
@@ -142,20 +148,36 @@ pub(super) fn frequency_side<'a>(
     })
 }
 
-/// $\theta^\star$ backed off by the relative step `beta` towards the feasible side (relative to
-/// $\max(|\theta^\star|, 10^{-3}\cdot\text{data scale})$).
-fn backed_off(sys: &StateSpace, f: &Family, theta_star: f64, beta: f64) -> f64 {
+/// $\theta^\star$ backed off by the relative step `beta` towards the feasible side: relative to
+/// $|\theta^\star|$ alone when `floored` is false, else to $\max(|\theta^\star|,
+/// 10^{-3}\cdot\text{data scale})$ (which also backs off from $\theta^\star = 0$).
+fn backed_off(sys: &StateSpace, f: &Family, theta_star: f64, beta: f64, floored: bool) -> f64 {
     let beta = if f.reports_square_root {
         2.0 * beta
     } else {
         beta
     };
-    let step = beta * theta_star.abs().max(data_scale(sys, f) * 1e-3);
+    let size = if floored {
+        theta_star.abs().max(data_scale(sys, f) * 1e-3)
+    } else {
+        theta_star.abs()
+    };
+    let step = beta * size;
     if f.maximize {
         theta_star - step
     } else {
         theta_star + step
     }
+}
+
+/// Whether certification first backs off relative to $|\theta^\star|$ alone: when
+/// $\theta^\star \ne 0$ lies below the floor $10^{-3}\cdot$data scale. The data scale (the
+/// largest entry of $A, B, C, D$) is not in the units of $\theta$: an L2 gain of $5\cdot10^{-7}$
+/// (outputs in small units, a stiff structure's displacement per newton) backed off by the
+/// floor was certified only at $2.4\times$ the gain, and with states in other units
+/// (the data scale $2^{60}$) at $2.4\times$ as well.
+fn relative_first(sys: &StateSpace, f: &Family, theta_star: f64) -> bool {
+    theta_star != 0.0 && theta_star.abs() < data_scale(sys, f) * 1e-3
 }
 
 /// The size of the data: the largest entry of the system and of the family's $S_0$.
@@ -225,7 +247,9 @@ fn sdp_optimum(
 }
 
 /// Back off from $\theta^\star$ until [`crate::kyp::primal_certificate`] proves the supply exactly;
-/// failing that, the smallest back-off with a `dissipative_within` certificate.
+/// failing that, the smallest back-off with a `dissipative_within` certificate. Where
+/// [`relative_first`], the back-offs relative to $|\theta^\star|$ are tried first and their
+/// exact certificate taken; failing one, the floored back-offs decide (they reach further).
 pub(super) fn certify_near(
     sys: &StateSpace,
     kind: &IndexKind,
@@ -233,7 +257,37 @@ pub(super) fn certify_near(
     theta_star: f64,
     omega_star: f64,
     settings: &KypSettings,
+    offered: Option<Box<Offered>>,
+) -> Result<(f64, Certificate), KypError> {
+    let search = |offered, floored| {
+        certify_near_with(
+            sys, kind, f, theta_star, omega_star, settings, offered, floored,
+        )
+    };
+    if !relative_first(sys, f, theta_star) {
+        return search(offered, true);
+    }
+    let relative = search(offered, false);
+    if matches!(&relative, Ok((_, c)) if c.eta == 0.0) {
+        return relative;
+    }
+    // A `within` certificate so close to θ* can lie past the index itself (where Π is singular
+    // at it, `kyp::a_bracket_is_never_inverted_where_pi_is_singular_everywhere`): only an exact
+    // one is taken from the relative back-offs.
+    search(None, true)
+}
+
+/// [`certify_near`] with the back-offs of [`backed_off`] (`floored` or not).
+#[allow(clippy::too_many_arguments)]
+fn certify_near_with(
+    sys: &StateSpace,
+    kind: &IndexKind,
+    f: &Family,
+    theta_star: f64,
+    omega_star: f64,
+    settings: &KypSettings,
     mut offered: Option<Box<Offered>>,
+    floored: bool,
 ) -> Result<(f64, Certificate), KypError> {
     // Identity, not closeness, here and below: the level set returns the offered θ itself as
     // its feasible side when the offer was proved.
@@ -246,7 +300,7 @@ pub(super) fn certify_near(
     // Where the index is attained the Popov function of a backed-off supply is smallest: the
     // margin estimate of the Riccati route must see that frequency.
     let hints: Vec<f64> = [omega_star].into_iter().filter(|w| w.is_finite()).collect();
-    let at = |beta: f64| backed_off(sys, f, theta_star, beta);
+    let at = |beta: f64| backed_off(sys, f, theta_star, beta, floored);
     let mut within: Option<(usize, f64, Certificate)> = None;
     let mut best: Option<(f64, Certificate)> = None;
     let mut attempt_at = |k: usize| -> Result<bool, KypError> {
@@ -289,7 +343,7 @@ pub(super) fn certify_near(
         }
     }
     if best.is_none() && within.is_none() {
-        best = beyond_the_backoffs(sys, f, theta_star, settings, &hints)?;
+        best = beyond_the_backoffs(sys, f, theta_star, settings, &hints, floored)?;
     }
     best.or(within.map(|(_, th, c)| (th, c)))
         .ok_or_else(|| KypError::Numerical {
@@ -313,6 +367,7 @@ fn beyond_the_backoffs(
     theta_star: f64,
     settings: &KypSettings,
     hints: &[f64],
+    floored: bool,
 ) -> Result<Option<(f64, Certificate)>, KypError> {
     // The SDP (n⁶) is not solved for each of up to 49 values; its size limit of zero skips it.
     let riccati_only = KypSettings {
@@ -323,7 +378,7 @@ fn beyond_the_backoffs(
         let supply = supply_at(&f.fam, th)?;
         Ok(crate::kyp::primal_certificate(sys, &supply, &riccati_only, hints)?.certificate)
     };
-    let at = |beta: f64| backed_off(sys, f, theta_star, beta);
+    let at = |beta: f64| backed_off(sys, f, theta_star, beta, floored);
     storage_side_search(at, proved)
 }
 

@@ -49,7 +49,7 @@ fn the_offered_certificate_is_the_one_after_the_level_test() {
         let IndexAnswer::Certified(b) = answer else {
             panic!("seed {seed}: {answer:?}")
         };
-        let th = backed_off(&sys, &f, feasible, BACKOFF_STEPS[0]);
+        let th = backed_off(&sys, &f, feasible, BACKOFF_STEPS[0], true);
         let bits = |x: f64| x.to_bits();
         assert_eq!(
             (bits(b.value), bits(b.lower), bits(b.omega)),
