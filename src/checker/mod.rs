@@ -393,7 +393,7 @@ pub fn check(
     plant.check_claim(supply, weights)?;
     let claim = normalize::normalized(plant, supply, weights)?;
     let ones = vec![1.0; weights.len()];
-    let (rel, worst) = forms(&claim.plant, &claim.supply, claim.zero)?;
+    let (rel, worst) = forms(&claim.plant, &claim.supply, &ones, claim.zero)?;
     let min_relative = worst.relative;
     let holds = min_relative >= -worst.tolerance;
     let witness = if holds {
@@ -425,15 +425,17 @@ struct Worst {
 }
 
 /// $\lambda_{\min}(J_k)/\mathrm{scale}(J_k)$ for $k = 1..K$ and the worst horizon, for a
-/// normalized claim (unit weights; `zero` when it is zero, and then every $J_k = 0$ exactly).
+/// normalized claim (its unit `weights`; `zero` when it is zero, and then every $J_k = 0$
+/// exactly).
 fn forms(
     plant: &ScheduledLti,
     supply: &SupplyRate,
+    weights: &[f64],
     zero: bool,
 ) -> Result<(Vec<f64>, Worst), CheckerError> {
     let (n, nu, kk) = (plant.n_x(), plant.n_u(), plant.intervals());
     let a = plant.a();
-    let pt = plant.p_tilde(&vec![1.0; plant.subsystems.len()]);
+    let pt = plant.p_tilde(weights);
     let pnorm = norm2(&pt);
     // X: z ↦ x(t_k); acc: accumulated supply form.
     let mut x = DMatrix::identity(n, n);

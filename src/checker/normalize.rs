@@ -36,17 +36,17 @@ pub(super) fn normalized(
     supply: &SupplyRate,
     weights: &[f64],
 ) -> Result<Normalized, CheckerError> {
-    let storage_exp = |w: f64, p: &DMatrix<f64>| Some(exponent(w)? + exponent(max_abs(p))?);
+    // (exponent of w_i, exponent of max|P_i|), each computed once.
+    let storage_exps: Vec<(Option<i32>, Option<i32>)> = plant
+        .subsystems
+        .iter()
+        .zip(weights)
+        .map(|(s, w)| (exponent(*w), exponent(max_abs(&s.storage))))
+        .collect();
     let e = [supply.q(), supply.s(), supply.r()]
         .into_iter()
         .filter_map(|m| exponent(max_abs(m)))
-        .chain(
-            plant
-                .subsystems
-                .iter()
-                .zip(weights)
-                .filter_map(|(s, w)| storage_exp(*w, &s.storage)),
-        )
+        .chain(storage_exps.iter().filter_map(|&(ew, ep)| Some(ew? + ep?)))
         .max();
     // No nonzero coefficient: the zero claim, whose forms are exactly zero (its storages
     // w_iP_i are zero too, so they are scaled to zero below).
@@ -59,12 +59,14 @@ pub(super) fn normalized(
         scaled(supply.r(), -e),
     )?;
     let mut plant_n = plant.clone();
-    for (s, w) in plant_n.subsystems.iter_mut().zip(weights) {
+    for ((s, w), &(ew, ep)) in plant_n
+        .subsystems
+        .iter_mut()
+        .zip(weights)
+        .zip(&storage_exps)
+    {
         // w_i P_i / 2^e = (w_i / 2^{e_w}) (P_i / 2^{e_p}) 2^{e_w + e_p - e}: both factors below 2.
-        let (ew, ep) = (
-            exponent(*w).unwrap_or(0),
-            exponent(max_abs(&s.storage)).unwrap_or(0),
-        );
+        let (ew, ep) = (ew.unwrap_or(0), ep.unwrap_or(0));
         let wm = ldexp(*w, -ew);
         s.storage = s.storage.map(|v| ldexp(wm * ldexp(v, -ep), ew + ep - e));
     }
