@@ -219,3 +219,44 @@ fn the_zero_claim_holds() {
         .iter()
         .all(|v| relative_eq!(*v, 0.0)));
 }
+
+/// A lightly damped mode, $\ddot q + 2\zeta\dot q + q = u$, $y = \dot q$, $\zeta = 10^{-3}$, with
+/// the energy $V = (q^2 + \dot q^2)/2$: $\dot V = uy - 2\zeta y^2$ exactly. So the claim
+/// $uy - \varepsilon y^2$ (with storage $V$) holds for $\varepsilon \le 2\zeta$, losslessly at
+/// $\varepsilon = 2\zeta$ ($J_k = 0$), and fails for $\varepsilon = 1.01\cdot2\zeta$
+/// ($J_k(x_0, 0) = -0.02\zeta\int y^2 < 0$). Scaled by $c$ from $10^{-300}$ to $10^{300}$ (claim
+/// and storage alike) the verdicts are these, and each refutation has a witness confirmed by
+/// simulation.
+#[test]
+fn a_lightly_damped_mode_is_decided_at_every_magnitude() {
+    let z = 1e-3;
+    let sys = StateSpace::new(
+        DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, -2.0 * z]),
+        DMatrix::from_row_slice(2, 1, &[0.0, 1.0]),
+        DMatrix::from_row_slice(1, 2, &[0.0, 1.0]),
+        m1(0.0),
+    )
+    .unwrap();
+    let t: Vec<f64> = (0..=8).map(|k| f64::from(k) * 2.5).collect();
+    let one = SampledSchedule::constant(t, DMatrix::identity(1, 1)).unwrap();
+    for c in [1.0, 1e160, 1e300, 1e-160, 1e-300] {
+        let plant = ScheduledLti::new(
+            vec![LtiSubsystem {
+                system: sys.clone(),
+                storage: DMatrix::identity(2, 2) * (0.5 * c),
+            }],
+            vec![one.clone()],
+            vec![one.clone()],
+        )
+        .unwrap();
+        for (eps, holds) in [(0.0, true), (2.0 * z, true), (1.01 * 2.0 * z, false)] {
+            let claim = SupplyRate::new(m1(-eps * c), m1(0.5 * c), m1(0.0)).unwrap();
+            let r = check(&plant, &claim, &[1.0], &CheckerSettings::default()).unwrap();
+            assert_eq!(r.holds, holds, "c = {c:e}, ε = {eps:e}: {r:?}");
+            if !holds {
+                let w = r.witness.expect("a refutation has a witness");
+                assert!(w.confirmed && w.exact_value < 0.0, "c = {c:e}: {w:?}");
+            }
+        }
+    }
+}
