@@ -9,10 +9,10 @@ use nalgebra::{Complex, DMatrix};
 
 mod inverse;
 mod schur;
-pub(crate) use inverse::inverse;
+pub(crate) use inverse::complex_inverse;
 pub(crate) use schur::{
-    eigenvalues_dgeev, invariant_subspace_right_of, lyapunov, real_schur, reordered_schur_vectors,
-    with_workspace, LyapunovSolver, RealSchur,
+    eigenvalues_dgeev, invariant_subspace_right_of, lyapunov, quasi_triangular_lyapunov,
+    real_schur, reordered_schur_vectors, with_workspace, LyapunovSolver, RealSchur,
 };
 
 pub(crate) type CMatrix = DMatrix<Complex<f64>>;

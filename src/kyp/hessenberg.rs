@@ -59,41 +59,40 @@ impl ShiftedHessenberg {
         // The pivot row carried from column to column (entries c..n at step c).
         let (mut wr, mut wi) = (self.neg_rows[..n].to_vec(), vec![0.0; n]);
         wi[0] = omega;
-        // The original row c + 1, restricted to the columns c..n.
-        let (mut or, mut oi) = (vec![0.0; n], vec![0.0; n]);
         let mut y = ColumnMajor::from(rhs);
         for c in 0..n - 1 {
-            let len = n - c;
-            or[..len].copy_from_slice(&self.neg_rows[(c + 1) * n + c..(c + 2) * n]);
-            oi[..len].fill(0.0);
-            oi[1] = omega;
-            let (o, w) = (
-                (&mut or[..len], &mut oi[..len]),
-                (&mut wr[c..], &mut wi[c..]),
-            );
+            // The original row c + 1 of jωI − H in the columns c..n: real part `orow`,
+            // imaginary part ω in its second entry and 0 elsewhere.
+            let orow = &self.neg_rows[(c + 1) * n + c..(c + 2) * n];
+            let (w_r, w_i) = (&mut wr[c..], &mut wi[c..]);
             // Swap when the next row's leading entry is larger: the pivot row is then the
             // original one and the carried row is updated.
-            let swap = o.0[0].abs() + o.1[0].abs() > w.0[0].abs() + w.1[0].abs();
-            let ((pr, pi), (xr, xi)) = if swap {
+            let swap = orow[0].abs() > w_r[0].abs() + w_i[0].abs();
+            if swap {
                 y.swap_rows(c);
-                (o, w)
+                let l = Complex::new(w_r[0], w_i[0]) / Complex::new(orow[0], 0.0);
+                u.push_original_row(orow, omega);
+                if l1(l) != 0.0 {
+                    sub_scaled_original(w_r, w_i, l, orow, omega);
+                    y.eliminate(c, l);
+                }
             } else {
-                (w, o)
-            };
-            let pivot = Complex::new(pr[0], pi[0]);
-            if l1(pivot) == 0.0 {
-                return None;
-            }
-            let l = Complex::new(xr[0], xi[0]) / pivot;
-            u.push_row(pr, pi);
-            if l1(l) != 0.0 {
-                sub_scaled(xr, xi, l, pr, pi);
-                y.eliminate(c, l);
-            }
-            if !swap {
-                // The updated original row is carried to the next column.
-                wr[c..].copy_from_slice(&or[..len]);
-                wi[c..].copy_from_slice(&oi[..len]);
+                let pivot = Complex::new(w_r[0], w_i[0]);
+                if l1(pivot) == 0.0 {
+                    return None;
+                }
+                let l = Complex::new(orow[0], 0.0) / pivot;
+                u.push_row(w_r, w_i);
+                // The updated original row is carried to the next column, written over the
+                // pivot row (each entry read before it is replaced).
+                if l1(l) != 0.0 {
+                    carry_updated_original(w_r, w_i, l, orow, omega);
+                    y.eliminate(c, l);
+                } else {
+                    w_r.copy_from_slice(orow);
+                    w_i.fill(0.0);
+                    w_i[1] = omega;
+                }
             }
         }
         u.push_row(&wr[n - 1..], &wi[n - 1..]);
@@ -107,13 +106,25 @@ impl ShiftedHessenberg {
     }
 }
 
-/// $x \leftarrow x - l v$ entrywise for complex vectors held as real and imaginary parts, with
-/// the products of `Complex`'s `Mul` ($\operatorname{Re} = ac - bd$, $\operatorname{Im} = ad + bc$).
-fn sub_scaled(xr: &mut [f64], xi: &mut [f64], l: Complex<f64>, vr: &[f64], vi: &[f64]) {
-    for (((xr, xi), vr), vi) in xr.iter_mut().zip(xi.iter_mut()).zip(vr).zip(vi) {
-        let (pr, pi) = (l.re * vr - l.im * vi, l.re * vi + l.im * vr);
-        *xr -= pr;
-        *xi -= pi;
+/// $w \leftarrow w - l v$ entrywise, $v$ the original row (real part `vr`, imaginary part
+/// `omega` in its second entry and 0 elsewhere), with the products of `Complex`'s `Mul`
+/// ($\operatorname{Re} = ac - bd$, $\operatorname{Im} = ad + bc$), the zeros included.
+fn sub_scaled_original(wr: &mut [f64], wi: &mut [f64], l: Complex<f64>, vr: &[f64], omega: f64) {
+    for (k, ((wr, wi), vr)) in wr.iter_mut().zip(wi.iter_mut()).zip(vr).enumerate() {
+        let vi = if k == 1 { omega } else { 0.0 };
+        *wr -= l.re * vr - l.im * vi;
+        *wi -= l.re * vi + l.im * vr;
+    }
+}
+
+/// $w \leftarrow o - l w$ entrywise, $o$ the original row (as in [`sub_scaled_original`]):
+/// the carried row replaced by the updated original one.
+fn carry_updated_original(wr: &mut [f64], wi: &mut [f64], l: Complex<f64>, or: &[f64], omega: f64) {
+    for (k, ((wr, wi), or)) in wr.iter_mut().zip(wi.iter_mut()).zip(or).enumerate() {
+        let oi = if k == 1 { omega } else { 0.0 };
+        let (pr, pi) = (*wr, *wi);
+        *wr = or - (l.re * pr - l.im * pi);
+        *wi = oi - (l.re * pi + l.im * pr);
     }
 }
 
@@ -173,6 +184,15 @@ impl Rows {
     fn push_row(&mut self, re: &[f64], im: &[f64]) {
         self.re.extend_from_slice(re);
         self.im.extend_from_slice(im);
+    }
+
+    /// The next row of $U$, an original row of $j\omega I - H$ (real part `re`, imaginary part
+    /// `omega` in its second entry and 0 elsewhere).
+    fn push_original_row(&mut self, re: &[f64], omega: f64) {
+        let start = self.im.len();
+        self.re.extend_from_slice(re);
+        self.im.resize(start + re.len(), 0.0);
+        self.im[start + 1] = omega;
     }
 
     /// $Y \leftarrow U^{-1}Y$ (`None` on an exactly zero diagonal entry).

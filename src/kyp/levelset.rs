@@ -373,7 +373,8 @@ fn family<'a>(
 }
 
 /// Initial $\bar t_{ub}$ over the grid (with 0 and ∞), refined near its least samples
-/// ([`refine_bound`]), and the size of $t$ in the data.
+/// ([`refine_bound`]; adjacent ones, often the two sides of one resonance peak, in one
+/// interval), and the size of $t$ in the data.
 fn initial_bound(f: &Family) -> Result<Option<(f64, f64, f64)>, KypError> {
     let mut samples = Vec::new();
     let mut t_scale = 0.0_f64;
@@ -388,8 +389,10 @@ fn initial_bound(f: &Family) -> Result<Option<(f64, f64, f64)>, KypError> {
         return Ok(None);
     };
     let mut best = (l, f.ev.grid[i]);
-    for &(_, i) in samples.iter().take(PEAK_CANDIDATES) {
-        if let Some((l, w)) = refine_bound(f, i)? {
+    let mut least: Vec<usize> = samples.iter().take(PEAK_CANDIDATES).map(|s| s.1).collect();
+    least.sort_unstable();
+    for run in least.chunk_by(|a, b| b - a == 1) {
+        if let Some((l, w)) = refine_bound(f, run[0], run[run.len() - 1])? {
             if l < best.0 {
                 best = (l, w);
             }
@@ -399,13 +402,13 @@ fn initial_bound(f: &Family) -> Result<Option<(f64, f64, f64)>, KypError> {
 }
 
 /// The least $\bar t$ found by golden-section steps on $\log\omega$ between the grid neighbours
-/// of sample `i` (`None` at $0$ or $\infty$). Every value is an evaluated $\bar t(\omega)$, so
+/// of the samples `first..=last` (`None` at $0$ or $\infty$). Every value is an evaluated $\bar t(\omega)$, so
 /// still at least the index: only the number of level tests depends on it (a bound already at
 /// the peak leaves one, the feasible one), and on a lightly damped resonance the peak lies
 /// between any grid's samples.
-fn refine_bound(f: &Family, i: usize) -> Result<Option<(f64, f64)>, KypError> {
+fn refine_bound(f: &Family, first: usize, last: usize) -> Result<Option<(f64, f64)>, KypError> {
     let grid = &f.ev.grid;
-    let (Some(&lo), Some(&hi)) = (grid.get(i.wrapping_sub(1)), grid.get(i + 1)) else {
+    let (Some(&lo), Some(&hi)) = (grid.get(first.wrapping_sub(1)), grid.get(last + 1)) else {
         return Ok(None);
     };
     if !(lo > 0.0 && hi.is_finite() && lo < hi) {

@@ -231,13 +231,22 @@ pub(crate) fn assess(sys: &StateSpace, supply: &SupplyRate, p: &DMatrix<f64>) ->
 /// $M(P) \preceq 0$, from the compensated evaluation ([`exact::kyp_compensated`], about
 /// $O(n^3)$ more work, whose error is about $u|M(P)|$ rather than $\gamma_K|P||A|$): the
 /// smaller of the two proved bounds; with the computed $\lambda_{\min}(-M(P))$ the first proof
-/// placed its shifts from.
+/// placed its shifts from. When [`proof::a_priori_hopeless`] shows that the a-priori bound cannot
+/// prove $M(P) \preceq 0$, the compensated evaluation goes first and the a-priori bound is
+/// computed only if it fails.
 fn larger_system_bound(
     sys: &StateSpace,
     supply: &SupplyRate,
     p: &DMatrix<f64>,
     eval: &proof::KypEvaluation,
 ) -> (Option<f64>, Option<f64>) {
+    if proof::a_priori_hopeless(&eval.m, &eval.error_entries, sys.n_x()) {
+        let compensated = exact::kyp_compensated(sys, supply, p)
+            .and_then(|(m, err)| proof::lmi_upper_bound_exact(&m, &err));
+        if compensated.is_some() {
+            return (compensated, None);
+        }
+    }
     let (lower, neg_m_eig) = proof::entrywise_bound_and_estimate(&(-&eval.m), &eval.error_entries);
     let plain = lower.map(|l| -l);
     if plain.is_some_and(|b| b <= 0.0) {

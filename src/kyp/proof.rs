@@ -262,6 +262,42 @@ pub(crate) fn lmi_upper_bound_exact(m: &DMatrix<f64>, err: &DMatrix<f64>) -> Opt
     })
 }
 
+/// Whether the a-priori error `err` of a computed KYP matrix `m` (states first, `n` of them)
+/// is too large for [`entrywise_bound_and_estimate`] to prove $-M \succ 0$, shown by a
+/// Rayleigh quotient instead of an eigenvalue solve: with $X = -M = \begin{bmatrix}X_{11} &
+/// X_{12}\\ X_{21} & X_{22}\end{bmatrix}$, $X_{22} \succ 0$ and $v_i = [e_i;
+/// -X_{22}^{-1}X_{21}e_i]$, $\lambda_{\min}(X) \le v_i^\top Xv_i/\|v_i\|^2 = S_{ii}/\|v_i\|^2$
+/// with $S$ the Schur complement of $X_{22}$ (at a Riccati storage, $\eta I$ minus the
+/// residual: tiny). The proof needs $\lambda_{\min}$ above the error's row-sum norm, in the
+/// user's units or after the power-of-two equilibration; when the least quotient is below it
+/// in both, only the compensated evaluation can decide. A heuristic of cost $O(n^2)$ for the
+/// order of two proofs, each sound: it decides no verdict.
+pub(crate) fn a_priori_hopeless(m: &DMatrix<f64>, err: &DMatrix<f64>, n: usize) -> bool {
+    let d = m.nrows();
+    if n == 0 || n >= d {
+        return false;
+    }
+    let quotient_below = |x: &DMatrix<f64>, e: &DMatrix<f64>| -> bool {
+        let Some(chol) = x.view((n, n), (d - n, d - n)).into_owned().cholesky() else {
+            return false;
+        };
+        let w = chol.solve(&x.view((n, 0), (d - n, n)).into_owned());
+        let least = (0..n)
+            .map(|i| {
+                let s = x[(i, i)] - x.view((i, n), (1, d - n)).dot(&w.column(i).transpose());
+                s / (1.0 + w.column(i).norm_squared())
+            })
+            .fold(f64::INFINITY, f64::min);
+        let top = (0..d).map(|i| e.row(i).sum()).fold(0.0_f64, f64::max);
+        least.is_finite() && least <= top
+    };
+    let x = -m;
+    let scale: Vec<f64> = (0..d).map(|i| equilibrating_power(x[(i, i)])).collect();
+    let xs = DMatrix::from_fn(d, d, |i, j| x[(i, j)] * scale[i] * scale[j]);
+    let es = DMatrix::from_fn(d, d, |i, j| err[(i, j)] * scale[i] * scale[j]);
+    quotient_below(&x, err) && quotient_below(&xs, &es)
+}
+
 /// $\mathrm{fl}(M(P))$ (symmetrized) and a bound on $\|\mathrm{fl}(M(P)) - M(P)\|_2$.
 pub(crate) struct KypEvaluation {
     /// The computed KYP matrix.

@@ -389,3 +389,57 @@ fn gamma_is_ku_over_one_minus_ku() {
         approx::assert_relative_eq!(g * (1.0 - ku), ku, epsilon = 0.0, max_relative = 4.0 * U);
     }
 }
+
+/// Only rows that are zero in both the exactly evaluated $M$ and its error bound are set aside
+/// by [`lmi_upper_bound_exact`]: the exact $M = \operatorname{diag}(-1, 1)$ with no error has
+/// $\lambda_{\max} = 1$, and a row that is zero in $M$ but carries an error $10^{-3}$ allows
+/// $\lambda_{\max} = 10^{-3}$; neither bound may be $\le 0$ (setting such a row aside would
+/// prove $M \preceq 0$ for a matrix that is not).
+#[test]
+fn a_row_is_set_aside_only_when_it_is_zero_in_m_and_in_the_error() {
+    let m = nalgebra::dmatrix![-1.0, 0.0; 0.0, 1.0];
+    let b = lmi_upper_bound_exact(&m, &DMatrix::zeros(2, 2)).expect("a bound");
+    assert!(b >= 1.0 - 1e-12, "{b:e}");
+    let m = nalgebra::dmatrix![-1.0, 0.0; 0.0, 0.0];
+    let mut err = DMatrix::zeros(2, 2);
+    err[(1, 1)] = 1e-3;
+    let b = lmi_upper_bound_exact(&m, &err).expect("a bound");
+    assert!(b >= 1e-3 * (1.0 - 1e-12), "{b:e}");
+    let m = nalgebra::dmatrix![-1.0, 0.0; 0.0, 0.0];
+    let b = lmi_upper_bound_exact(&m, &DMatrix::zeros(2, 2)).expect("a bound");
+    assert!(
+        b.abs() <= 1e-300,
+        "an exact zero row is an exact zero eigenvalue: {b:e}"
+    );
+}
+
+/// [`a_priori_hopeless`] reads the Rayleigh quotients of the Schur complement of the input
+/// block: for $-M = \begin{bmatrix} \delta I + ww^\top/r & w \\ w^\top & r\end{bmatrix}$ (Schur
+/// complement $\delta I$, here $n = 3$) with the a-priori error $10^{-6}$ in every entry, a
+/// margin $\delta = 10^{-8}$ is below the error's row sums (hopeless) and $\delta = 10^{-2}$ above
+/// them; a matrix without a definite input block ($r \le 0$) is never called hopeless.
+#[test]
+fn the_a_priori_bound_is_hopeless_only_below_its_error() {
+    let w = nalgebra::dvector![0.7, -1.3, 2.1];
+    let minus_m = |delta: f64, r: f64| {
+        let mut x = DMatrix::zeros(4, 4);
+        let top = DMatrix::identity(3, 3) * delta + &w * w.transpose() / r.abs().max(1e-300);
+        x.view_mut((0, 0), (3, 3)).copy_from(&top);
+        x.view_mut((0, 3), (3, 1)).copy_from(&w);
+        x.view_mut((3, 0), (1, 3)).copy_from(&w.transpose());
+        x[(3, 3)] = r;
+        x
+    };
+    let err = DMatrix::from_element(4, 4, 1e-6);
+    assert!(a_priori_hopeless(&(-minus_m(1e-8, 2.0)), &err, 3));
+    assert!(!a_priori_hopeless(&(-minus_m(1e-2, 2.0)), &err, 3));
+    assert!(!a_priori_hopeless(&(-minus_m(1e-8, -2.0)), &err, 3));
+    assert!(!a_priori_hopeless(&(-minus_m(1e-8, 2.0)), &err, 0));
+    // Where it is hopeless the a-priori bound indeed proves nothing, and where it is not, it does.
+    let proves = |delta: f64| {
+        entrywise_bound_and_estimate(&minus_m(delta, 2.0), &err)
+            .0
+            .is_some_and(|b| b > 0.0)
+    };
+    assert!(!proves(1e-8) && proves(1e-2));
+}

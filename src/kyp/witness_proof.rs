@@ -40,6 +40,7 @@ use nalgebra::Complex;
 use nalgebra::{DMatrix, DVector};
 
 use super::proof::{gamma, U};
+use crate::linalg::CMatrix;
 use crate::lti::StateSpace;
 use crate::supply::SupplyRate;
 
@@ -80,26 +81,32 @@ pub(crate) fn prove(
     (phi < -err).then_some((phi + err) * (1.0 - 4.0 * U))
 }
 
-/// $K = \begin{bmatrix}-A & -\omega I\\ \omega I & -A\end{bmatrix}$.
-fn real_form(a: &DMatrix<f64>, omega: f64) -> DMatrix<f64> {
+/// The approximate inverse $Y$ of $K = \begin{bmatrix}-A & -\omega I\\ \omega I &
+/// -A\end{bmatrix}$, the real form of $X = j\omega I - A$: $Y$ is the real form
+/// $\begin{bmatrix}W_r & -W_i\\ W_i & W_r\end{bmatrix}$ of $W \approx X^{-1}$ (a complex QR of
+/// size $n$, half the flops of a real one of size $2n$), and $W$ itself.
+fn approximate_inverse(a: &DMatrix<f64>, omega: f64) -> Option<(DMatrix<f64>, CMatrix)> {
     let n = a.nrows();
-    let mut k = DMatrix::zeros(2 * n, 2 * n);
-    k.view_mut((0, 0), (n, n)).copy_from(&(-a));
-    k.view_mut((n, n), (n, n)).copy_from(&(-a));
-    for i in 0..n {
-        k[(i, n + i)] = -omega;
-        k[(n + i, i)] = omega;
-    }
-    k
+    let x = CMatrix::from_fn(n, n, |i, j| {
+        Complex::new(-a[(i, j)], if i == j { omega } else { 0.0 })
+    });
+    let w = crate::linalg::complex_inverse(&x).ok().flatten()?;
+    let y = DMatrix::from_fn(2 * n, 2 * n, |i, j| {
+        let z = w[(i % n, j % n)];
+        match (i < n, j < n) {
+            (true, true) | (false, false) => z.re,
+            (true, false) => -z.im,
+            (false, true) => z.im,
+        }
+    });
+    Some((y, w))
 }
 
 /// $\tilde z$ and a proved bound on $\|z - \tilde z\|_\infty$ (steps 1 and 2).
 fn state_response(sys: &StateSpace, omega: f64, v: &DVector<f64>) -> Option<(DVector<f64>, f64)> {
     let (n, m) = (sys.n_x(), sys.n_u());
-    let k = real_form(sys.a(), omega);
-    // LAPACK's blocked QR (`linalg::inverse`), not nalgebra's unblocked LU: at n = 400 K is
-    // 800 × 800.
-    let y = crate::linalg::inverse(&k).ok().flatten()?;
+    // LAPACK's blocked QR (`linalg::complex_inverse`), not nalgebra's unblocked LU.
+    let (y, w) = approximate_inverse(sys.a(), omega)?;
     let b = sys.b();
     let rhs = DVector::from_iterator(
         2 * n,
@@ -116,7 +123,7 @@ fn state_response(sys: &StateSpace, omega: f64, v: &DVector<f64>) -> Option<(DVe
     if !z.iter().chain(y.iter()).all(|x| x.is_finite()) {
         return None;
     }
-    let theta = inverse_defect(&k, &y);
+    let theta = inverse_defect(sys.a(), omega, &w, &y);
     if !(theta <= 0.5) {
         return None;
     }
@@ -129,20 +136,33 @@ fn state_response(sys: &StateSpace, omega: f64, v: &DVector<f64>) -> Option<(DVe
 }
 
 /// A proved $\theta \ge \|I - YK\|_\infty$: $\|\mathrm{fl}(I - YK)\|_\infty(1 + u) +
-/// \gamma_{2n}\||Y||K|\mathbf 1\|_\infty$, doubled.
-fn inverse_defect(k: &DMatrix<f64>, y: &DMatrix<f64>) -> f64 {
-    let d = k.nrows();
-    let e = DMatrix::identity(d, d) - y * k;
-    let row_sums = |m: &DMatrix<f64>| -> DVector<f64> {
-        DVector::from_iterator(
-            d,
-            m.row_iter().map(|r| r.iter().map(|x| x.abs()).sum::<f64>()),
-        )
-    };
-    let e_norm = row_sums(&e).max();
-    let k_rows = row_sums(k);
+/// \gamma_{2n}\||Y||K|\mathbf 1\|_\infty$, doubled. With $Y$ the real form of $W$,
+/// $I - YK$ is the real form of $E = I - WX = I + WA - j\omega W$, whose real-form rows have
+/// the absolute sums $\sum_j |\operatorname{Re}E_{ij}| + |\operatorname{Im}E_{ij}|$; each entry
+/// of $WX$ is a sum of $n + 1$ products (the zeros of $K$ left out), within the bound
+/// $\gamma_{2n}$ of a sum of $2n$ in any order.
+fn inverse_defect(a: &DMatrix<f64>, omega: f64, w: &CMatrix, y: &DMatrix<f64>) -> f64 {
+    let n = a.nrows();
+    let (wr, wi) = (w.map(|z| z.re), w.map(|z| z.im));
+    // Re E = I + W_r A + ω W_i, Im E = W_i A − ω W_r.
+    let (er, ei) = (&wr * a + &wi * omega, &wi * a - &wr * omega);
+    let e_norm = (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| {
+                    let delta = if i == j { 1.0 } else { 0.0 };
+                    (delta + er[(i, j)]).abs() + ei[(i, j)].abs()
+                })
+                .sum::<f64>()
+        })
+        .fold(0.0_f64, f64::max);
+    // Row sums of |K|: Σ_j |a_ij| + |ω|, the same in both halves.
+    let a_rows: Vec<f64> = (0..n)
+        .map(|i| a.row(i).iter().map(|x| x.abs()).sum::<f64>() + omega.abs())
+        .collect();
+    let k_rows = DVector::from_iterator(2 * n, a_rows.iter().chain(&a_rows).copied());
     let yk = (y.abs() * k_rows).amax();
-    let theta = 2.0 * (e_norm * (1.0 + U) + gamma(d) * yk);
+    let theta = 2.0 * (e_norm * (1.0 + U) + gamma(2 * n) * yk);
     if theta.is_finite() {
         theta
     } else {
@@ -327,20 +347,61 @@ mod tests {
     }
 
     /// The bound on $\|I - YK\|_\infty$ is the stated formula $2(\|\mathrm{fl}(I - YK)\|_\infty
-    /// (1 + u) + \gamma_d\||Y||K|\mathbf 1\|_\infty)$, on data where $I - YK$ is exact:
-    /// $K = [1, 1; 0, 1]$ and $Y = [1, -1; 0, 1 - 2^{-10}]$ give $I - YK = \operatorname{diag}(0,
-    /// 2^{-10})$ and $|Y||K|\mathbf 1 = (3, 1 - 2^{-10})$.
+    /// (1 + u) + \gamma_{2n}\||Y||K|\mathbf 1\|_\infty)$, on data where $I - YK$ is exact:
+    /// $A = 1$, $\omega = 1$ ($X = j - 1$) and $W = -(1 - 2^{-10})(1 + j)/2$ give
+    /// $I - WX = 2^{-10}$, $|Y|$ with row sums $1 - 2^{-10}$ and $|K|$ with row sums 2.
     #[test]
     fn the_inverse_defect_is_the_stated_formula() {
-        let k = dmatrix![1.0, 1.0; 0.0, 1.0];
-        let y = dmatrix![1.0, -1.0; 0.0, 1.0 - 2f64.powi(-10)];
-        let want = 2.0 * (2f64.powi(-10) * (1.0 + U) + gamma(2) * 3.0);
+        let a = dmatrix![1.0];
+        let h = -0.5 + 2f64.powi(-11);
+        let w = CMatrix::from_element(1, 1, Complex::new(h, h));
+        let y = dmatrix![h, -h; h, h];
+        let want = 2.0 * (2f64.powi(-10) * (1.0 + U) + gamma(2) * 2.0 * (1.0 - 2f64.powi(-10)));
         assert_relative_eq!(
-            inverse_defect(&k, &y),
+            inverse_defect(&a, 1.0, &w, &y),
             want,
             epsilon = 0.0,
             max_relative = 1e-15
         );
+    }
+
+    /// The structured defect (products with $A$ of size $n$) bounds the defect of the dense
+    /// real form: on random $A$ of sizes 1 to 12, $\omega$ from $10^{-3}$ to $10^3$ and the
+    /// computed $W$, it is at least $\|I - YK\|_\infty$ evaluated densely (with $K$ the real
+    /// form $\begin{bmatrix}-A & -\omega I\\ \omega I & -A\end{bmatrix}$), and within a factor
+    /// $2(1 + 10^{-6})$ of the dense formula's own value.
+    #[test]
+    fn the_structured_defect_bounds_the_dense_one() {
+        let mut g = crate::generators::instances::rng(41);
+        for n in 1..=12 {
+            for omega in [1e-3, 0.7, 1e3] {
+                let a = crate::generators::instances::randn(&mut g, n, n);
+                let (y, w) = approximate_inverse(&a, omega).expect("invertible");
+                let mut k = DMatrix::zeros(2 * n, 2 * n);
+                k.view_mut((0, 0), (n, n)).copy_from(&(-&a));
+                k.view_mut((n, n), (n, n)).copy_from(&(-&a));
+                for i in 0..n {
+                    k[(i, n + i)] = -omega;
+                    k[(n + i, i)] = omega;
+                }
+                let e = DMatrix::identity(2 * n, 2 * n) - &y * &k;
+                let dense = (0..2 * n)
+                    .map(|i| e.row(i).iter().map(|x| x.abs()).sum::<f64>())
+                    .fold(0.0_f64, f64::max);
+                let yk = (y.abs() * k.abs() * DVector::from_element(2 * n, 1.0)).amax();
+                let dense_formula = 2.0 * (dense * (1.0 + U) + gamma(2 * n) * yk);
+                let theta = inverse_defect(&a, omega, &w, &y);
+                assert!(
+                    theta >= dense,
+                    "n = {n}, ω = {omega}: {theta:e} < {dense:e}"
+                );
+                assert!(
+                    theta <= dense_formula * 2.0 * (1.0 + 1e-6)
+                        && dense_formula <= theta * 2.0 * (1.0 + 1e-6),
+                    "n = {n}, ω = {omega}: {theta:e} vs {dense_formula:e}"
+                );
+            }
+        }
     }
 
     /// The Dot2 bound is the stated formula $2(2u|\hat s| + 2\gamma_{N+1}^2\,\text{abs}) +

@@ -132,13 +132,14 @@ pub(crate) fn real_schur(a: &DMatrix<f64>) -> Result<RealSchur, LapackFailure> {
     Ok(RealSchur { t, u, wr, wi })
 }
 
-/// The Schur vectors of `schur` reordered by `dtrsen` so that the eigenvalues `select`ed
-/// (one flag per diagonal entry; a complex pair moves whole) come first, with their number;
-/// `None` when the reordering fails (eigenvalues too close to swap).
+/// The Schur form of `schur` reordered by `dtrsen` so that the eigenvalues `select`ed (one
+/// flag per diagonal entry; a complex pair moves whole) come first: the Schur vectors, the
+/// reordered quasi-triangular factor and the number selected; `None` when the reordering
+/// fails (eigenvalues too close to swap).
 pub(crate) fn reordered_schur_vectors(
     schur: &RealSchur,
     select: &[i32],
-) -> Result<Option<(DMatrix<f64>, usize)>, LapackFailure> {
+) -> Result<Option<(DMatrix<f64>, DMatrix<f64>, usize)>, LapackFailure> {
     const ROUTINE: &str = "dtrsen";
     let n = schur.t.nrows();
     let ni = dim(n, ROUTINE)?;
@@ -172,7 +173,7 @@ pub(crate) fn reordered_schur_vectors(
         );
     }
     match info {
-        0 => Ok(Some((u, m as usize))),
+        0 => Ok(Some((u, t, m as usize))),
         1 => Ok(None),
         _ => Err(LapackFailure {
             routine: ROUTINE,
@@ -197,7 +198,7 @@ pub(crate) fn invariant_subspace_right_of(
     if select.iter().all(|&s| s == 0) {
         return Ok(Some(DMatrix::zeros(a.nrows(), 0)));
     }
-    Ok(reordered_schur_vectors(&schur, &select)?.map(|(u, m)| u.columns(0, m).into_owned()))
+    Ok(reordered_schur_vectors(&schur, &select)?.map(|(u, _, m)| u.columns(0, m).into_owned()))
 }
 
 /// The Lyapunov operator $X \mapsto A^\top X + XA$ of one $A$, factored once
@@ -230,41 +231,52 @@ impl LyapunovSolver {
     /// $\mathrm{diag}(-10^{-8}, -10^{8})$ is such a case) — its solution is returned all the
     /// same, for the caller to judge by its residual.
     pub(crate) fn solve(&self, c: &DMatrix<f64>) -> Result<Option<DMatrix<f64>>, LapackFailure> {
-        const ROUTINE: &str = "dtrsyl";
-        let n = self.t.nrows();
-        let ni = dim(n, ROUTINE)?;
         let Some(u) = &self.u else {
+            dim(self.t.nrows(), "dtrsyl")?;
             return Ok(triangular_lyapunov(&self.t, c));
         };
-        let mut x = u.transpose() * c * u;
-        let (mut scale, mut info) = ([1.0], 0);
-        // SAFETY: T is n×n quasi-triangular (dgees, or triangular), X is n×n, all leading
-        // dimensions n.
-        unsafe {
-            lapack::dtrsyl(
-                b'T',
-                b'N',
-                &[1],
-                ni,
-                ni,
-                self.t.as_slice(),
-                ni,
-                self.t.as_slice(),
-                ni,
-                x.as_mut_slice(),
-                ni,
-                &mut scale,
-                &mut info,
-            );
-        }
-        match info {
-            0 | 1 if scale[0] > 0.0 => Ok(Some(u * (x / scale[0]) * u.transpose())),
-            0 | 1 => Ok(None),
-            _ => Err(LapackFailure {
-                routine: ROUTINE,
-                info,
-            }),
-        }
+        let y = quasi_triangular_lyapunov(&self.t, u.transpose() * c * u)?;
+        Ok(y.map(|y| u * y * u.transpose()))
+    }
+}
+
+/// $Y$ with $T^\top Y + YT = X$ for a quasi-upper-triangular $T$ (a real Schur factor), by
+/// `dtrsyl`, which replaces a $t_{ii} + t_{jj}$ below $\epsilon\|T\|$ by that floor
+/// (`INFO = 1`; its solution is returned all the same, for the caller to judge by its
+/// residual); `Ok(None)` when `dtrsyl` scaled the solution to zero.
+pub(crate) fn quasi_triangular_lyapunov(
+    t: &DMatrix<f64>,
+    mut x: DMatrix<f64>,
+) -> Result<Option<DMatrix<f64>>, LapackFailure> {
+    const ROUTINE: &str = "dtrsyl";
+    let ni = dim(t.nrows(), ROUTINE)?;
+    let (mut scale, mut info) = ([1.0], 0);
+    // SAFETY: T is n×n quasi-triangular (dgees or dtrsen, or triangular), X is n×n, all
+    // leading dimensions n.
+    unsafe {
+        lapack::dtrsyl(
+            b'T',
+            b'N',
+            &[1],
+            ni,
+            ni,
+            t.as_slice(),
+            ni,
+            t.as_slice(),
+            ni,
+            x.as_mut_slice(),
+            ni,
+            &mut scale,
+            &mut info,
+        );
+    }
+    match info {
+        0 | 1 if scale[0] > 0.0 => Ok(Some(x / scale[0])),
+        0 | 1 => Ok(None),
+        _ => Err(LapackFailure {
+            routine: ROUTINE,
+            info,
+        }),
     }
 }
 

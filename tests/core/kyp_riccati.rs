@@ -421,7 +421,7 @@ fn tightenings_step_tenfold_in_the_direction_of_the_first_ones() {
         c.p_min_eig() > 0.0 && c.balanced_lmi_max_eig <= -RICCATI_MARGIN_FRACTION * c.eta
     };
     let (mut ups, mut downs) = (0, 0);
-    for seed in 0..48u64 {
+    for seed in 0..96u64 {
         let mut g = instances::rng(7100 + seed);
         let k = seed as usize;
         let sys = match seed % 3 {
@@ -471,7 +471,10 @@ fn tightenings_step_tenfold_in_the_direction_of_the_first_ones() {
         }
     }
     // The upward branch (P not definite enough while the LMI margin holds) was not reached on
-    // 600 such instances: the first candidate either works or fails the margin.
+    // 600 such instances: the first candidate either works or fails the margin. The downward
+    // one is rare and turns on rounding-level margins (one instance of these 96, seed 87, since
+    // the level set's peak refinement changed the computed gains in their last bits; seed
+    // < 48 before): hence the generous range.
     assert!(downs > 0, "directions seen: {ups} up, {downs} down");
 }
 

@@ -15,7 +15,7 @@ use nalgebra::DMatrix;
 
 use super::super::KypError;
 use super::schur::lapack_err;
-use super::Data;
+use super::{Data, Subspace};
 use crate::tolerance::{scaled, HAMILTONIAN_MAX_COND, RICCATI_AXIS_RTOL};
 
 /// $H$ for the data tightened by `eta`; `None` when $\hat R_\eta$ is not (well-conditioned)
@@ -67,8 +67,10 @@ impl Schur {
     }
 
     /// The first `n` Schur vectors after moving the stable (or unstable) eigenvalues to the
-    /// top by `dtrsen`; `None` when the reordering fails or the split is not `n`/`n`.
-    pub(super) fn ordered_basis(&self, stable: bool) -> Result<Option<DMatrix<f64>>, KypError> {
+    /// top by `dtrsen`, with the leading $n \times n$ block $T_{11}$ of the reordered Schur
+    /// factor ($HU = UT_{11}$ for the basis $U$); `None` when the reordering fails or the split
+    /// is not `n`/`n`.
+    pub(super) fn ordered_basis(&self, stable: bool) -> Result<Option<Subspace>, KypError> {
         let k = self.0.wr.len();
         let select: Vec<i32> = self
             .0
@@ -79,7 +81,10 @@ impl Schur {
         let reordered = crate::linalg::reordered_schur_vectors(&self.0, &select)
             .map_err(|f| lapack_err("Riccati reordering (dtrsen)", f.info))?;
         Ok(match reordered {
-            Some((z, msel)) if 2 * msel == k => Some(z.columns(0, k / 2).into_owned()),
+            Some((z, t, msel)) if 2 * msel == k => Some(Subspace {
+                basis: z.columns(0, k / 2).into_owned(),
+                t11: Some(t.view((0, 0), (k / 2, k / 2)).into_owned()),
+            }),
             _ => None,
         })
     }
@@ -130,8 +135,8 @@ mod tests {
         let uneven = schur(diag([-1.0, -2.0, -3.0, 4.0])).unwrap();
         let even = schur(diag([-1.0, 3.0, -2.0, 4.0])).unwrap();
         assert_only_an_even_split_gives_a_basis(
-            |s| uneven.ordered_basis(s).unwrap(),
-            |s| even.ordered_basis(s).unwrap(),
+            |s| uneven.ordered_basis(s).unwrap().map(|b| b.basis),
+            |s| even.ordered_basis(s).unwrap().map(|b| b.basis),
         );
     }
 

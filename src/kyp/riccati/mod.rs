@@ -72,7 +72,7 @@ pub use testing::{riccati_search_hidden, riccati_storages_hidden};
 
 use margin::margin_estimate;
 pub(crate) use margin::MarginFrequencies;
-use newton::refine;
+use newton::{refine, SimilarClosedLoop};
 use schur::{balancing, compressed_pencil, graph_solution, qz};
 
 use nalgebra::DMatrix;
@@ -339,6 +339,15 @@ fn r_hat_definite(rh: &DMatrix<f64>) -> bool {
     !r_min.is_nan() && r_min > scaled(RANK_RTOL, 1.0, m)
 }
 
+/// An invariant subspace of the Hamiltonian matrix (or pencil) for the stable or the
+/// anti-stable eigenvalues: its orthonormal basis $[U_1; U_2]$ and, from the Hamiltonian
+/// matrix's ordered Schur form, $T_{11}$ with $H[U_1; U_2] = [U_1; U_2]T_{11}$ (for the first
+/// Newton step, [`SimilarClosedLoop`]).
+pub(super) struct Subspace {
+    basis: DMatrix<f64>,
+    t11: Option<DMatrix<f64>>,
+}
+
 /// State-space and supply data in the form the KYP matrix uses.
 #[derive(Debug, Clone)]
 struct Data {
@@ -395,7 +404,9 @@ fn solve_tightened(
         return Ok((Vec::new(), false));
     }
     candidates(sys, supply, bal, d, eta, accept, |stab| {
-        qz.ordered_basis(stab)
+        Ok(qz
+            .ordered_basis(stab)?
+            .map(|basis| Subspace { basis, t11: None }))
     })
 }
 
@@ -409,17 +420,20 @@ fn candidates(
     d: &[f64],
     eta: f64,
     accept: &mut dyn FnMut(&RiccatiCandidate) -> bool,
-    basis: impl Fn(bool) -> Result<Option<DMatrix<f64>>, KypError>,
+    basis: impl Fn(bool) -> Result<Option<Subspace>, KypError>,
 ) -> Result<(Vec<RiccatiCandidate>, bool), KypError> {
     let mut out = Vec::new();
     for stabilizing in [true, false] {
-        let Some(basis) = basis(stabilizing)? else {
+        let Some(sub) = basis(stabilizing)? else {
             continue;
         };
-        let Some(pt) = graph_solution(&basis) else {
+        let Some(pt) = graph_solution(&sub.basis) else {
             continue;
         };
-        let (pt, residual) = refine(bal, eta, pt)?;
+        let similar = sub
+            .t11
+            .and_then(|t11| SimilarClosedLoop::new(&sub.basis, t11));
+        let (pt, residual) = refine(bal, eta, pt, similar)?;
         let cand = evaluate(sys, supply, d, pt, eta, stabilizing, residual);
         let taken = accept(&cand);
         let done = cand.works();

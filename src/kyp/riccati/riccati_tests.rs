@@ -96,7 +96,7 @@ fn both(sys: &StateSpace, supply: &SupplyRate, data: &Data, d: &[f64]) -> Vec<Ri
                 .expect("no LAPACK error")
                 .expect("n/n split");
             let p = graph_solution(&basis).expect("U₁ invertible");
-            let (p, res) = refine(data, 0.0, p).expect("no LAPACK error");
+            let (p, res) = refine(data, 0.0, p, None).expect("no LAPACK error");
             evaluate(sys, supply, d, p, 0.0, stab, res)
         })
         .collect()
@@ -161,7 +161,7 @@ fn hamiltonian_route_matches_pencil_route() {
     let (hc, ec) = compressed_pencil(&data, eta);
     let qz = qz(hc, ec).expect("QZ converges");
     for stab in [true, false] {
-        let ph = graph_solution(&schur.ordered_basis(stab).expect("ok").expect("split"))
+        let ph = graph_solution(&schur.ordered_basis(stab).expect("ok").expect("split").basis)
             .expect("U₁ invertible");
         let pq = graph_solution(&qz.ordered_basis(stab).expect("ok").expect("split"))
             .expect("U₁ invertible");
@@ -192,4 +192,77 @@ fn the_balancing_undoes_a_state_scaling() {
         assert!((0.25..=4.0).contains(&ratio), "{i}: {d:?} vs {ds:?}");
         assert!(relative_eq!(ds[i], 2f64.powi(ds[i].log2().round() as i32)));
     }
+}
+
+/// The balancing is the stated formula: $V$ the powers of two nearest $\hat r_{ii}^{-1/2}$, and
+/// $T_i$ the power of two nearest $\sqrt{s_i/s_{n+i}}$ for `dgebal`'s scalings $s$ of the
+/// $(2n + m)$-matrix $|\mathcal M| + \mathcal E$ of the $V$-scaled data, here recomputed with
+/// `dgebal` on that matrix, for $n = 3, m = 2$ and for a 5-state, 1-input system.
+#[test]
+fn the_balancing_is_the_stated_formula() {
+    let five = {
+        let mut g = crate::generators::instances::rng(5);
+        let a = crate::generators::instances::randn(&mut g, 5, 5) - DMatrix::identity(5, 5) * 4.0;
+        let b = crate::generators::instances::randn(&mut g, 5, 1);
+        let c = crate::generators::instances::randn(&mut g, 1, 5);
+        StateSpace::new(a, b, c, dmatrix![0.5]).expect("valid")
+    };
+    for (sys, m) in [(three_state_example(), 2), (five, 1)] {
+        let supply = SupplyRate::l2_gain(m, m, 10.0).expect("valid");
+        let data = data_of(&sys, &supply);
+        let n = sys.n_x();
+        let d = balancing(&data).expect("dgebal");
+        let mut want: Vec<f64> = vec![1.0; n];
+        want.extend((0..m).map(|i| schur::pow2_round(1.0 / data.rh[(i, i)].sqrt())));
+        let mut mat = schur::extended_pencil(&data.scaled(&want), 0.0).map(f64::abs);
+        for i in 0..2 * n {
+            mat[(i, i)] += 1.0;
+        }
+        let big = (2 * n + m) as i32;
+        let (mut ilo, mut ihi, mut info, mut sc) = (0, 0, 0, vec![0.0; 2 * n + m]);
+        // SAFETY: `mat` is big × big column-major, `sc` has big entries.
+        unsafe {
+            lapack::dgebal(
+                b'S',
+                big,
+                mat.as_mut_slice(),
+                big,
+                &mut ilo,
+                &mut ihi,
+                &mut sc,
+                &mut info,
+            )
+        };
+        assert_eq!(info, 0);
+        for i in 0..n {
+            want[i] = schur::pow2_round((sc[i] / sc[n + i]).sqrt());
+        }
+        assert_eq!(d, want, "n = {n}");
+    }
+}
+
+/// A candidate whose $P$ has a zero (or negative) diagonal entry has no unit-diagonal form:
+/// its `p_unit_min_eig` is $-\infty$, not a NaN from $0/0$, and it does not work.
+#[test]
+fn a_zero_diagonal_entry_gives_no_unit_diagonal_eigenvalue() {
+    let sys = three_state_example();
+    let supply = SupplyRate::l2_gain(2, 2, 10.0).expect("valid");
+    for p in [
+        dmatrix![1.0, 0.0, 0.0; 0.0, 0.0, 0.0; 0.0, 0.0, 1.0],
+        dmatrix![1.0, 0.0, 0.0; 0.0, -1.0, 0.0; 0.0, 0.0, 1.0],
+    ] {
+        let c = evaluate(&sys, &supply, &[1.0; 5], p, 0.1, true, 0.0);
+        assert_eq!(c.p_unit_min_eig, f64::NEG_INFINITY);
+        assert!(!c.works());
+    }
+    let c = evaluate(
+        &sys,
+        &supply,
+        &[1.0; 5],
+        DMatrix::identity(3, 3),
+        0.1,
+        true,
+        0.0,
+    );
+    assert!(relative_eq!(c.p_unit_min_eig, 1.0, max_relative = 1e-12));
 }
