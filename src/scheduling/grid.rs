@@ -267,6 +267,17 @@ mod tests {
             sched(vec![0.0, 1e6 + 1e-7, 2e6]),
         );
         assert_eq!(union_grid(&[&c, &d]).unwrap().len(), 3);
+        // Horizons are one when their ends differ by at most the tolerance, the bound included:
+        // a start at exactly 10⁻¹² (= BREAKPOINT_RTOL·(1 + 0)) is the start 0, one at 2·10⁻¹² is not.
+        let e = sched(vec![BREAKPOINT_RTOL, 0.5, 1.0]);
+        assert!(union_grid(&[&a, &sched(vec![-1.0, 1.0])]).is_ok());
+        let f = sched(vec![0.0, 0.5, 1.0]);
+        assert!(union_grid(&[&f, &e]).is_ok());
+        let g = sched(vec![2.0 * BREAKPOINT_RTOL, 0.5, 1.0]);
+        assert!(matches!(
+            union_grid(&[&f, &g]),
+            Err(ScheduleError::Incompatible { .. })
+        ));
     }
 
     /// Sampled schedules share the fast path only on one grid: on two grids, with $\Phi_1 = 1$

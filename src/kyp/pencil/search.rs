@@ -174,7 +174,13 @@ fn refined_minimum(
         above.ln(),
         HINT_REFINEMENT_ITERS,
     )?;
-    Ok(Some((x.exp(), v)))
+    // Golden-section steps never evaluate the sample itself, which may be the minimum.
+    let at_best = relative_at(ev, supply, best.ln())?;
+    Ok(Some(if at_best < v {
+        (best, at_best)
+    } else {
+        (x.exp(), v)
+    }))
 }
 
 /// The witness of [`frequency_search`].
@@ -301,25 +307,67 @@ mod tests {
         }
     }
 
-    /// The least sample's refinement lies strictly between its neighbouring sample frequencies,
-    /// is no larger than that sample, and is the least value of a 4 001-point scan between the
-    /// neighbours (to $10^{-9}$ of its range), on either side of the least sample: resonances at
-    /// $\omega_n = 2.9 \ldots 3.3$, $\zeta = 0.02$, whose minima fall between samples (the
-    /// neighbours are found here by a plain pass).
+    /// Two resonances, the sharper one ($\omega = 0.986$, $\zeta = 10^{-3}$) inside the bracket
+    /// of the other ($\omega = 1$, $\zeta = 2\cdot10^{-3}$, bracket $1 \pm 0.016$) near its
+    /// lower end, so that the least coarse sample of that bracket is its second: each pole's
+    /// minimum is still the least value of a 20 001-point scan of its bracket.
     #[test]
-    fn the_refined_minimum_lies_between_the_least_samples_neighbours() {
-        for wn in [2.9, 3.0, 3.1, 3.2, 3.3] {
-            refined_minimum_at(wn);
+    fn pole_minima_finds_a_minimum_at_the_low_end_of_a_bracket() {
+        let mode = |wn: f64, zeta: f64| dmatrix![0.0, 1.0; -wn * wn, -2.0 * zeta * wn];
+        let mut a = DMatrix::zeros(4, 4);
+        a.view_mut((0, 0), (2, 2)).copy_from(&mode(1.0, 2e-3));
+        a.view_mut((2, 2), (2, 2)).copy_from(&mode(0.986, 1e-3));
+        let b = dmatrix![0.0; 1.0; 0.0; 1.0];
+        let c = dmatrix![1.0, 0.0, 0.986 * 0.986, 0.0];
+        let sys = StateSpace::new(a, b, c, dmatrix![0.0]).unwrap();
+        let supply = SupplyRate::l2_gain(1, 1, 2000.0).unwrap();
+        let ev = Evaluator::new(&sys);
+        let found = pole_minima(&ev, &supply);
+        let poles: Vec<_> = sys.poles().into_iter().filter(|z| z.im > 0.0).collect();
+        assert_eq!(found.len(), poles.len(), "{found:?}");
+        for ((_, v), z) in found.iter().zip(&poles) {
+            let half = POLE_BRACKET_WIDTHS * z.re.abs();
+            let (lo, hi) = ((z.im - half).ln(), (z.im + half).ln());
+            let (least, range) = scan_least(&ev, &supply, lo, hi, 20_000);
+            assert!(
+                v.is_finite() && *v <= least + 1e-9 * range,
+                "pole {z}: {v:e} vs scan {least:e}"
+            );
         }
     }
 
-    fn refined_minimum_at(wn: f64) {
-        let a = dmatrix![0.0, 1.0; -wn * wn, -0.04 * wn];
-        let sys =
-            StateSpace::new(a, dmatrix![0.0; 1.0], dmatrix![0.0, -0.5], dmatrix![1.0]).unwrap();
-        let supply = SupplyRate::new(DMatrix::zeros(1, 1), dmatrix![0.5], dmatrix![1.0]).unwrap();
-        let ev = Evaluator::new(&sys);
-        let (mut samples, _) = scan(&ev, &supply).unwrap();
+    /// The least sample's refinement lies between its neighbouring sample frequencies, is no
+    /// larger than that sample, and is the least value of a 4 001-point scan between the
+    /// neighbours (to $10^{-9}$ of its range), on either side of the least sample: resonances at
+    /// $\omega_n = 2.9 \ldots 3.3$, $\zeta = 0.02$ (the neighbours are found here by a plain
+    /// pass). For the ISP-like supply of $1 - 0.5\,s/(s^2 + 2\zeta\omega_ns + \omega_n^2)$ the
+    /// minimum is at $\omega_n$, a sample (the pole's magnitude); for the L2 supply just above
+    /// the peak of the high-pass $s^2/(s^2 + 2\zeta\omega_ns + \omega_n^2)$, whose gain peaks at
+    /// $\omega_n/\sqrt{1 - 2\zeta^2}$, it lies right of every pole sample, and for the
+    /// low-pass $\omega_n^2/(\ldots)$, peaking at $\omega_n\sqrt{1 - 2\zeta^2}$, left of them.
+    #[test]
+    fn the_refined_minimum_lies_between_the_least_samples_neighbours() {
+        for wn in [2.9, 3.0, 3.1, 3.2, 3.3] {
+            let a = dmatrix![0.0, 1.0; -wn * wn, -0.04 * wn];
+            let b = dmatrix![0.0; 1.0];
+            let sys = StateSpace::new(a.clone(), b.clone(), dmatrix![0.0, -0.5], dmatrix![1.0]);
+            let isp = SupplyRate::new(DMatrix::zeros(1, 1), dmatrix![0.5], dmatrix![1.0]).unwrap();
+            refined_minimum_at(&sys.unwrap(), &isp, 0);
+            let peak = 1.0 / (0.04 * (1.0 - 0.0004_f64).sqrt());
+            let l2 = SupplyRate::l2_gain(1, 1, peak * 1.001).unwrap();
+            let c_high = dmatrix![-wn * wn, -0.04 * wn];
+            let high = StateSpace::new(a.clone(), b.clone(), c_high, dmatrix![1.0]).unwrap();
+            refined_minimum_at(&high, &l2, 1);
+            let low = StateSpace::new(a, b, dmatrix![wn * wn, 0.0], dmatrix![0.0]).unwrap();
+            refined_minimum_at(&low, &l2, -1);
+        }
+    }
+
+    /// [`refined_minimum`] on `sys` and `supply`, checked as stated above; `side` is the sign
+    /// of $\omega^\star - \omega_{\text{best}}$ wanted (0: the least sample itself).
+    fn refined_minimum_at(sys: &StateSpace, supply: &SupplyRate, side: i32) {
+        let ev = Evaluator::new(sys);
+        let (mut samples, _) = scan(&ev, supply).unwrap();
         let rel = |s: &Sample| s.eigenvalue / s.magnitude;
         samples.sort_by(|a, b| rel(a).total_cmp(&rel(b)));
         let best = samples[0].omega;
@@ -333,13 +381,18 @@ mod tests {
             }
         }
         assert!(below > 0.0 && above.is_finite(), "{below} {best} {above}");
-        let (w, v) = refined_minimum(&ev, &supply, &samples).unwrap().unwrap();
+        let (w, v) = refined_minimum(&ev, supply, &samples).unwrap().unwrap();
         assert!(below < w && w < above, "{below} < {w} < {above}");
         assert!(v <= rel(&samples[0]), "{v:e} vs {:e}", rel(&samples[0]));
-        let (least, range) = scan_least(&ev, &supply, below.ln(), above.ln(), 4_000);
-        assert!(
-            v <= least + 1e-9 * range,
-            "ω_n = {wn}: {v:e} vs scan {least:e}"
-        );
+        let (least, range) = scan_least(&ev, supply, below.ln(), above.ln(), 4_000);
+        assert!(v <= least + 1e-9 * range, "{v:e} vs scan {least:e}");
+        let moved = (w - best) / best;
+        match side {
+            0 => assert!(moved.abs() < 1e-9, "{w} vs the sample {best}"),
+            s => assert!(
+                moved * f64::from(s) > 1e-6,
+                "{w} on the wrong side of {best}"
+            ),
+        }
     }
 }
