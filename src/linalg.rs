@@ -227,7 +227,9 @@ pub(crate) fn sym_eigenvalues(m: &DMatrix<f64>) -> Vec<f64> {
     scaled_dsyev(m, b'N').map_or_else(|| vec![f64::NAN; m.nrows()], |(w, _)| w)
 }
 
-/// Real embedding of a Hermitian matrix.
+/// The real form $\begin{bmatrix}\operatorname{Re}H & -\operatorname{Im}H\\ \operatorname{Im}H &
+/// \operatorname{Re}H\end{bmatrix}$ of a complex matrix: a Hermitian $H$'s eigenvalues, each
+/// twice, or (any $H$) the real form of a complex linear map.
 pub(crate) fn hermitian_embedding(h: &CMatrix) -> DMatrix<f64> {
     let n = h.nrows();
     let mut out = DMatrix::zeros(2 * n, 2 * n);

@@ -402,10 +402,10 @@ fn initial_bound(f: &Family) -> Result<Option<(f64, f64, f64)>, KypError> {
 }
 
 /// The least $\bar t$ found by golden-section steps on $\log\omega$ between the grid neighbours
-/// of the samples `first..=last` (`None` at $0$ or $\infty$). Every value is an evaluated $\bar t(\omega)$, so
-/// still at least the index: only the number of level tests depends on it (a bound already at
-/// the peak leaves one, the feasible one), and on a lightly damped resonance the peak lies
-/// between any grid's samples.
+/// of the samples `first..=last` (`None` at $0$ or $\infty$). Every value is an evaluated
+/// $\bar t(\omega)$, so still at least the index: only the number of level tests depends on it
+/// (a bound already at the peak leaves one, the feasible one), and on a lightly damped
+/// resonance the peak lies between any grid's samples.
 fn refine_bound(f: &Family, first: usize, last: usize) -> Result<Option<(f64, f64)>, KypError> {
     let grid = &f.ev.grid;
     let (Some(&lo), Some(&hi)) = (grid.get(first.wrapping_sub(1)), grid.get(last + 1)) else {

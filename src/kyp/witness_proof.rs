@@ -15,13 +15,14 @@
 //! only $x$ and $\varphi$ need bounds. In real form $z = [\operatorname{Re}x; \operatorname{Im}x]$
 //! solves $Kz = b$ with $K = \begin{bmatrix}-A & -\omega I\\ \omega I & -A\end{bmatrix}$ and
 //! $b = [B\operatorname{Re}v; B\operatorname{Im}v]$ (both exact in the data).
-//! 1. An approximate inverse $Y \approx K^{-1}$ (LAPACK's QR) and $\tilde z = Yb$, refined twice with
+//! 1. An approximate inverse $Y \approx K^{-1}$, the real form of $W \approx (j\omega I - A)^{-1}$
+//!    (LAPACK's complex QR, size $n$), and $\tilde z = Yb$, refined twice with
 //!    residuals $b - K\tilde z$ accumulated by Dot2 (Ogita, Rump and Oishi, "Accurate sum and
 //!    dot product", SIAM J. Sci. Comput. 26, 2005: $|\hat r - r| \le u|r| + \gamma_N^2|B||v| +
 //!    \gamma_N^2|K||\tilde z|$ with $N$ the number of products), so that $\tilde z$ is accurate
 //!    to about $u$ however ill-conditioned $K$ is.
-//! 2. $\theta \ge \|I - YK\|_\infty$ is proved from $\mathrm{fl}(I - YK)$ and the bound
-//!    $\gamma_{2n}|Y||K|$ on its rounding. If $\theta \le 1/2$, $K$ is invertible and
+//! 2. $\theta \ge \|I - YK\|_\infty$ is proved from $\mathrm{fl}(I - YK)$ (formed from $W$ with
+//!    products of size $n$, [`inverse_defect`]) and the bound $\gamma_{2n}|Y||K|$ on its rounding. If $\theta \le 1/2$, $K$ is invertible and
 //!    $z - \tilde z = (YK)^{-1}Yr$, so $\|z - \tilde z\|_\infty \le 2\|Yr\|_\infty$, with
 //!    $\|Yr\|_\infty \le \|\mathrm{fl}(Y\hat r)\|_\infty + \||Y|(\gamma_{2n}|\hat r| + |r - \hat r|)\|_\infty$.
 //!    This is the classical verified linear solve (Rump, "Verification methods", Acta Numerica
@@ -91,15 +92,7 @@ fn approximate_inverse(a: &DMatrix<f64>, omega: f64) -> Option<(DMatrix<f64>, CM
         Complex::new(-a[(i, j)], if i == j { omega } else { 0.0 })
     });
     let w = crate::linalg::complex_inverse(&x).ok().flatten()?;
-    let y = DMatrix::from_fn(2 * n, 2 * n, |i, j| {
-        let z = w[(i % n, j % n)];
-        match (i < n, j < n) {
-            (true, true) | (false, false) => z.re,
-            (true, false) => -z.im,
-            (false, true) => z.im,
-        }
-    });
-    Some((y, w))
+    Some((crate::linalg::hermitian_embedding(&w), w))
 }
 
 /// $\tilde z$ and a proved bound on $\|z - \tilde z\|_\infty$ (steps 1 and 2).
