@@ -489,6 +489,29 @@ mod tests {
     use super::*;
     use crate::lmi::SolveStatus;
 
+    /// A storage of the wrong size is refused as a parameter naming `P` and the size that would
+    /// be accepted, whichever dimension is wrong: $2 \times 3$, $3 \times 2$ and $2 \times 2$ for
+    /// a 3-state system.
+    #[test]
+    fn a_storage_of_the_wrong_size_is_refused_naming_the_size_wanted() {
+        let sys = StateSpace::new(
+            DMatrix::identity(3, 3) * -1.0,
+            DMatrix::from_element(3, 1, 1.0),
+            DMatrix::from_element(1, 3, 1.0),
+            DMatrix::zeros(1, 1),
+        )
+        .unwrap();
+        let supply = SupplyRate::l2_gain(1, 1, 10.0).unwrap();
+        for (r, c) in [(2, 3), (3, 2), (2, 2)] {
+            match check_certificate(&sys, &supply, &DMatrix::zeros(r, c)) {
+                Err(KypError::Parameter { name: "P", reason }) => {
+                    assert!(reason.contains("3×3"), "{r}×{c}: {reason}")
+                }
+                other => panic!("{r}×{c}: {other:?}"),
+            }
+        }
+    }
+
     /// The reason of an inconclusive verdict is the last obstacle met: a storage not proved
     /// positive, else an LMI not proved; with no candidate at all, an SDP that was infeasible
     /// (with no witness found) or one that stopped, carrying its status.
