@@ -4,11 +4,13 @@
 use std::process::Command;
 
 use proptest::prelude::*;
-use qsr_sched::campaign::{implied_gain, run_campaign, Side, BACKOFF_RTOL};
+use qsr_sched::campaign::{implied_gain, run_campaign, Side, BACKOFF_RTOL, SLOWEST_KEPT};
 use serde_json::Value;
 
 fn without_time(mut v: Value) -> Value {
+    // Timing varies from run to run; everything else is a function of the seed.
     v.as_object_mut().unwrap().remove("wall_time_s");
+    v.as_object_mut().unwrap().remove("slowest_cases");
     v
 }
 
@@ -22,6 +24,39 @@ fn same_seed_same_json_with_one_and_two_threads() {
     // Another seed gives another campaign.
     let other = run_campaign(48, 8, Some(2), None).unwrap();
     assert_ne!(without_time(other.to_json()), without_time(two.to_json()));
+}
+
+/// The slowest cases are the `SLOWEST_KEPT` largest case times, slowest first: distinct cases
+/// of the campaign, none longer than the campaign itself, and (on one thread, where the cases
+/// run one after another) together no longer than it.
+#[test]
+fn slowest_cases_are_the_longest_distinct_cases() {
+    let rep = run_campaign(12, 7, Some(1), None).unwrap();
+    assert_eq!(rep.slowest_cases.len(), SLOWEST_KEPT);
+    let mut seen = std::collections::BTreeSet::new();
+    for w in rep.slowest_cases.windows(2) {
+        assert!(w[0].seconds >= w[1].seconds, "{:?}", rep.slowest_cases);
+    }
+    for c in &rep.slowest_cases {
+        assert!(
+            c.case < 12 && seen.insert(c.case),
+            "{:?}",
+            rep.slowest_cases
+        );
+        assert!(c.seconds >= 0.0 && c.seconds <= rep.wall_time_s);
+    }
+    let total: f64 = rep.slowest_cases.iter().map(|c| c.seconds).sum();
+    assert!(total <= rep.wall_time_s, "{total} > {}", rep.wall_time_s);
+    let json = rep.to_json();
+    let listed = json["slowest_cases"].as_array().unwrap();
+    assert_eq!(listed.len(), SLOWEST_KEPT);
+    assert_eq!(listed[0]["case"], rep.slowest_cases[0].case);
+    assert!(rep
+        .table()
+        .contains(&format!("case {} ", rep.slowest_cases[0].case)));
+    // Fewer cases than kept: all of them.
+    let small = run_campaign(3, 7, Some(1), None).unwrap();
+    assert_eq!(small.slowest_cases.len(), 3);
 }
 
 #[test]

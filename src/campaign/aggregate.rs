@@ -6,7 +6,10 @@ use std::collections::BTreeMap;
 use super::evaluate::{CaseOutcome, H2h};
 use super::instances::Family;
 use super::samples::Sample;
-use super::{CampaignReport, Finding, HeadToHead, MetricSummary, Side, BACKOFF_RTOL, QUANTILES};
+use super::{
+    CampaignReport, CaseTime, Finding, HeadToHead, MetricSummary, Side, BACKOFF_RTOL, QUANTILES,
+    SLOWEST_KEPT,
+};
 
 /// The head-to-heads, by the index a case records: (name, first bound, second bound).
 const HEAD_TO_HEAD: [(&str, &str, &str); 3] = [
@@ -54,6 +57,7 @@ struct Tally {
     frozen: usize,
     checker: usize,
     base: usize,
+    times: Vec<CaseTime>,
 }
 
 /// The report of `outcomes` (sorted by case index); threads and wall time are the caller's.
@@ -76,11 +80,16 @@ pub(super) fn aggregate(cases: usize, seed: u64, outcomes: Vec<CaseOutcome>) -> 
     for o in outcomes {
         t.add(o);
     }
+    // Slowest first; ties (equal times) in case order, so the order is a function of the times.
+    t.times
+        .sort_by(|a, b| b.seconds.total_cmp(&a.seconds).then(a.case.cmp(&b.case)));
+    t.times.truncate(SLOWEST_KEPT);
     CampaignReport {
         cases,
         seed,
         threads: 0,
         wall_time_s: 0.0,
+        slowest_cases: t.times,
         frozen_cases: t.frozen,
         time_varying_cases: cases - t.frozen,
         checker_cases: t.checker,
@@ -105,6 +114,10 @@ impl Tally {
         self.frozen += o.frozen as usize;
         self.checker += o.checker as usize;
         self.base += o.base_case as usize;
+        self.times.push(CaseTime {
+            case: o.index,
+            seconds: o.seconds,
+        });
         if let Some(f) = o.family {
             *self.families.entry(f.name()).or_insert(0) += 1;
             if o.error.is_none() {

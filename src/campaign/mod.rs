@@ -100,6 +100,9 @@ pub const MAX_CASES: usize = 100_000;
 /// of them, 200 cases cost 5.3 s of CPU on the shared machine against 2.8 s with 4).
 pub const CHECKER_EVERY: usize = 4;
 
+/// How many of the slowest cases a report names ([`CampaignReport::slowest_cases`]).
+pub const SLOWEST_KEPT: usize = 5;
+
 pub use crate::tolerance::{
     CAMPAIGN_BACKOFF_RTOL as BACKOFF_RTOL, CAMPAIGN_DEGENERATE_ATOL as DEGENERATE_ATOL,
     CAMPAIGN_TIE_RTOL as TIE_RTOL, CAMPAIGN_VIOLATION_ATOL as VIOLATION_ATOL,
@@ -183,6 +186,13 @@ pub struct Finding {
     pub detail: String,
 }
 
+/// How long one case took (wall time on its worker thread).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CaseTime {
+    pub case: usize,
+    pub seconds: f64,
+}
+
 /// The result of a campaign.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CampaignReport {
@@ -191,6 +201,9 @@ pub struct CampaignReport {
     /// Threads used (not part of the JSON, which must not depend on it).
     pub threads: usize,
     pub wall_time_s: f64,
+    /// The slowest cases, slowest first (at most [`SLOWEST_KEPT`]): where a campaign spends its
+    /// time. Timing, like the wall time: it varies from run to run.
+    pub slowest_cases: Vec<CaseTime>,
     pub frozen_cases: usize,
     pub time_varying_cases: usize,
     /// Time-varying cases on which the checker bisection ran.

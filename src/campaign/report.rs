@@ -20,6 +20,7 @@ impl CampaignReport {
             "cases": self.cases,
             "seed": self.seed,
             "wall_time_s": self.wall_time_s,
+            "slowest_cases": self.slowest_cases.iter().map(|c| json!({"case": c.case, "seconds": c.seconds})).collect::<Vec<_>>(),
             "instance_sizes": {
                 "N": [SUBSYSTEMS.0, SUBSYSTEMS.1],
                 "n_x_per_subsystem": [1, format!("min({MAX_SUBSYSTEM_STATES}, {MAX_STATES}/N)")],
@@ -102,6 +103,12 @@ impl CampaignReport {
                 f.case, f.metric, f.certified, f.detail
             ));
         }
+        let slowest: Vec<String> = self
+            .slowest_cases
+            .iter()
+            .map(|c| format!("case {} {:.2} s", c.case, c.seconds))
+            .collect();
+        s.push_str(&format!("slowest cases: {}\n", slowest.join(", ")));
         s.push_str(&format!(
             "case errors: {} ({} caught panics below the campaign)\n",
             self.case_errors, self.solver_panics

@@ -25,9 +25,6 @@ fn run_case(seed: u64, index: usize) -> CaseOutcome {
     let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_case_inner(seed, index)));
     IN_CASE.with(|c| c.set(false));
     let seconds = t0.elapsed().as_secs_f64();
-    if std::env::var_os("QSR_CAMPAIGN_TRACE").is_some() && seconds > 0.5 {
-        eprintln!("campaign: case {index} took {seconds:.2} s");
-    }
     let mut out = r.unwrap_or_else(|p| {
         let msg = p
             .downcast_ref::<String>()
