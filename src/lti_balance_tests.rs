@@ -153,3 +153,29 @@ fn the_hurwitz_certificate_needs_only_one_lyapunov_route() {
     .unwrap();
     assert!(sys.is_hurwitz());
 }
+
+/// The Hurwitz certificate of $A$ or of $A^\top$ suffices (same spectrum), and each is needed
+/// somewhere: for the lower-triangular $A = \begin{bmatrix} -10^{-12} & 0 \\ 10^3 & -10^6\end{bmatrix}$
+/// only $A$'s own Lyapunov solve certifies, for
+/// $\begin{bmatrix} -10^{-300} & 0 \\ 10^{-300} & -1\end{bmatrix}$ only the transpose's
+/// (upper-triangular, solved by substitution); both are Hurwitz.
+#[test]
+fn the_hurwitz_certificate_of_a_or_of_its_transpose_suffices() {
+    for (entries, own) in [
+        ([-1e-12, 0.0, 1e3, -1e6], true),
+        ([-1e-300, 0.0, 1e-300, -1.0], false),
+    ] {
+        let a = DMatrix::from_row_slice(2, 2, &entries);
+        let ab = balance(&a);
+        assert_eq!(lyapunov_certificate(&ab), own, "{a}");
+        assert_eq!(lyapunov_certificate(&ab.transpose()), !own, "{a}");
+        let sys = StateSpace::new(
+            a.clone(),
+            DMatrix::zeros(2, 1),
+            DMatrix::zeros(1, 2),
+            DMatrix::zeros(1, 1),
+        )
+        .unwrap();
+        assert!(sys.is_hurwitz(), "{a}");
+    }
+}

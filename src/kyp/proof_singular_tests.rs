@@ -279,3 +279,39 @@ fn the_correction_costs_the_state_block_twice_its_norm_times_a() {
     assert!(reduced_block_proof(&sys, &p, &eval, 0.999 * star).is_some());
     assert!(reduced_block_proof(&sys, &p, &eval, 1.001 * star).is_none());
 }
+
+/// A lower bound of exactly 0 on $\lambda_{\min}(\tilde P + \Delta)$ proves nothing: with the
+/// correction $\delta$ chosen so that the bound on $\lambda_{\min}(\tilde P)$ minus
+/// $\delta(1 + 2u)$ is exactly 0 (while the state block still holds with room), the proof is
+/// refused, and half that correction is proved with $p_{\text{lower}} > 0$. ($A = -I_2$, $B = C^\top =
+/// (1, 1)$, $\tilde P = \operatorname{diag}(4, 10^{-3})$, supply $(10, \tfrac12, 0)$:
+/// $-M_{11} = 2\tilde P + 10\,C^\top C$ has $\lambda_{\min} > 3$.)
+#[test]
+fn a_lower_bound_of_exactly_zero_is_no_proof() {
+    let sys = StateSpace::new(
+        -DMatrix::identity(2, 2),
+        DMatrix::from_element(2, 1, 1.0),
+        DMatrix::from_element(1, 2, 1.0),
+        DMatrix::zeros(1, 1),
+    )
+    .unwrap();
+    let supply = SupplyRate::new(
+        DMatrix::from_element(1, 1, 10.0),
+        DMatrix::from_element(1, 1, 0.5),
+        DMatrix::zeros(1, 1),
+    )
+    .unwrap();
+    let p = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![4.0, 1e-3]));
+    let eval = kyp_with_error(&sys, &supply, &p);
+    let b = lambda_min_lower_bound_entrywise(&p, &DMatrix::zeros(2, 2)).expect("bound");
+    assert!(b > 0.9e-3 && b <= 1e-3, "{b:e}");
+    // The δ nearest b/(1 + 2u) whose product with 1 + 2u rounds to b itself.
+    let start = b / (1.0 + 2.0 * U);
+    let delta = (-4i64..=4)
+        .map(|k| f64::from_bits((start.to_bits() as i64 + k) as u64))
+        .find(|d| b - d * (1.0 + 2.0 * U) == 0.0)
+        .expect("a δ with an exactly zero bound");
+    assert!(reduced_block_proof(&sys, &p, &eval, delta).is_none());
+    let proof = reduced_block_proof(&sys, &p, &eval, delta / 2.0).expect("proved");
+    assert!(proof.p_lower > 0.0);
+}

@@ -243,7 +243,7 @@ fn invalid_settings_are_refused_by_name() {
 }
 
 /// Bad input is an error, not a panic, and names what was wrong: a supply for other dimensions
-/// (with both shapes), a weight count that does not match the subsystems.
+/// (both dimensions wrong, or one of them), a weight count that does not match the subsystems.
 #[test]
 fn errors_are_reported_not_panicked() {
     let plant = first_order(0.5);
@@ -259,6 +259,22 @@ fn errors_are_reported_not_panicked() {
         e.to_string(),
         "supply: is for n_u = 2, n_y = 2; the interconnection has n_u = 1, n_y = 1"
     );
+    // One dimension wrong is as wrong as both (either shape).
+    for (ny, nu) in [(2, 1), (1, 2)] {
+        let supply = SupplyRate::new(
+            -DMatrix::identity(ny, ny),
+            DMatrix::zeros(ny, nu),
+            DMatrix::identity(nu, nu),
+        )
+        .unwrap();
+        let e = check(&plant, &supply, &[1.0], &CheckerSettings::default()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "supply: is for n_u = {nu}, n_y = {ny}; the interconnection has n_u = 1, n_y = 1"
+            )
+        );
+    }
     let e = check(
         &plant,
         &SupplyRate::passive(1).unwrap(),

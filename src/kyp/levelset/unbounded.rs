@@ -349,4 +349,39 @@ mod tests {
         let seen = osp(dmatrix![1.0; 1.0], dmatrix![1.0, 1.0]);
         assert!(seen.is_some_and(|r| r.contains("zero dynamics")));
     }
+
+    /// [`supply_sees_unstable_modes`] at its threshold's boundary: a supply exactly zero on the
+    /// unstable invariant subspace does not see it, also where $\hat Q = 0$ makes the threshold
+    /// 0; one non-zero there does. $1/(s + 1)$ with a decoupled mode at $+1$:
+    /// $A = \operatorname{diag}(1, -1)$, $B = e_2$, $C = e_2^\top$, $V = e_1$.
+    #[test]
+    fn a_supply_zero_on_the_unstable_modes_does_not_see_them() {
+        let sys = StateSpace::new(
+            dmatrix![1.0, 0.0; 0.0, -1.0],
+            dmatrix![0.0; 1.0],
+            dmatrix![0.0, 1.0],
+            dmatrix![0.0],
+        )
+        .unwrap();
+        let zero = DMatrix::zeros(2, 2);
+        assert!(!supply_sees_unstable_modes(
+            &sys,
+            &zero,
+            &dmatrix![0.0; 0.5],
+            0.0
+        ));
+        assert!(supply_sees_unstable_modes(
+            &sys,
+            &zero,
+            &dmatrix![0.5; 0.5],
+            0.0
+        ));
+        let q = dmatrix![-1.0, 0.0; 0.0, 0.0];
+        assert!(supply_sees_unstable_modes(
+            &sys,
+            &q,
+            &dmatrix![0.0; 0.5],
+            0.0
+        ));
+    }
 }

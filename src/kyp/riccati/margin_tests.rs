@@ -205,3 +205,28 @@ fn hints_only_is_the_minimum_at_the_hints_and_infinity() {
         );
     }
 }
+
+/// A Popov matrix that overflows is a numerical failure, not a margin: for $G = 4/(s + 1)$ and
+/// the finite $Q = -10^{308}$, $R = 1$, $\Pi(j\omega) = -10^{308}|G|^2 + 1$ overflows to
+/// $-\infty$ wherever $|G|^2 > 1.8$ (the grid's low frequencies), and the estimate reports it
+/// instead of taking $-\infty$ (or a NaN) for the margin.
+#[test]
+fn an_overflowing_popov_matrix_is_an_error() {
+    let sys = StateSpace::new(
+        DMatrix::from_element(1, 1, -1.0),
+        DMatrix::from_element(1, 1, 1.0),
+        DMatrix::from_element(1, 1, 4.0),
+        DMatrix::from_element(1, 1, 0.0),
+    )
+    .unwrap();
+    let supply = SupplyRate::new(
+        DMatrix::from_element(1, 1, -1e308),
+        DMatrix::zeros(1, 1),
+        DMatrix::from_element(1, 1, 1.0),
+    )
+    .unwrap();
+    let d = [1.0, 1.0];
+    let dat = data(&sys, &supply, &d);
+    let e = margin_estimate(&sys, &supply, &dat, &d, &[], GRID).unwrap_err();
+    assert!(e.to_string().contains("no finite Popov eigenvalue"), "{e}");
+}
