@@ -155,8 +155,9 @@ fn the_hurwitz_certificate_needs_only_one_lyapunov_route() {
 }
 
 /// The Hurwitz certificate of $A$ or of $A^\top$ suffices (same spectrum), and each is needed
-/// somewhere: for the lower-triangular $A = \begin{bmatrix} -10^{-12} & 0 \\ 10^3 & -10^6\end{bmatrix}$
-/// only $A$'s own Lyapunov solve certifies, for
+/// somewhere: for the lower-triangular
+/// $A = \begin{bmatrix} -10^{-12} & 0 \\ 10^3 & -10^6\end{bmatrix}$ only $A$'s own Lyapunov
+/// solve certifies, for
 /// $\begin{bmatrix} -10^{-300} & 0 \\ 10^{-300} & -1\end{bmatrix}$ only the transpose's
 /// (upper-triangular, solved by substitution); both are Hurwitz.
 #[test]

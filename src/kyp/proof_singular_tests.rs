@@ -260,18 +260,23 @@ fn the_correction_is_paid_in_full_by_the_lower_bound() {
     assert!(reduced_block_proof(&c.sys, &c.p, &eval, 1.5 * lmin).is_none());
 }
 
-/// The $(1,1)$ block pays $2\delta\|A\|_F$ for a correction of norm $\delta$: with $A = -I_2$,
-/// $\tilde P = 4I$ ($M_{11} = -8I$, formed exactly) the proof holds up to
-/// $\delta^\star = 8/(2\sqrt2)$ and not beyond (where $\tilde P + \Delta \succ 0$ still would).
-#[test]
-fn the_correction_costs_the_state_block_twice_its_norm_times_a() {
-    let sys = StateSpace::new(
+/// $A = -I_2$, $B = C^\top = (1, 1)$, $D = 0$.
+fn two_states_colocated() -> StateSpace {
+    StateSpace::new(
         -DMatrix::identity(2, 2),
         DMatrix::from_element(2, 1, 1.0),
         DMatrix::from_element(1, 2, 1.0),
         DMatrix::zeros(1, 1),
     )
-    .unwrap();
+    .unwrap()
+}
+
+/// The $(1,1)$ block pays $2\delta\|A\|_F$ for a correction of norm $\delta$: with $A = -I_2$,
+/// $\tilde P = 4I$ ($M_{11} = -8I$, formed exactly) the proof holds up to
+/// $\delta^\star = 8/(2\sqrt2)$ and not beyond (where $\tilde P + \Delta \succ 0$ still would).
+#[test]
+fn the_correction_costs_the_state_block_twice_its_norm_times_a() {
+    let sys = two_states_colocated();
     let supply = SupplyRate::passive(1).unwrap();
     let p = DMatrix::identity(2, 2) * 4.0;
     let eval = kyp_with_error(&sys, &supply, &p);
@@ -283,18 +288,12 @@ fn the_correction_costs_the_state_block_twice_its_norm_times_a() {
 /// A lower bound of exactly 0 on $\lambda_{\min}(\tilde P + \Delta)$ proves nothing: with the
 /// correction $\delta$ chosen so that the bound on $\lambda_{\min}(\tilde P)$ minus
 /// $\delta(1 + 2u)$ is exactly 0 (while the state block still holds with room), the proof is
-/// refused, and half that correction is proved with $p_{\text{lower}} > 0$. ($A = -I_2$, $B = C^\top =
-/// (1, 1)$, $\tilde P = \operatorname{diag}(4, 10^{-3})$, supply $(10, \tfrac12, 0)$:
-/// $-M_{11} = 2\tilde P + 10\,C^\top C$ has $\lambda_{\min} > 3$.)
+/// refused, and half that correction is proved with $p_{\text{lower}} > 0$. ($A = -I_2$,
+/// $B = C^\top = (1, 1)$, $\tilde P = \operatorname{diag}(4, 10^{-3})$, supply
+/// $(10, \tfrac12, 0)$: $-M_{11} = 2\tilde P + 10\,C^\top C$ has $\lambda_{\min} > 3$.)
 #[test]
 fn a_lower_bound_of_exactly_zero_is_no_proof() {
-    let sys = StateSpace::new(
-        -DMatrix::identity(2, 2),
-        DMatrix::from_element(2, 1, 1.0),
-        DMatrix::from_element(1, 2, 1.0),
-        DMatrix::zeros(1, 1),
-    )
-    .unwrap();
+    let sys = two_states_colocated();
     let supply = SupplyRate::new(
         DMatrix::from_element(1, 1, 10.0),
         DMatrix::from_element(1, 1, 0.5),
