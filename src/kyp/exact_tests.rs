@@ -267,3 +267,21 @@ fn diagonal_signs_are_exact() {
     let s = DMatrix::from_row_slice(1, 2, &[0.5, -3.0]);
     assert_eq!(btcts_diagonal_signs(&b2, &c, &s), Some(vec![Greater, Less]));
 }
+
+/// `product_zero_columns` decides only on data in its safe range: $CB$ with one factor holding
+/// an entry beyond $10^{90}$ (or below $10^{-90}$), the other ordinary, is undecided (`None`),
+/// whichever factor it is; both ordinary, the zero column of $CB$ is found.
+#[test]
+fn product_zero_columns_refuses_one_unsafe_factor() {
+    let ordinary = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, -1.0, 0.0]);
+    let c = DMatrix::from_row_slice(1, 2, &[1.0, 1.0]);
+    assert_eq!(product_zero_columns(&c, &ordinary), Some(vec![true, true]));
+    for bad in [1e91, 1e-91] {
+        let mut b = ordinary.clone();
+        b[(0, 1)] = bad;
+        assert_eq!(product_zero_columns(&c, &b), None, "b with {bad:e}");
+        let mut cb = c.clone();
+        cb[(0, 0)] = bad;
+        assert_eq!(product_zero_columns(&cb, &ordinary), None, "c with {bad:e}");
+    }
+}

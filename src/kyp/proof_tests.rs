@@ -417,7 +417,8 @@ fn a_row_is_set_aside_only_when_it_is_zero_in_m_and_in_the_error() {
 /// block: for $-M = \begin{bmatrix} \delta I + ww^\top/r & w \\ w^\top & r\end{bmatrix}$ (Schur
 /// complement $\delta I$, here $n = 3$) with the a-priori error $10^{-6}$ in every entry, a
 /// margin $\delta = 10^{-8}$ is below the error's row sums (hopeless) and $\delta = 10^{-2}$ above
-/// them; a matrix without a definite input block ($r \le 0$) is never called hopeless.
+/// them; a matrix without a definite input block ($r \le 0$) is never called hopeless, nor one
+/// whose equilibrated quotients clear the error though its unscaled ones do not.
 #[test]
 fn the_a_priori_bound_is_hopeless_only_below_its_error() {
     let w = nalgebra::dvector![0.7, -1.3, 2.1];
@@ -435,6 +436,11 @@ fn the_a_priori_bound_is_hopeless_only_below_its_error() {
     assert!(!a_priori_hopeless(&(-minus_m(1e-2, 2.0)), &err, 3));
     assert!(!a_priori_hopeless(&(-minus_m(1e-8, -2.0)), &err, 3));
     assert!(!a_priori_hopeless(&(-minus_m(1e-8, 2.0)), &err, 0));
+    // Badly scaled states: the unscaled quotient of the first (10⁻¹⁰) is below the error, the
+    // equilibrated ones are not, and it takes both to be hopeless.
+    let dsc = DMatrix::from_diagonal(&nalgebra::dvector![1e-4, 1.0, 1.0, 1.0]);
+    let (x, e) = (&dsc * minus_m(1e-2, 2.0) * &dsc, &dsc * &err * &dsc);
+    assert!(!a_priori_hopeless(&(-x), &e, 3));
     // Where it is hopeless the a-priori bound indeed proves nothing, and where it is not, it does.
     let proves = |delta: f64| {
         entrywise_bound_and_estimate(&minus_m(delta, 2.0), &err)
