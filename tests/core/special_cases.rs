@@ -231,8 +231,10 @@ fn special_case_vsp_and_passive_match_theorem2() {
 #[test]
 fn special_case_conic_matches_theorem1_and_the_base_case() {
     let (times, mut s, n) = base_case();
-    // ‖s₂‖∞ = 3, not 2 (where σ + σ = σ·σ would hide a wrong operator).
+    // ‖s₂‖∞ = 3, not 2 (where σ + σ = σ·σ would hide a wrong operator), and ‖s₁‖∞ = 1.5, not
+    // 1 (where σ̄²r = r would hide one in the case r > |c| ≠ 0 of the first subsystem).
     s[1][2] = 3.0;
+    s[0][0] = 1.5;
     // The second is the case r < |c|, with c² ≠ 1 so that every power of c is seen.
     let (cs, rs) = ([0.5, -1.5, 0.0], [1.0, 0.5, 2.0]);
     let subs = scalar_subs(
