@@ -428,11 +428,12 @@ fn certified_bracket(
     let to_index = |v: f64, up: bool| -> Result<f64, KypError> {
         Ok(match kind {
             IndexKind::L2Gain => sqrt_outward(v, up),
-            IndexKind::Conic { center } if v.is_finite() => {
+            // Both conic sides are finite: θ < 0 has a witness at every frequency
+            // ($\Pi = \theta I - (G - c)^*(G - c)$), and the certified side passed the check.
+            IndexKind::Conic { center } => {
                 let r = supply_at(&f.fam, v)?.r()[(0, 0)];
                 sqrt_outward(conic_radius_squared(r, *center, up), up)
             }
-            IndexKind::Conic { .. } => sqrt_outward(v, up),
             _ => v,
         })
     };

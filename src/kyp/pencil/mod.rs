@@ -128,7 +128,7 @@ fn balance(mm: &mut DMatrix<f64>, n2: usize) {
                 continue;
             }
             let f = pow2_near((r / c).sqrt());
-            if f != 1.0 && c * f + r / f < 0.95 * (c + r) {
+            if c * f + r / f < 0.95 * (c + r) {
                 mm.column_mut(i).scale_mut(f);
                 mm.row_mut(i).scale_mut(1.0 / f);
                 changed = true;
@@ -142,12 +142,12 @@ fn balance(mm: &mut DMatrix<f64>, n2: usize) {
         };
         for k in n2..dim {
             let r = mm.row(k).iter().fold(0.0_f64, |a, v| a.max(v.abs()));
-            if r > 0.0 && pow2_near(target / r) != 1.0 && (r > 2.0 * target || r < 0.5 * target) {
+            if r > 0.0 && (r > 2.0 * target || r < 0.5 * target) {
                 mm.row_mut(k).scale_mut(pow2_near(target / r));
                 changed = true;
             }
             let c = mm.column(k).iter().fold(0.0_f64, |a, v| a.max(v.abs()));
-            if c > 0.0 && pow2_near(target / c) != 1.0 && (c > 2.0 * target || c < 0.5 * target) {
+            if c > 0.0 && (c > 2.0 * target || c < 0.5 * target) {
                 mm.column_mut(k).scale_mut(pow2_near(target / c));
                 changed = true;
             }

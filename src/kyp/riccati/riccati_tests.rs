@@ -197,7 +197,8 @@ fn the_balancing_undoes_a_state_scaling() {
 /// The balancing is the stated formula: $V$ the powers of two nearest $\hat r_{ii}^{-1/2}$, and
 /// $T_i$ the power of two nearest $\sqrt{s_i/s_{n+i}}$ for `dgebal`'s scalings $s$ of the
 /// $(2n + m)$-matrix $|\mathcal M| + \mathcal E$ of the $V$-scaled data, here recomputed with
-/// `dgebal` on that matrix, for $n = 3, m = 2$ and for a 5-state, 1-input system.
+/// `dgebal` on that matrix, for $n = 3, m = 2$, for a 5-state, 1-input system and for a
+/// 3-state system with a weakly coupled slow state.
 #[test]
 fn the_balancing_is_the_stated_formula() {
     let five = {
@@ -207,7 +208,17 @@ fn the_balancing_is_the_stated_formula() {
         let c = crate::generators::instances::randn(&mut g, 1, 5);
         StateSpace::new(a, b, c, dmatrix![0.5]).expect("valid")
     };
-    for (sys, m) in [(three_state_example(), 2), (five, 1)] {
+    // A weakly coupled slow state (its row and column far below 1, and unequal): the
+    // identity in $\mathcal E$ keeps its scaling near 1, where `dgebal` on $|\mathcal M|$
+    // alone would balance its tiny entries against each other.
+    let weak = StateSpace::new(
+        dmatrix![-1.0, 0.5, 1e-2; -0.3, -2.0, 1e-2; 1e-8, 1e-8, -1e-3],
+        dmatrix![1.0; 1.0; 0.0],
+        dmatrix![1.0, 1.0, 0.0],
+        dmatrix![0.0],
+    )
+    .expect("valid");
+    for (sys, m) in [(three_state_example(), 2), (five, 1), (weak, 1)] {
         let supply = SupplyRate::l2_gain(m, m, 10.0).expect("valid");
         let data = data_of(&sys, &supply);
         let n = sys.n_x();

@@ -54,7 +54,8 @@ pub(crate) fn singular_storages(
     };
     let (n, m) = (sys.n_x(), sys.n_u());
     let scale = max_abs(&qh) + max_abs(&sh) * max_abs(sys.a()) / max_abs(b).max(f64::MIN_POSITIVE);
-    if !(scale.is_finite() && scale > 0.0) {
+    // Zero (Q̂ = 0, and Ŝ = 0 or A = 0), subnormal, infinite or NaN: no usable tightening.
+    if !scale.is_normal() {
         return Ok(());
     }
     for tq in Q_TIGHTENINGS {
