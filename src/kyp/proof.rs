@@ -109,7 +109,14 @@ fn lambda_min_estimate(x: &DMatrix<f64>) -> (f64, f64) {
     if computed.is_finite() {
         return (computed, computed);
     }
-    let gershgorin = (0..sym.nrows())
+    (gershgorin_lower_bound(&sym), computed)
+}
+
+/// Gershgorin's bound $\min_i \bigl(x_{ii} - \sum_{j \ne i} |x_{ij}|\bigr) \le \lambda_{\min}(X)$
+/// for a symmetric $X$ (an estimate in floating point, like `dsyev`'s value: the shift it
+/// suggests is proved or refuted by the Cholesky factorisation).
+fn gershgorin_lower_bound(sym: &DMatrix<f64>) -> f64 {
+    (0..sym.nrows())
         .map(|i| {
             sym[(i, i)]
                 - (0..sym.ncols())
@@ -117,8 +124,7 @@ fn lambda_min_estimate(x: &DMatrix<f64>) -> (f64, f64) {
                     .map(|j| sym[(i, j)].abs())
                     .sum::<f64>()
         })
-        .fold(f64::INFINITY, f64::min);
-    (gershgorin, computed)
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// A proved lower bound on $\lambda_{\min}(X)$ for every symmetric $X$ with

@@ -449,3 +449,26 @@ fn the_a_priori_bound_is_hopeless_only_below_its_error() {
     };
     assert!(!proves(1e-8) && proves(1e-2));
 }
+
+/// Gershgorin's bound is the stated formula, $\min_i (x_{ii} - \sum_{j \ne i}|x_{ij}|)$, exactly
+/// on a small example, and never above $\lambda_{\min}$ on the exact spectra of
+/// [`exact_spectrum`] (where the bound is far from tight, but on the safe side).
+#[test]
+fn gershgorin_bounds_lambda_min_from_below() {
+    let x = DMatrix::from_row_slice(3, 3, &[3.0, -1.0, 0.5, -1.0, 2.0, 0.0, 0.5, 0.0, -4.0]);
+    // Compared exactly: sums of a few dyadic numbers have no rounding.
+    assert_eq!(gershgorin_lower_bound(&x), -4.5);
+    let y = DMatrix::from_row_slice(2, 2, &[3.0, -1.0, -1.0, 2.0]);
+    assert_eq!(gershgorin_lower_bound(&y), 1.0);
+    for lams in [
+        [1.0, 2.0, 0.5, 4.0],
+        [-3.0, 0.25, 8.0, 1.0],
+        [2.0, 2.0, 2.0, 2.0],
+    ] {
+        let min = lams.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!(
+            gershgorin_lower_bound(&exact_spectrum(lams)) <= min,
+            "{lams:?}"
+        );
+    }
+}

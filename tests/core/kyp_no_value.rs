@@ -17,7 +17,8 @@ use super::kyp::{bracket_contains, certified, ss};
 /// storages are $V \ge 0$): for $A = \operatorname{diag}(1, -1)$, $B = (0, 1)^\top$,
 /// $C = (0, 1)$ ($G = 1/(s+1)$ beside a hidden unstable mode) $P = \operatorname{diag}(0, p)$
 /// serves, so neither the $\mathcal L_2$ gain nor ISP is answered `unstable` (nor certified:
-/// no $P \succ 0$ exists). With $C = (1, 1)$ the mode is seen and both are `unstable`.
+/// no $P \succ 0$ exists). With $C = (1, 1)$ the mode is seen and both are `unstable`, and so
+/// is the least $R$ for $(Q, S) = (-1, 0)$, but not for $Q = 1$.
 #[test]
 fn a_hidden_unstable_mode_is_no_proof_of_no_index() {
     let with_c = |c: DMatrix<f64>| {
@@ -48,6 +49,28 @@ fn a_hidden_unstable_mode_is_no_proof_of_no_index() {
             "{kind:?}: {answer:?}"
         );
     }
+    // The least R of a user's (Q, S): the rule needs Q ⪯ 0. With Q = -1 the seen mode leaves
+    // no finite R; with Q = 1, V = 0 serves every R ≥ 0, so the rule must not fire.
+    let min_r = |q: f64| IndexKind::MinR {
+        q: dmatrix![q],
+        s: dmatrix![0.0],
+    };
+    let answer = index(&seen, &min_r(-1.0), &KypSettings::default());
+    assert!(
+        matches!(
+            answer,
+            Ok(IndexAnswer::NoFiniteIndex(NoFiniteIndex::Unstable { .. }))
+        ),
+        "{answer:?}"
+    );
+    let answer = index(&seen, &min_r(1.0), &KypSettings::default());
+    assert!(
+        !matches!(
+            answer,
+            Ok(IndexAnswer::NoFiniteIndex(NoFiniteIndex::Unstable { .. }))
+        ),
+        "{answer:?}"
+    );
 }
 
 /// The OSP supply $(-\varepsilon I, \tfrac12 I, 0)$ at any $\varepsilon$.

@@ -551,6 +551,8 @@ fn a_collocated_structure_is_proved_passive_within_rounding() {
         panic!("{v:?}")
     };
     assert!(c.p_lower_bound > 0.0 && c.eta <= 1e-9, "{c:?}");
+    assert!(v.certificate().is_none());
+    assert!(v.certificate_within().is_some_and(|w| std::ptr::eq(w, c)));
     let osp = index(&sys, &IndexKind::Osp, &KypSettings::default()).unwrap();
     assert!(
         matches!(osp, IndexAnswer::Certified(_) | IndexAnswer::Within(_)),

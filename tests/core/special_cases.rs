@@ -208,6 +208,32 @@ fn special_case_osp_and_l2_match_both_theorems_and_the_base_case() {
     assert!(close(r1, l2_theorem1_r_base_case(&gam, &s).unwrap()));
 }
 
+/// $\mathcal L_2$ with fewer inputs than outputs ($S = 0$ is $2 \times 1$): still the
+/// $\mathcal L_2$ special case, and Theorem 2's scaled gain is the same γ of
+/// `eqn:QSR_finite_L2_scalar_scheduling_gamma` as in the square case.
+#[test]
+fn special_case_l2_with_a_rectangular_s() {
+    let (times, s, _) = base_case();
+    let gam = [2.5, 0.5, 1.0];
+    let subs: Vec<ScheduledSubsystem> = gam
+        .iter()
+        .zip(&s)
+        .map(|(g, si)| ScheduledSubsystem {
+            supply: SupplyRate::l2_gain(1, 2, *g).unwrap(),
+            phi_u: Schedule::Sampled(SampledSchedule::scalar(times.clone(), si, 1).unwrap()),
+            phi_y: Schedule::Sampled(SampledSchedule::scalar(times.clone(), si, 2).unwrap()),
+        })
+        .collect();
+    let sc = special_cases(&subs, &st()).unwrap();
+    assert!(
+        matches!(&sc.kind, SpecialCaseKind::L2 { gammas } if gammas.len() == 3),
+        "{:?}",
+        sc.kind
+    );
+    let gamma = l2_gamma_base_case(&gam, &s).unwrap();
+    assert!(close(sc.l2_gain_theorem2.unwrap(), gamma));
+}
+
 /// VSP and passive: Theorem 2's conclusion is the simplified formula (passive stays passive).
 #[test]
 fn special_case_vsp_and_passive_match_theorem2() {

@@ -296,6 +296,16 @@ fn failing_hypotheses_are_named() {
     let names: Vec<String> = t1.failed.iter().map(ToString::to_string).collect();
     assert!(names.contains(&"Q_i negative definite (subsystem 0)".to_string()));
     assert!(names.contains(&"schedules pseudo-commute with S_i (subsystem 0)".to_string()));
+    // The detail states the measured value behind the verdict.
+    let details: Vec<String> = t1.failed.iter().map(Hypothesis::detail).collect();
+    assert!(
+        details.iter().any(|d| d.starts_with("λ_max(Q_0) = 5")),
+        "{details:?}"
+    );
+    assert!(
+        details.iter().any(|d| d.starts_with("worst residual ")),
+        "{details:?}"
+    );
     let t2 = theorem2(&inst.subs, &st()).unwrap();
     assert!(t2.failed.iter().any(q_fails), "{:?}", t2.failed);
     assert!(t2
