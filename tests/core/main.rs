@@ -9,9 +9,11 @@
 mod common;
 
 mod checker;
+mod checker_input;
 mod checker_reference;
 mod checker_scale;
 mod kyp;
+mod kyp_edges;
 mod kyp_levelset;
 mod kyp_no_value;
 mod kyp_pencil;

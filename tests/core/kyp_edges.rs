@@ -1,0 +1,76 @@
+//! KYP at the edges of its contract: settings refused by name, a column of $R$ that is only
+//! partly zero, and brackets where the Popov function is singular at every frequency.
+
+use super::kyp::{bracket_contains, certified, ss};
+use nalgebra::{dmatrix, DMatrix};
+use qsr_sched::kyp::indices::{index, IndexAnswer, IndexKind};
+use qsr_sched::kyp::KypSettings;
+
+/// `KypSettings::validate` refuses a frequency grid of fewer than two points, naming the
+/// field, and accepts two (the smallest grid with both ends).
+#[test]
+fn settings_need_at_least_two_frequency_points() {
+    for (points, ok) in [(0, false), (1, false), (2, true), (3, true)] {
+        let s = KypSettings {
+            frequency_points: points,
+            ..KypSettings::default()
+        };
+        match s.validate() {
+            Ok(()) => assert!(ok, "{points} points accepted"),
+            Err(e) => {
+                assert!(!ok, "{points} points refused: {e}");
+                assert!(e.to_string().contains("frequency_points"), "{e}");
+            }
+        }
+    }
+}
+
+/// A column of $R$ with a zero entry but a non-zero one is not a zero column: for
+/// $\operatorname{diag}(1/(s+1), 1/(s+1)^2)$ and $(-\varepsilon I, \tfrac12 I, \operatorname{diag}(0, 1))$
+/// the singular-input rule does not apply to input 1 ($R e_1 \ne 0$) nor to input 0
+/// ($CBe_0 = 1$). The channels decouple: $\operatorname{Re}(1/G_0) = 1$ and
+/// $(\operatorname{Re} G_1 + 1)/|G_1|^2 = 1 - \omega^2 + (1 + \omega^2)^2 \ge 2$, so the largest
+/// $\varepsilon$ is 1.
+#[test]
+fn a_partly_zero_column_of_r_is_not_a_singular_input() {
+    let sys = ss(
+        dmatrix![-1.0, 0.0, 0.0; 0.0, 0.0, 1.0; 0.0, -1.0, -2.0],
+        dmatrix![1.0, 0.0; 0.0, 0.0; 0.0, 1.0],
+        dmatrix![1.0, 0.0, 0.0; 0.0, 1.0, 0.0],
+        DMatrix::zeros(2, 2),
+    );
+    let kind = IndexKind::MaxQ {
+        s: DMatrix::identity(2, 2) * 0.5,
+        r: dmatrix![0.0, 0.0; 0.0, 1.0],
+    };
+    let b = certified(&sys, &kind);
+    assert!(bracket_contains(b.lower, b.upper, 1.0), "{b:?}");
+}
+
+/// A bracket is never inverted, `within` or exact: the certified side starts at or inside the
+/// proved frequency side. An integrator with a second state that the input drives but the output
+/// does not see, $G(s) = 1/s$ ($A = \operatorname{diag}(0, -1)$, $B = (1, 1)$, $C = (1, 0)$):
+/// $\operatorname{Re}G(j\omega) = 0$ and $\operatorname{Re}(1/G(j\omega)) = 0$ at every
+/// $\omega$, so both indices are $0$ and $\Pi$ is singular everywhere at them. The level set's
+/// feasible side lay past the frequency side there (ISP was reported "about $1.2\cdot10^{-11}$"
+/// against a proved $\delta \le 2.3\cdot10^{-13}$); each side now lies on its own side of $0$.
+#[test]
+fn a_bracket_is_never_inverted_where_pi_is_singular_everywhere() {
+    let sys = ss(
+        dmatrix![0.0, 0.0; 0.0, -1.0],
+        dmatrix![1.0; 1.0],
+        dmatrix![1.0, 0.0],
+        dmatrix![0.0],
+    );
+    for kind in [IndexKind::Osp, IndexKind::Isp] {
+        let b = match index(&sys, &kind, &KypSettings::default()).unwrap() {
+            IndexAnswer::Certified(b) | IndexAnswer::Within(b) => b,
+            other => panic!("{kind:?}: {other:?}"),
+        };
+        assert!(
+            b.lower <= 0.0 && 0.0 <= b.upper && b.lower <= b.value && b.value <= b.upper,
+            "{kind:?}: {b:?}"
+        );
+        assert!(b.upper - b.lower <= 1e-9, "{kind:?}: {b:?}");
+    }
+}
