@@ -142,7 +142,20 @@ impl RiccatiCandidate {
         let n = self.p.nrows();
         is_positive_definite(&self.p)
             && self.p_unit_min_eig > scaled(RICCATI_DEFINITE_RTOL, 1.0, n)
-            && self.balanced_lmi_max_eig <= -RICCATI_MARGIN_FRACTION * self.eta
+            && self.margin_holds()
+    }
+
+    /// $\lambda_{\max}(DM(P)D) \le -$[`RICCATI_MARGIN_FRACTION`]$\cdot\eta$: the balanced LMI
+    /// keeps that part of the tightening.
+    fn margin_holds(&self) -> bool {
+        self.balanced_lmi_max_eig <= -RICCATI_MARGIN_FRACTION * self.eta
+    }
+
+    /// The margin holds and the unit-diagonal $P$ has $\lambda_{\min} > 0$, definite or not
+    /// (unit-invariant, as in [`works`](Self::works)): when a candidate at the first tightening
+    /// meets it without working, [`RiccatiSearch::rest_until`] tries larger tightenings.
+    fn meets_margin(&self) -> bool {
+        self.p_unit_min_eig > 0.0 && self.margin_holds()
     }
 }
 
@@ -264,16 +277,11 @@ impl<'a> RiccatiSearch<'a> {
         hints: &[f64],
         mut accept: impl FnMut(&RiccatiCandidate) -> bool,
     ) -> Result<Vec<RiccatiCandidate>, KypError> {
-        // Unit-invariant, as in `works`: a plain λ_min(P) of a P spanning many decades can be
-        // negative by rounding.
-        let lmi_ok = |c: &RiccatiCandidate| {
-            c.p_unit_min_eig > 0.0 && c.balanced_lmi_max_eig <= -RICCATI_MARGIN_FRACTION * c.eta
-        };
         let mut out = Vec::new();
         if self.accepted || self.first.iter().any(RiccatiCandidate::works) {
             return Ok(out);
         }
-        let up = self.first.iter().any(lmi_ok);
+        let up = self.first.iter().any(RiccatiCandidate::meets_margin);
         let mut eta = self.eta0;
         if !up && !hints.is_empty() {
             let mu = margin_estimate(
@@ -290,16 +298,12 @@ impl<'a> RiccatiSearch<'a> {
                 eta = 10.0 * hinted;
             }
         }
-        for _ in 1..if up { ETA_UP_TRIES + 1 } else { ETA_TRIES } {
-            eta = if up { eta * 10.0 } else { eta / 10.0 };
-            if eta >= self.cap {
-                break;
-            }
+        for eta in tightening_schedule(eta, up, self.cap) {
             let (cands, taken) =
                 solve_tightened(self.sys, &self.supply, &self.bal, &self.d, eta, &mut accept)?;
             let (works, clean) = (
                 cands.iter().any(RiccatiCandidate::works),
-                cands.iter().any(lmi_ok),
+                cands.iter().any(RiccatiCandidate::meets_margin),
             );
             out.extend(cands);
             if taken || works || (up && !clean) {
@@ -308,6 +312,18 @@ impl<'a> RiccatiSearch<'a> {
         }
         Ok(out)
     }
+}
+
+/// The tightenings [`RiccatiSearch::rest_until`] tries after $\eta_0$, in order: up to
+/// [`ETA_UP_TRIES`] tenfold larger ones when `up`, else up to [`ETA_TRIES`]$- 1$ tenfold smaller
+/// ones; the schedule ends before the first that reaches `cap`.
+fn tightening_schedule(eta0: f64, up: bool, cap: f64) -> Vec<f64> {
+    let tries = if up { ETA_UP_TRIES } else { ETA_TRIES - 1 };
+    std::iter::successors(Some(eta0), |e| Some(if up { e * 10.0 } else { e / 10.0 }))
+        .skip(1)
+        .take(tries)
+        .take_while(|e| *e < cap)
+        .collect()
 }
 
 /// Best first: the working candidates ([`RiccatiCandidate::works`]) by increasing $\|P\|_F$,

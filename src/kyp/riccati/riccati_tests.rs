@@ -277,3 +277,76 @@ fn a_zero_diagonal_entry_gives_no_unit_diagonal_eigenvalue() {
     );
     assert!(relative_eq!(c.p_unit_min_eig, 1.0, max_relative = 1e-12));
 }
+
+/// The search's margin is the stated formula: `meets_margin` iff $\lambda_{\min}$ of the
+/// unit-diagonal $P$ is positive and $\lambda_{\max}(DM(P)D) \le -$`RICCATI_MARGIN_FRACTION`$\cdot\eta$
+/// (exactly at the bound included), whatever the other fields; `works` asks the same margin,
+/// and a unit-diagonal $\lambda_{\min}$ strictly above `RICCATI_DEFINITE_RTOL`$\cdot n$.
+#[test]
+fn the_search_margin_is_the_stated_formula() {
+    let sys = lag(-1.0);
+    let supply = SupplyRate::l2_gain(1, 1, 2.0).expect("valid");
+    let base = both(&sys, &supply, &data_of(&sys, &supply), &[1.0, 1.0])
+        .into_iter()
+        .find(|c| c.stabilizing)
+        .expect("the stabilizing solution");
+    let eta = 1e-3;
+    let bound = -RICCATI_MARGIN_FRACTION * eta;
+    let with = |unit: f64, lmax: f64| RiccatiCandidate {
+        eta,
+        p_unit_min_eig: unit,
+        balanced_lmi_max_eig: lmax,
+        ..base.clone()
+    };
+    assert!(with(0.5, bound).meets_margin());
+    assert!(with(1e-300, 2.0 * bound).meets_margin());
+    assert!(!with(0.5, bound * (1.0 - 1e-12)).meets_margin());
+    assert!(!with(0.0, bound).meets_margin());
+    assert!(!with(-0.5, 2.0 * bound).meets_margin());
+    // `works` on P = 1 (definite) is decided by the same margin.
+    let definite = RiccatiCandidate {
+        p: DMatrix::identity(1, 1),
+        ..with(1.0, bound)
+    };
+    assert!(definite.works());
+    assert!(!RiccatiCandidate {
+        balanced_lmi_max_eig: bound * (1.0 - 1e-12),
+        ..definite.clone()
+    }
+    .works());
+    // … and needs the unit-diagonal λ_min strictly above RICCATI_DEFINITE_RTOL·n.
+    let floor = crate::tolerance::scaled(crate::tolerance::RICCATI_DEFINITE_RTOL, 1.0, 1);
+    assert!(!RiccatiCandidate {
+        p_unit_min_eig: floor,
+        ..definite.clone()
+    }
+    .works());
+    assert!(RiccatiCandidate {
+        p_unit_min_eig: floor * (1.0 + 1e-12),
+        ..definite
+    }
+    .works());
+}
+
+/// The tightenings tried after $\eta_0$ are the stated schedule: [`ETA_UP_TRIES`] tenfold
+/// larger ones, or [`ETA_TRIES`]$- 1$ tenfold smaller ones, ending before the first that
+/// reaches the cap (a value equal to the cap is not tried).
+#[test]
+fn the_tightenings_tried_are_the_stated_schedule() {
+    let eta0 = 1e-3;
+    let up1 = eta0 * 10.0;
+    let up2 = up1 * 10.0;
+    assert_eq!(ETA_UP_TRIES, 2);
+    assert_eq!(tightening_schedule(eta0, true, 1.0), vec![up1, up2]);
+    assert_eq!(tightening_schedule(eta0, true, up2), vec![up1]);
+    assert_eq!(tightening_schedule(eta0, true, up1), Vec::<f64>::new());
+    let mut down = vec![eta0 / 10.0];
+    while down.len() < ETA_TRIES - 1 {
+        down.push(down[down.len() - 1] / 10.0);
+    }
+    assert_eq!(tightening_schedule(eta0, false, 1.0), down);
+    assert_eq!(
+        tightening_schedule(eta0, false, eta0 / 10.0),
+        Vec::<f64>::new()
+    );
+}
