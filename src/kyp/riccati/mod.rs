@@ -347,7 +347,8 @@ fn sort_best_first(cands: &mut [RiccatiCandidate]) {
 fn r_hat_definite(rh: &DMatrix<f64>) -> bool {
     let m = rh.nrows();
     let diag: Vec<f64> = (0..m).map(|i| rh[(i, i)]).collect();
-    if diag.iter().any(|v| v.is_nan() || *v <= 0.0) {
+    // `> 0` is false for a NaN too.
+    if !diag.iter().all(|v| *v > 0.0) {
         return false;
     }
     let unit = DMatrix::from_fn(m, m, |i, j| rh[(i, j)] / (diag[i] * diag[j]).sqrt());

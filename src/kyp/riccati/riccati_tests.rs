@@ -10,7 +10,7 @@ fn lag(a: f64) -> StateSpace {
 
 /// Definiteness of $\hat R$ does not depend on the inputs' units: $D\hat RD$ with
 /// $D = \operatorname{diag}(10^{-6}, 10^6)$ is judged as $\hat R$ is, for a definite and a
-/// singular $\hat R$.
+/// singular $\hat R$; a diagonal entry that is not positive (or NaN) is never definite.
 #[test]
 fn r_hat_definiteness_ignores_the_inputs_units() {
     let d = dmatrix![1e-6, 0.0; 0.0, 1e6];
@@ -21,6 +21,17 @@ fn r_hat_definiteness_ignores_the_inputs_units() {
         assert_eq!(r_hat_definite(&rh), definite);
         assert_eq!(r_hat_definite(&(&d * &rh * &d)), definite, "{rh}");
     }
+    // A diagonal entry that is zero, negative or NaN is not definite, whatever the rest.
+    for bad in [0.0, -1.0, f64::NAN] {
+        for rh in [
+            dmatrix![bad],
+            dmatrix![1.0, 0.0; 0.0, bad],
+            dmatrix![bad, 0.0; 0.0, 1.0],
+        ] {
+            assert!(!r_hat_definite(&rh), "{rh}");
+        }
+    }
+    assert!(!r_hat_definite(&dmatrix![-1.0, 0.0; 0.0, -1.0]));
 }
 
 /// Scalar L2 gain: $2aP + P^2/\gamma^2 + 1 = 0$, $P = \gamma^2(-a \mp \sqrt{a^2 - \gamma^{-2}})$.
