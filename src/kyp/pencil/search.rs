@@ -98,24 +98,29 @@ fn pole_minima(ev: &Evaluator, supply: &SupplyRate) -> Vec<(f64, f64)> {
         }
         let (lo, hi) = ((wp - half).ln(), (wp + half).ln());
         let step = (hi - lo) / POLE_BRACKET_POINTS as f64;
-        let scan: Option<Vec<f64>> = (0..=POLE_BRACKET_POINTS)
-            .map(|k| relative_at(ev, supply, lo + step * k as f64).ok())
+        let xs: Vec<f64> = (0..=POLE_BRACKET_POINTS)
+            .map(|k| lo + step * k as f64)
+            .collect();
+        let scan: Option<Vec<f64>> = xs
+            .iter()
+            .map(|&x| relative_at(ev, supply, x).ok())
             .collect();
         let Some(values) = scan else { continue };
         let k = (0..values.len()).fold(0, |b, k| if values[k] < values[b] { k } else { b });
+        // Between the least sample's neighbours (the bracket's end beyond the last sample).
         let (a, b) = (
-            lo + step * k.saturating_sub(1) as f64,
-            lo + step * (k + 1) as f64,
+            xs[k.saturating_sub(1)],
+            xs.get(k + 1).map_or(hi, |b| b.min(hi)),
         );
         let best = crate::kyp::golden::minimize(
             |x| relative_at(ev, supply, x),
             a,
-            b.min(hi),
+            b,
             HINT_REFINEMENT_ITERS,
         );
         if let Ok((x, v)) = best {
             let (x, v) = if values[k] < v {
-                (lo + step * k as f64, values[k])
+                (xs[k], values[k])
             } else {
                 (x, v)
             };

@@ -361,3 +361,66 @@ fn the_tightenings_tried_are_the_stated_schedule() {
         Vec::<f64>::new()
     );
 }
+
+/// The search stops at the first candidate `accept` takes: `accept` is never called again once
+/// it has returned true, and that candidate is the last returned; with nothing taken, the first
+/// candidate that works is the last returned. Here `accept` takes the
+/// first candidate that does not work, on lightly damped resonances at L2 supplies just above
+/// their gain, the search restarted from tightenings too large for the margin (the first
+/// ones set aside, $\eta_0$ raised towards the cap), where such candidates occur.
+#[test]
+fn the_search_stops_at_the_first_candidate_taken() {
+    let (mut searched, mut worked) = (0, 0);
+    for (zeta, above) in [
+        (1e-3, 1e-6),
+        (1e-2, 1e-6),
+        (1e-3, 1e-3),
+        (1e-2, 1e-2),
+        (0.1, 1e-3),
+    ] {
+        let sys = StateSpace::new(
+            dmatrix![0.0, 1.0; -1.0, -2.0 * zeta],
+            dmatrix![0.0; 1.0],
+            dmatrix![1.0, 0.0],
+            dmatrix![0.0],
+        )
+        .expect("valid");
+        let peak = 1.0 / (2.0 * zeta * (1.0 - zeta * zeta).sqrt());
+        let supply = SupplyRate::l2_gain(1, 1, peak * (1.0 + above)).expect("valid");
+        for raise in [1e1, 1e2, 1e3, 1e4] {
+            let mut search = RiccatiSearch::start(&sys, &supply, &[], |_| false)
+                .expect("runs")
+                .expect("the route applies");
+            search.first.clear();
+            search.eta0 = (search.eta0 * raise).min(0.99 * search.cap);
+            let (mut taken, mut after) = (None, 0);
+            let out = search
+                .rest_until(&[], |c| {
+                    if taken.is_some() {
+                        after += 1;
+                    }
+                    let take = !c.works();
+                    if take && taken.is_none() {
+                        taken = Some(c.clone());
+                    }
+                    take
+                })
+                .expect("runs");
+            if let Some(c) = taken {
+                searched += 1;
+                assert_eq!(after, 0, "ζ = {zeta}");
+                assert_eq!(out.last(), Some(&c), "ζ = {zeta}");
+            }
+            // Nothing taken: a working candidate ends the search.
+            let all = search.rest_until(&[], |_| false).expect("runs");
+            if let Some(k) = all.iter().position(RiccatiCandidate::works) {
+                worked += 1;
+                assert_eq!(k + 1, all.len(), "ζ = {zeta}, raised {raise}");
+            }
+        }
+    }
+    assert!(
+        searched > 0 && worked > 0,
+        "{searched} taken, {worked} working"
+    );
+}
