@@ -60,7 +60,8 @@ fn scalar_closed_form_and_signs() {
 /// A candidate's diagnostics are those of its $P$: `p_min_eig` is $P$ itself for the scalar
 /// lag (both solutions, of either sign), and `lmi_max_eig` is $\lambda_{\max}$ of the KYP matrix
 /// of $P$, which for the untightened equation is singular ($M(P)$ has the Schur complement 0):
-/// its largest eigenvalue is 0 to rounding and the other its trace $2ap + 1 - \gamma^2$.
+/// its largest eigenvalue is 0 to rounding and the other its trace $2ap + 1 - \gamma^2$; at
+/// $P/2$, off the solution, `lmi_max_eig` is the closed form of the $2 \times 2$ eigenvalue.
 #[test]
 fn a_candidates_diagnostics_are_those_of_its_storage() {
     let (a, gamma) = (-1.0, 2.0);
@@ -77,6 +78,13 @@ fn a_candidates_diagnostics_are_those_of_its_storage() {
             2.0 * a * c.p[(0, 0)] + 1.0 - gamma * gamma,
             epsilon = 1e-12 * scale
         );
+        // Off the Riccati solution, at P/2: the closed form of a symmetric 2 × 2's λ_max.
+        let half = evaluate(&sys, &supply, &[1.0, 1.0], &c.p * 0.5, 0.0, true, 0.0);
+        let m = crate::kyp::kyp_matrix(&sys, &supply, &half.p);
+        let (x, y, z) = (m[(0, 0)], m[(0, 1)], m[(1, 1)]);
+        let top = (x + z) / 2.0 + (((x - z) / 2.0).powi(2) + y * y).sqrt();
+        assert!(top.abs() > 1e-3, "{top}");
+        approx::assert_relative_eq!(half.lmi_max_eig(), top, max_relative = 1e-12);
     }
 }
 
