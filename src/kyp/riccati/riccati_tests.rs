@@ -432,3 +432,15 @@ fn the_search_stops_at_the_first_candidate_taken() {
         "{searched} taken, {worked} working"
     );
 }
+
+/// The route does not apply without a positive margin: for $1/(s + 1)$, whose gain is 1, the
+/// L2 supply at $\gamma = 1/2$ (a margin below 0) starts no search, and at $\gamma = 2$ it does.
+#[test]
+fn no_search_starts_without_a_positive_margin() {
+    let sys = lag(-1.0);
+    for (gamma, applies) in [(0.5, false), (2.0, true)] {
+        let supply = SupplyRate::l2_gain(1, 1, gamma).expect("valid");
+        let search = RiccatiSearch::start(&sys, &supply, &[], |_| false).expect("runs");
+        assert_eq!(search.is_some(), applies, "γ = {gamma}");
+    }
+}
