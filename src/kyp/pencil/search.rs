@@ -368,6 +368,40 @@ mod tests {
         }
     }
 
+    /// [`refined_minimum`] is `None` when the least sample lacks a neighbour on one side: the
+    /// lowest and the highest finite sample frequencies of a lightly damped resonance's scan,
+    /// each put first (as the least), refine to nothing.
+    #[test]
+    fn the_refined_minimum_needs_a_neighbour_on_each_side() {
+        let a = dmatrix![0.0, 1.0; -9.0, -0.12];
+        let sys = StateSpace::new(a, dmatrix![0.0; 1.0], dmatrix![9.0, 0.0], dmatrix![0.0]);
+        let sys = sys.unwrap();
+        let supply = SupplyRate::l2_gain(1, 1, 30.0).unwrap();
+        let ev = Evaluator::new(&sys);
+        let (samples, _) = scan(&ev, &supply).unwrap();
+        let finite: Vec<usize> = (0..samples.len())
+            .filter(|&k| samples[k].omega.is_finite())
+            .collect();
+        let by = |k: &&usize| samples[**k].omega;
+        let lowest = *finite
+            .iter()
+            .min_by(|x, y| by(x).total_cmp(&by(y)))
+            .unwrap();
+        let highest = *finite
+            .iter()
+            .max_by(|x, y| by(x).total_cmp(&by(y)))
+            .unwrap();
+        for pick in [lowest, highest] {
+            let mut sorted = samples.clone();
+            sorted.swap(0, pick);
+            let refined = refined_minimum(&ev, &supply, &sorted).unwrap();
+            assert!(refined.is_none(), "ω = {}: {refined:?}", sorted[0].omega);
+        }
+        assert!(refined_minimum(&ev, &supply, &samples[..1])
+            .unwrap()
+            .is_none());
+    }
+
     /// [`refined_minimum`] on `sys` and `supply`, checked as stated above; `side` is the sign
     /// of $\omega^\star - \omega_{\text{best}}$ wanted (0: the least sample itself).
     fn refined_minimum_at(sys: &StateSpace, supply: &SupplyRate, side: i32) {
