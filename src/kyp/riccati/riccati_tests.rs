@@ -444,3 +444,33 @@ fn no_search_starts_without_a_positive_margin() {
         assert_eq!(search.is_some(), applies, "γ = {gamma}");
     }
 }
+
+/// Every tightening stays below the cap $0.9\,\lambda_{\min}(\hat R)$ of the balanced data (so
+/// that $\hat R - \eta I \succ 0$), the first included: for a two-input system whose balanced
+/// $\hat R$ has off-diagonal entries (and a least eigenvalue away from 1, where `*` and `/`
+/// agree), the cap is that fraction of its least eigenvalue, and $\eta_0$ is at most the cap.
+#[test]
+fn the_tightening_cap_is_a_fraction_of_the_least_eigenvalue_of_r_hat() {
+    let sys = StateSpace::new(
+        dmatrix![-1.0, 0.0; 0.0, -2.0],
+        dmatrix![1.0, 0.5; 0.0, 1.0],
+        dmatrix![1.0, 0.0; 0.0, 1.0],
+        dmatrix![0.3, 0.0; 0.2, 0.1],
+    )
+    .expect("valid");
+    let supply = SupplyRate::l2_gain(2, 2, 5.0).expect("valid");
+    let search = RiccatiSearch::start(&sys, &supply, &[], |_| false)
+        .expect("runs")
+        .expect("the route applies");
+    let least = crate::linalg::lambda_min(&search.bal.rh);
+    assert!(
+        least > 0.0 && (least - 1.0).abs() > 0.1,
+        "λ_min(R̂) = {least}"
+    );
+    assert!(relative_eq!(
+        search.cap,
+        ETA_CAP_FRACTION * least,
+        max_relative = 1e-15
+    ));
+    assert!(search.eta0 > 0.0 && search.eta0 <= search.cap);
+}
