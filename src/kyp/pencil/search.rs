@@ -181,10 +181,10 @@ fn refined_minimum(
     )?;
     // Golden-section steps never evaluate the sample itself, which may be the minimum.
     let at_best = relative_at(ev, supply, best.ln())?;
-    Ok(Some(if at_best < v {
-        (best, at_best)
-    } else {
+    Ok(Some(if v < at_best {
         (x.exp(), v)
+    } else {
+        (best, at_best)
     }))
 }
 
@@ -423,6 +423,9 @@ mod tests {
         let (w, v) = refined_minimum(&ev, supply, &samples).unwrap().unwrap();
         assert!(below < w && w < above, "{below} < {w} < {above}");
         assert!(v <= rel(&samples[0]), "{v:e} vs {:e}", rel(&samples[0]));
+        // … and never above the value at the least sample's own frequency, as evaluated there.
+        let at_best = relative_at(&ev, supply, best.ln()).unwrap();
+        assert!(v <= at_best, "{v:e} vs {at_best:e} at the sample");
         let (least, range) = scan_least(&ev, supply, below.ln(), above.ln(), 4_000);
         assert!(v <= least + 1e-9 * range, "{v:e} vs scan {least:e}");
         let moved = (w - best) / best;
