@@ -474,3 +474,34 @@ fn the_tightening_cap_is_a_fraction_of_the_least_eigenvalue_of_r_hat() {
     ));
     assert!(search.eta0 > 0.0 && search.eta0 <= search.cap);
 }
+
+/// Best first is the stated order: the working candidates by increasing $\|P\|_F$, then the
+/// others by decreasing $\lambda_{\min}$ of the unit-diagonal $P$.
+#[test]
+fn candidates_are_sorted_best_first() {
+    let eta = 1e-3;
+    let cand = |p: f64, unit: f64, lmax: f64| RiccatiCandidate {
+        p: DMatrix::identity(1, 1) * p,
+        eta,
+        stabilizing: true,
+        residual: 0.0,
+        p_unit_min_eig: unit,
+        lmi: -DMatrix::identity(2, 2),
+        scaling: vec![1.0; 2],
+        balanced_lmi_max_eig: lmax,
+    };
+    let (working, failing) = (-eta, 0.0);
+    let mut all = vec![
+        cand(1.0, 0.1, failing),
+        cand(2.0, 1.0, working),
+        cand(1.0, 0.5, failing),
+        cand(1.0, 1.0, working),
+    ];
+    assert!(all[1].works() && all[3].works() && !all[0].works() && !all[2].works());
+    sort_best_first(&mut all);
+    let order: Vec<(f64, f64)> = all
+        .iter()
+        .map(|c| (c.p[(0, 0)], c.p_unit_min_eig))
+        .collect();
+    assert_eq!(order, vec![(1.0, 1.0), (2.0, 1.0), (1.0, 0.5), (1.0, 0.1)]);
+}
