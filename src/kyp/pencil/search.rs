@@ -119,10 +119,10 @@ fn pole_minima(ev: &Evaluator, supply: &SupplyRate) -> Vec<(f64, f64)> {
             HINT_REFINEMENT_ITERS,
         );
         if let Ok((x, v)) = best {
-            let (x, v) = if values[k] < v {
-                (xs[k], values[k])
-            } else {
+            let (x, v) = if v < values[k] {
                 (x, v)
+            } else {
+                (xs[k], values[k])
             };
             out.push((x.exp(), v));
         }
