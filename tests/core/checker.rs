@@ -15,14 +15,19 @@ fn cfg(cases: u32) -> Config {
     qsr_sched::generators::proptest_config(cases, "proptest-regressions/checker.txt")
 }
 
-pub(crate) fn first_order(p: f64) -> ScheduledLti {
-    let sys = StateSpace::new(
+/// $1/(s + 1)$.
+pub(crate) fn first_order_lag() -> StateSpace {
+    StateSpace::new(
         DMatrix::from_element(1, 1, -1.0),
         DMatrix::from_element(1, 1, 1.0),
         DMatrix::from_element(1, 1, 1.0),
         DMatrix::zeros(1, 1),
     )
-    .unwrap();
+    .unwrap()
+}
+
+pub(crate) fn first_order(p: f64) -> ScheduledLti {
+    let sys = first_order_lag();
     let t = vec![0.0, 0.3, 1.0, 2.0];
     let one = SampledSchedule::constant(t, DMatrix::identity(1, 1)).unwrap();
     ScheduledLti::new(

@@ -1,11 +1,11 @@
 //! The exact checker's input contract: invalid settings, inputs of the wrong size or count and
 //! supplies for other dimensions are errors that name what was wrong, never panics.
 
-use super::checker::first_order;
+use super::checker::{first_order, first_order_lag};
 use nalgebra::DMatrix;
 use qsr_sched::checker::*;
 use qsr_sched::scheduling::SampledSchedule;
-use qsr_sched::{StateSpace, SupplyRate};
+use qsr_sched::SupplyRate;
 
 /// Invalid settings are refused by name, by the exact check and by the Monte Carlo alike:
 /// zero replay sub-steps, a replay tolerance that is zero, negative or not finite.
@@ -124,13 +124,7 @@ fn errors_are_reported_not_panicked() {
     )
     .unwrap_err();
     assert!(matches!(e, CheckerError::Parameter { .. }));
-    let sys = StateSpace::new(
-        DMatrix::from_element(1, 1, -1.0),
-        DMatrix::from_element(1, 1, 1.0),
-        DMatrix::from_element(1, 1, 1.0),
-        DMatrix::zeros(1, 1),
-    )
-    .unwrap();
+    let sys = first_order_lag();
     let a = SampledSchedule::constant(vec![0.0, 1.0], DMatrix::identity(1, 1)).unwrap();
     let b = SampledSchedule::constant(vec![0.0, 2.0], DMatrix::identity(1, 1)).unwrap();
     let e = ScheduledLti::new(
