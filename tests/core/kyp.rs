@@ -122,6 +122,22 @@ fn first_order_lag_indices() {
     assert!(bracket_contains(conic.lower, conic.upper, 0.5), "{conic:?}");
 }
 
+/// The conic radius does not depend on how far the centre is from the origin: $9.5 + 1/(s+1)$
+/// lies on the circle of centre 10 and radius ½, and its bracket about $c = 10$ holds ½ as
+/// tightly as that of $1/(s+1)$ about ½ (the family's parameter is $r^2$, whatever $c$).
+#[test]
+fn the_conic_radius_about_a_far_centre_is_as_tight() {
+    let lag = first_order_lag();
+    let shifted = ss(
+        lag.a().clone(),
+        lag.b().clone(),
+        lag.c().clone(),
+        dmatrix![9.5],
+    );
+    let conic = certified(&shifted, &IndexKind::Conic { center: 10.0 });
+    assert!(bracket_contains(conic.lower, conic.upper, 0.5), "{conic:?}");
+}
+
 #[test]
 fn mass_spring_damper_indices() {
     let sys = mass_spring_damper();

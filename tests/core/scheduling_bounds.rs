@@ -15,7 +15,8 @@ fn cfg(cases: u32) -> Config {
 proptest! {
     #![proptest_config(cfg(128))]
 
-    /// Certified bounds on polynomial schedules never underestimate a sup nor overestimate an inf.
+    /// Certified bounds on polynomial schedules never underestimate a sup nor overestimate an inf,
+    /// and none of them claims to be exact (each schedule varies on every piece).
     #[test]
     fn polynomial_bounds_are_certified(seed in any::<u64>(), n in 1usize..=3, pieces in 1usize..=3, cells in 1usize..=16) {
         let mut g = rng(seed);
@@ -29,6 +30,9 @@ proptest! {
         let sq = sigma_bar_sum(&[&sch, &sch], &set).unwrap();
         let nq = nu_bar_sum(&[&sch], &set).unwrap();
         prop_assert!(!sb.exact && sb.certified_margin >= 0.0);
+        for (name, b) in [("ν̄", &nb), ("Σσ̄²", &sq), ("Σν̄²", &nq)] {
+            prop_assert!(!b.exact && b.certified_margin >= 0.0, "{name}: {b:?}");
+        }
         let (t0, t1) = (breaks[0], breaks[pieces]);
         for i in 0..=4000 {
             let t = t0 + (t1 - t0) * i as f64 / 4000.0;

@@ -127,3 +127,54 @@ pub(super) fn family(sys: &StateSpace, kind: &IndexKind) -> Result<Family, KypEr
         ..f
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use approx::relative_eq;
+    use nalgebra::DMatrix;
+
+    use super::super::{supply_at, IndexKind};
+    use super::family;
+    use crate::lti::StateSpace;
+    use crate::supply::SupplyRate;
+
+    fn same(a: &SupplyRate, b: &SupplyRate) -> bool {
+        let eq = |x: &DMatrix<f64>, y: &DMatrix<f64>| {
+            x.shape() == y.shape()
+                && x.iter()
+                    .zip(y.iter())
+                    .all(|(u, v)| relative_eq!(u, v, epsilon = 1e-15, max_relative = 1e-15))
+        };
+        eq(a.q(), b.q()) && eq(a.s(), b.s()) && eq(a.r(), b.r())
+    }
+
+    /// Each family at $\theta$ is the supply its index names: OSP at $\varepsilon$, ISP at
+    /// $\delta$, $\mathcal L_2$ at $\gamma^2$ and the cone of centre $c$ at $r^2$ (so that the
+    /// index is $\theta$ or $\sqrt\theta$ whatever the centre: $c \in \{-3, 0, \tfrac12, 10\}$).
+    #[test]
+    fn each_family_at_theta_is_the_supply_of_its_index() {
+        let sys = StateSpace::new(
+            DMatrix::from_row_slice(2, 2, &[-1.0, 0.0, 1.0, -2.0]),
+            DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 1.0]),
+            DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 0.0, 1.0]),
+            DMatrix::zeros(2, 2),
+        )
+        .expect("valid");
+        let at = |kind: &IndexKind, theta: f64| {
+            supply_at(&family(&sys, kind).expect("square").fam, theta).expect("valid")
+        };
+        for v in [0.25, 2.0] {
+            let osp = SupplyRate::osp(2, v).expect("valid");
+            assert!(same(&at(&IndexKind::Osp, v), &osp), "OSP {v}");
+            let isp = SupplyRate::isp(2, v).expect("valid");
+            assert!(same(&at(&IndexKind::Isp, v), &isp), "ISP {v}");
+            let l2 = SupplyRate::l2_gain(2, 2, v).expect("valid");
+            assert!(same(&at(&IndexKind::L2Gain, v * v), &l2), "L2 {v}");
+            for center in [-3.0, 0.0, 0.5, 10.0] {
+                let conic = SupplyRate::conic_cr(2, center, v).expect("valid");
+                let kind = IndexKind::Conic { center };
+                assert!(same(&at(&kind, v * v), &conic), "conic {center} {v}");
+            }
+        }
+    }
+}

@@ -53,7 +53,7 @@ pub(crate) fn singular_storages(
         return Ok(());
     };
     let (n, m) = (sys.n_x(), sys.n_u());
-    let scale = max_abs(&qh) + max_abs(&sh) * max_abs(sys.a()) / max_abs(b).max(f64::MIN_POSITIVE);
+    let scale = tightening_scale(&qh, &sh, sys.a(), b);
     // Zero (Q̂ = 0, and Ŝ = 0 or A = 0), subnormal, infinite or NaN: no usable tightening.
     if !scale.is_normal() {
         return Ok(());
@@ -82,6 +82,19 @@ pub(crate) fn singular_storages(
     Ok(())
 }
 
+/// The scale of $M_{11}$ the tightenings $\eta_1$ are relative to:
+/// $\max|\hat Q_{ij}| + \max|\hat S_{ij}|\,\max|A_{ij}| / \max|B_{ij}|$ (a storage with
+/// $PB = \hat S$ has size $\|\hat S\|/\|B\|$, so $PA + A^\top P$ has size
+/// $\|\hat S\|\|A\|/\|B\|$; a zero $B$ counts as the least normal float).
+fn tightening_scale(
+    qh: &DMatrix<f64>,
+    sh: &DMatrix<f64>,
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+) -> f64 {
+    max_abs(qh) + max_abs(sh) * max_abs(a) / max_abs(b).max(f64::MIN_POSITIVE)
+}
+
 /// $B^+ = (B^\top B)^{-1}B^\top$ (`None` without full column rank).
 fn pseudo_inverse(b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let btb = b.transpose() * b;
@@ -107,6 +120,7 @@ fn corrected(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::assert_relative_eq;
 
     /// For the passivity supply $(0, \tfrac12, 0)$ of the strictly proper $G(s) = 1/(s + 1)$
     /// ($\hat R = 0$), the candidates handed to `accept` satisfy $PB = \hat S$, i.e. $P = 1/2$,
@@ -134,5 +148,63 @@ mod tests {
         })
         .expect("no LAPACK failure");
         assert_eq!(calls, 0);
+    }
+
+    /// The scale of the tightenings is its formula, $\max|\hat Q| + \max|\hat S|\max|A|/\max|B|$,
+    /// on data whose four maxima are distinct ($2 + 3 \cdot 5/4$), with the least normal float for
+    /// a zero $B$.
+    #[test]
+    fn the_tightening_scale_is_its_formula() {
+        let qh = DMatrix::from_row_slice(2, 2, &[2.0, -1.0, -1.0, 0.5]);
+        let sh = DMatrix::from_row_slice(2, 1, &[-3.0, 1.0]);
+        let a = DMatrix::from_row_slice(2, 2, &[-5.0, 1.0, 0.0, -2.0]);
+        let b = DMatrix::from_row_slice(2, 1, &[4.0, -1.0]);
+        assert_relative_eq!(
+            tightening_scale(&qh, &sh, &a, &b),
+            5.75,
+            max_relative = 4.0 * f64::EPSILON
+        );
+        let zero_b = DMatrix::zeros(2, 1);
+        let huge = 2.0 + 15.0 / f64::MIN_POSITIVE;
+        assert_relative_eq!(
+            tightening_scale(&qh, &sh, &a, &zero_b),
+            huge,
+            max_relative = 4.0 * f64::EPSILON
+        );
+    }
+
+    /// The candidates do not depend on the units of the output: with $C$ scaled by $c$ (so
+    /// $\hat S$, $M_{11}$ and every storage by $c$), the tightenings $\eta_1$ scale with
+    /// $\|\hat Q\| + \|\hat S\|\|A\|/\|B\|$ and the candidates are $c$ times those of the
+    /// unscaled data ($c = 2^{\pm 30}$, exact, on $1/(s + 1) + 1/(s + 3)$, every candidate seen).
+    #[test]
+    fn the_candidates_scale_with_the_output() {
+        let all = |c: f64| {
+            let sys = StateSpace::new(
+                DMatrix::from_row_slice(2, 2, &[-1.0, 0.0, 0.0, -3.0]),
+                DMatrix::from_row_slice(2, 1, &[1.0, 1.0]),
+                DMatrix::from_row_slice(1, 2, &[c, c]),
+                DMatrix::zeros(1, 1),
+            )
+            .expect("valid");
+            let supply = SupplyRate::passive(1).expect("valid");
+            let mut seen = Vec::new();
+            singular_storages(&sys, &supply, |p| {
+                seen.push(p);
+                false
+            })
+            .expect("no LAPACK failure");
+            seen
+        };
+        let unit = all(1.0);
+        assert!(unit.len() >= 8, "{}", unit.len());
+        for c in [2f64.powi(-30), 2f64.powi(30)] {
+            let scaled = all(c);
+            assert_eq!(scaled.len(), unit.len(), "c = {c:e}");
+            for (ps, p1) in scaled.iter().zip(&unit) {
+                let gap = (ps / c - p1).norm();
+                assert!(gap <= 1e-9 * p1.norm(), "c = {c:e}: {ps} against {p1}");
+            }
+        }
     }
 }
