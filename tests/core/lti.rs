@@ -100,6 +100,36 @@ fn invalid_signals_are_named_errors() {
     ));
 }
 
+/// The output at each instant is $y_k = Cx_k + Du_k$ with the input of the interval that starts
+/// there, and at the last instant (where no interval starts) with the last input held: checked on
+/// a two-state system with $D \ne 0$ and a different input on each interval.
+#[test]
+fn outputs_read_the_state_and_the_input_held_at_each_instant() {
+    let sys = StateSpace::new(
+        dmatrix![-1.0, 0.5; 0.0, -2.0],
+        dmatrix![1.0, 0.0; 0.5, 1.0],
+        dmatrix![1.0, -1.0],
+        dmatrix![3.0, -2.0],
+    )
+    .unwrap();
+    let times = [0.0, 0.25, 0.75, 1.0];
+    let u: Vec<DVector<f64>> = (0..3)
+        .map(|k| DVector::from_vec(vec![1.0 + k as f64, 0.5 - k as f64]))
+        .collect();
+    let traj = sys
+        .simulate_piecewise_constant(&times, &u, &DVector::from_vec(vec![0.5, -1.0]))
+        .unwrap();
+    assert_eq!(traj.outputs.len(), times.len());
+    for (k, (x, y)) in traj.states.iter().zip(&traj.outputs).enumerate() {
+        let held = &u[k.min(u.len() - 1)];
+        let want = sys.c() * x + sys.d() * held;
+        assert!(
+            relative_eq!(*y, want, epsilon = 1e-15, max_relative = 1e-14),
+            "k = {k}: {y} against {want}"
+        );
+    }
+}
+
 proptest! {
     #![proptest_config(generators::proptest_config(48, "proptest-regressions/lti.txt"))]
 

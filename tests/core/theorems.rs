@@ -263,6 +263,28 @@ fn theorem1_formula_without_pseudo_commutation_has_counterexample() {
     assert_witness(&inst, &c, &w);
 }
 
+/// Lemma 1 needs $Q_i \prec 0$, and $Q_i = 0$ is not negative definite: the sign tolerance,
+/// relative to $\max|Q_{ij}|$, is 0 there, and $\lambda_{\max} = 0$ is not below $-0$.
+#[test]
+fn a_zero_q_is_not_negative_definite() {
+    let inst = qsr_sched::generators::instances::theorem1_instance(7, 1, 2, 2, 3);
+    let mut sub = inst.subs[0].clone();
+    let (s, r) = (sub.supply.s().clone(), sub.supply.r().clone());
+    sub.supply = SupplyRate::new(DMatrix::zeros(2, 2), s, r).unwrap();
+    let l = lemma1(&sub, 0, &TheoremSettings::default()).unwrap();
+    assert!(!l.applies, "{l:?}");
+    assert!(
+        l.failed.iter().any(|f| matches!(
+            f,
+            Hypothesis::QNegativeDefinite { subsystem: 0, lambda_max_q, tolerance }
+                if approx::abs_diff_eq!(*lambda_max_q, 0.0, epsilon = 0.0)
+                    && approx::abs_diff_eq!(*tolerance, 0.0, epsilon = 0.0)
+        )),
+        "{:?}",
+        l.failed
+    );
+}
+
 #[test]
 fn failing_hypotheses_are_named() {
     let mut g = rng(7);
