@@ -319,6 +319,27 @@ fn polynomial_schedules_on_different_breaks_are_compared_where_both_are_defined(
     assert!(same.holds && same.exact, "{same:?}");
 }
 
+/// The same for sampled schedules on different grids: $\Phi_u$ switches from $I$ to $2I$ at
+/// $t = 1$, $\Phi_y$ at $t = 1/2$, $S = I$. On $[1/2, 1)$ the pair is $(I, 2I)$: the check fails
+/// there, on the union of the grids (`exact = false`); pairing the samples by index would compare
+/// $(I, I)$ and $(2I, 2I)$ and report an exact pass. On one grid the same samples pass, exactly.
+#[test]
+fn sampled_schedules_on_different_grids_are_compared_where_both_are_defined() {
+    let eye = DMatrix::<f64>::identity(2, 2);
+    let sampled = |switch: f64| {
+        Schedule::Sampled(
+            SampledSchedule::new(vec![0.0, switch, 2.0], vec![eye.clone(), &eye * 2.0]).unwrap(),
+        )
+    };
+    let r =
+        pseudo_commute::schedules_pseudo_commute(&sampled(1.0), &sampled(0.5), &eye, 4).unwrap();
+    assert!(!r.holds && !r.exact, "{r:?}");
+    assert!((0.5..=1.0).contains(&r.worst_time), "{r:?}");
+    let same =
+        pseudo_commute::schedules_pseudo_commute(&sampled(1.0), &sampled(1.0), &eye, 4).unwrap();
+    assert!(same.holds && same.exact, "{same:?}");
+}
+
 /// A scheduling matrix must be square of its side's size: for $S$ of $3\times2$, a $\Phi_u$ or
 /// $\Phi_y$ with only its row count wrong, or only its column count, is refused naming it and the
 /// accepted shape ($2\times2$ and $3\times3$); the right shapes are decided.
