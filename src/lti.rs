@@ -516,19 +516,15 @@ fn solve_lyapunov(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
 /// \lambda_j$ with $\bar\lambda_i + \lambda_j = 0$: no unique solution).
 fn solve_lyapunov_complex(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let n = a.nrows();
-    // An upper-triangular A is its own Schur form: skipping the rotations keeps the solution of
-    // a stiff triangular system (entries of X spanning 1e16) exact to rounding.
-    let triangular = (0..n).all(|j| (j + 1..n).all(|i| a[(i, j)] == 0.0));
-    let (q, t) = if triangular {
-        (DMatrix::identity(n, n), crate::linalg::to_complex(a))
-    } else {
-        nalgebra::linalg::Schur::try_new(
-            crate::linalg::to_complex(a),
-            f64::EPSILON,
-            crate::linalg::SCHUR_MAX_ITER,
-        )?
-        .unpack()
-    };
+    // An upper-triangular A comes back as its own Schur form (Q = I: nalgebra's Householder
+    // steps skip zero columns and every subdiagonal deflates at once), so the solution of a
+    // stiff triangular system is exact to rounding (`a_stiff_triangular_lyapunov_solve_is_exact_entrywise`).
+    let (q, t) = nalgebra::linalg::Schur::try_new(
+        crate::linalg::to_complex(a),
+        f64::EPSILON,
+        crate::linalg::SCHUR_MAX_ITER,
+    )?
+    .unpack();
     let mut y: DMatrix<Complex<f64>> = DMatrix::zeros(n, n);
     for j in 0..n {
         for i in 0..n {

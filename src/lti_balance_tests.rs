@@ -96,6 +96,33 @@ fn the_complex_schur_lyapunov_solve_is_the_solution() {
     }
 }
 
+/// The complex-Schur fallback solves an upper-triangular $A$ by substitution on $A$ itself, so
+/// each entry of a stiff solution is exact to rounding: for
+/// $A = \begin{bmatrix} a & b \\ 0 & d\end{bmatrix}$, $x_{11} = -1/(2a)$,
+/// $x_{12} = -bx_{11}/(a + d)$, $x_{22} = -(1 + 2bx_{12})/(2d)$, with
+/// $(a, b, d) = (-10^{-8}, 1, -10^{8})$ (entries of $X$ over 16 decades) and two more.
+#[test]
+fn a_stiff_triangular_lyapunov_solve_is_exact_entrywise() {
+    for (a, b, d) in [(-1e-8, 1.0, -1e8), (-1e-6, 1e3, -1e6), (-2.0, -1e-9, -3e9)] {
+        let m = DMatrix::from_row_slice(2, 2, &[a, b, 0.0, d]);
+        let x = solve_lyapunov_complex(&m).expect("stable A");
+        let x11 = -1.0 / (2.0 * a);
+        let x12 = -b * x11 / (a + d);
+        let x22 = -(1.0 + 2.0 * b * x12) / (2.0 * d);
+        for (got, want) in [
+            (x[(0, 0)], x11),
+            (x[(0, 1)], x12),
+            (x[(1, 0)], x12),
+            (x[(1, 1)], x22),
+        ] {
+            assert!(
+                approx::relative_eq!(got, want, epsilon = 0.0, max_relative = 1e-12),
+                "({a}, {b}, {d}): {got:e} against {want:e}"
+            );
+        }
+    }
+}
+
 /// The Hurwitz certificate counts the a-priori rounding of forming $A^\top X + XA + I$, not only
 /// the computed residual. For $A = \begin{bmatrix}-1 & k\\ 0 & -1\end{bmatrix}$ the solution of
 /// $A^\top X + XA = -I$ is $X = \begin{bmatrix}1/2 & k/4\\ k/4 & k^2/4 + 1/2\end{bmatrix}$,
