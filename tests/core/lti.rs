@@ -69,8 +69,8 @@ fn invalid_systems_are_named_errors() {
     ));
 }
 
-/// A simulation needs at least two strictly increasing finite instants, one input per interval
-/// and a finite `x0` of length $n_x$; anything else is refused by the name of the argument, and
+/// A simulation needs at least two strictly increasing finite instants, one finite input of
+/// length $n_u$ per interval and a finite `x0` of length $n_x$; anything else is refused by the name of the argument, and
 /// the shortest valid signal (two instants, one input) runs.
 #[test]
 fn invalid_signals_are_named_errors() {
@@ -89,6 +89,10 @@ fn invalid_signals_are_named_errors() {
     assert_eq!(refused(&[f64::NAN, 1.0], &u1, &x0), Some("times"));
     assert_eq!(refused(&[0.0, 1.0, 2.0], &u1, &x0), Some("inputs"));
     assert_eq!(refused(&[0.0, 1.0], &u1, &DVector::zeros(2)), Some("x0"));
+    let short = vec![DVector::zeros(0)];
+    assert_eq!(refused(&[0.0, 1.0], &short, &x0), Some("inputs"));
+    let nan = vec![DVector::from_element(1, f64::NAN)];
+    assert_eq!(refused(&[0.0, 1.0], &nan, &x0), Some("inputs"));
     let traj = sys
         .simulate_piecewise_constant(&[0.0, 1.0], &u1, &x0)
         .unwrap();
