@@ -148,8 +148,8 @@ fn a_stiff_triangular_lyapunov_solve_is_exact_entrywise() {
 /// $A^\top X + XA = -I$ is $X = \begin{bmatrix}1/2 & k/4\\ k/4 & k^2/4 + 1/2\end{bmatrix}$,
 /// dyadic for $k = 2^j$, so its residual is formed without rounding and is 0. At $k = 2^{25}$
 /// the bound $(n + 3)\varepsilon\,\||A^\top||X| + |X||A| + I\|_F = 1.25$ exceeds
-/// [`LYAPUNOV_RESIDUAL_MAX`] and nothing is proved (a fifth of it would be); at $k = 2^3$ the
-/// certificate holds.
+/// [`LYAPUNOV_RESIDUAL_MAX`] and nothing is proved (a fifth of it would be); at $k = 2^{24}$
+/// (the bound grows like $k^3$: an eighth of it) and at $k = 2^3$ the certificate holds.
 #[test]
 fn the_hurwitz_certificate_counts_its_rounding_bound() {
     let case = |k: f64| {
@@ -165,6 +165,8 @@ fn the_hurwitz_certificate_counts_its_rounding_bound() {
     };
     let (proved, bound) = case(2f64.powi(25));
     assert!(!proved && bound > LYAPUNOV_RESIDUAL_MAX && bound / 5.0 < LYAPUNOV_RESIDUAL_MAX);
+    let (proved, bound) = case(2f64.powi(24));
+    assert!(proved && bound < LYAPUNOV_RESIDUAL_MAX, "{bound}");
     assert!(case(8.0).0);
 }
 
