@@ -100,20 +100,23 @@ fn the_complex_schur_lyapunov_solve_is_the_solution() {
 /// its unit-diagonal scaling exceeds $n\,$[`LYAPUNOV_PD_RTOL`]: for
 /// $X = \begin{bmatrix}1 & \rho\\ \rho & 1\end{bmatrix}$ and $A = -X^{-1}/2$ (Hurwitz, with
 /// $A^\top X + XA = -I$ up to rounding), $1 - \rho = 2^{-40} < 2\cdot10^{-12}$ is refused and
-/// $1 - \rho = 2^{-30}$ is shown.
+/// $1 - \rho = 2^{-30}$ is shown; the same for $X = \begin{bmatrix}4 & \rho\\ \rho &
+/// \tfrac14\end{bmatrix}$, whose unit-diagonal scaling is the first $X$ exactly.
 #[test]
 fn the_certificate_needs_lambda_min_above_n_times_its_tolerance() {
-    let case = |gap: f64| {
+    let case = |gap: f64, d: f64| {
         let rho = 1.0 - gap;
-        let x = DMatrix::from_row_slice(2, 2, &[1.0, rho, rho, 1.0]);
+        let x = DMatrix::from_row_slice(2, 2, &[d * d, rho, rho, 1.0 / (d * d)]);
         let a = x.clone().try_inverse().expect("invertible") * -0.5;
         let r = a.transpose() * &x + &x * &a + DMatrix::identity(2, 2);
         assert!(r.norm() < 1e-2 * LYAPUNOV_RESIDUAL_MAX, "gap {gap:e}: {r}");
         lyapunov_certifies(&a, x)
     };
     assert!(2f64.powi(-40) < 2.0 * LYAPUNOV_PD_RTOL && 2f64.powi(-30) > 2.0 * LYAPUNOV_PD_RTOL);
-    assert!(!case(2f64.powi(-40)));
-    assert!(case(2f64.powi(-30)));
+    for d in [1.0, 2.0] {
+        assert!(!case(2f64.powi(-40), d), "d = {d}");
+        assert!(case(2f64.powi(-30), d), "d = {d}");
+    }
 }
 
 /// The complex-Schur fallback solves an upper-triangular $A$ by substitution on $A$ itself, so

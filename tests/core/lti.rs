@@ -69,6 +69,31 @@ fn invalid_systems_are_named_errors() {
     ));
 }
 
+/// A solve of $(j\omega I - A)x = B$ that overflows in one part only is not returned as a
+/// response: for $A = -0.1$, $B = 1.7\cdot10^{308}$ at $\omega = 2$ the division by
+/// $0.1 + 2j$ forms $2B$, which overflows in the imaginary part while the real part stays finite,
+/// and the answer is the error of a solve without finite values (`PoleOnAxis`); at $\omega = 1$
+/// nothing overflows and both parts are returned.
+#[test]
+fn a_response_with_one_part_overflowing_is_refused() {
+    let sys = StateSpace::new(
+        dmatrix![-0.1],
+        dmatrix![1.7e308],
+        dmatrix![1.0],
+        dmatrix![0.0],
+    )
+    .unwrap();
+    assert!(matches!(
+        sys.freq_response(2.0),
+        Err(LtiError::PoleOnAxis { .. })
+    ));
+    let g = sys.freq_response(1.0).unwrap();
+    assert!(
+        g.iter().all(|z| z.re.is_finite() && z.im.is_finite()),
+        "{g}"
+    );
+}
+
 /// A simulation needs at least two strictly increasing finite instants, one finite input of
 /// length $n_u$ per interval and a finite `x0` of length $n_x$; anything else is refused by the name of the argument, and
 /// the shortest valid signal (two instants, one input) runs.
