@@ -1,5 +1,6 @@
 //! KYP at the edges of its contract: settings refused by name, a column of $R$ that is only
-//! partly zero, and brackets where the Popov function is singular at every frequency.
+//! partly zero, brackets where the Popov function is singular at every frequency, and a
+//! positive definite KYP matrix on a system above the exact evaluation's size.
 
 use super::kyp::{bracket_contains, certified, ss};
 use nalgebra::{dmatrix, DMatrix};
@@ -73,4 +74,24 @@ fn a_bracket_is_never_inverted_where_pi_is_singular_everywhere() {
         );
         assert!(b.upper - b.lower <= 1e-9, "{kind:?}: {b:?}");
     }
+}
+
+/// Above the size of the exact evaluation ($n + n_u = 42 > 40$: the a-priori and compensated
+/// route), a storage whose KYP matrix is positive definite is refused, and the proved bound on
+/// $\lambda_{\max}(M(P))$ is at least its true value: $A = I_{41}$, $B = 0$, $C = 0$, $R = -1$,
+/// $P = I$ give $M(P) = \operatorname{diag}(2I_{41}, 1)$, $\lambda_{\max} = 2$.
+#[test]
+fn a_positive_definite_kyp_matrix_is_refused_on_a_large_system() {
+    let n = 41;
+    let sys = ss(
+        DMatrix::identity(n, n),
+        DMatrix::zeros(n, 1),
+        DMatrix::zeros(1, n),
+        DMatrix::zeros(1, 1),
+    );
+    let supply = qsr_sched::SupplyRate::new(dmatrix![0.0], dmatrix![0.0], dmatrix![-1.0]).unwrap();
+    let check = qsr_sched::kyp::check_certificate(&sys, &supply, &DMatrix::identity(n, n)).unwrap();
+    assert!(!check.accepted, "{check:?}");
+    let bound = check.lmi_upper_bound.expect("a bound on a well-scaled M");
+    assert!(bound >= 2.0 * (1.0 - 1e-12), "{check:?}");
 }

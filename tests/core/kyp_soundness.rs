@@ -407,7 +407,8 @@ fn certified_l2_side_at_sixty_states_is_above_an_independent_reference() {
 /// the common margin $t$ of $P \succeq tI$ and $M(P) \preceq -tI$ (capped at the data scale), so
 /// for $G = 1/(s+1)$ and the $\mathcal L_2$ supply with $\gamma = 2$ (margin $\gamma^2 - |G|^2 \ge 3$
 /// at every $\omega$) its storage passes the rigorous check with `p_lower_bound` $> 0$,
-/// `lmi_upper_bound` $< 0$ and $\eta = 0$.
+/// `lmi_upper_bound` $< 0$ and $\eta = 0$, and its margin is within a tenth of the largest one,
+/// $t^* = 3/2$.
 #[test]
 fn the_sdp_alone_proves_a_strict_supply() {
     let sys = StateSpace::new(dmatrix![-1.0], dmatrix![1.0], dmatrix![1.0], dmatrix![0.0]).unwrap();
@@ -421,6 +422,22 @@ fn the_sdp_alone_proves_a_strict_supply() {
     };
     assert!(c.p_lower_bound > 0.0 && c.lmi_upper_bound < 0.0, "{c:?}");
     assert!(approx::abs_diff_eq!(c.eta, 0.0, epsilon = 0.0));
+    // The storage is the max-margin one: with M(p) = [1 − 2p, p; p, −4] the margin
+    // min(p, −λ_max M(p)) is at most t* = 3/2 (at p = 5/2, found here by a scan), and the
+    // SDP's storage comes within a tenth of it.
+    let margin = |p: f64| {
+        let (a, b, d) = (1.0 - 2.0 * p, p, -4.0);
+        let top = 0.5 * (a + d) + (0.25 * (a - d) * (a - d) + b * b).sqrt();
+        p.min(-top)
+    };
+    let best = (1..=30_000)
+        .map(|k| margin(k as f64 * 1e-4))
+        .fold(f64::MIN, f64::max);
+    assert!(
+        approx::relative_eq!(best, 1.5, max_relative = 1e-6),
+        "{best}"
+    );
+    assert!(margin(c.p[(0, 0)]) >= 0.9 * best, "{c:?}");
 }
 
 /// `sdp_max_states` is the largest size the SDP runs at: with the Riccati route off, a
