@@ -518,7 +518,8 @@ fn solve_lyapunov_complex(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let n = a.nrows();
     // An upper-triangular A comes back as its own Schur form (Q = I: nalgebra's Householder
     // steps skip zero columns and every subdiagonal deflates at once), so the solution of a
-    // stiff triangular system is exact to rounding (`a_stiff_triangular_lyapunov_solve_is_exact_entrywise`).
+    // stiff triangular system is exact to rounding
+    // (`a_stiff_triangular_lyapunov_solve_is_exact_entrywise`).
     let (q, t) = nalgebra::linalg::Schur::try_new(
         crate::linalg::to_complex(a),
         f64::EPSILON,
