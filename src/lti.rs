@@ -13,7 +13,7 @@
 use nalgebra::{Complex, DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use crate::linalg::{all_finite, max_abs, CMatrix};
+use crate::linalg::{all_finite, exponent, ldexp, max_abs, unit_pow2, CMatrix};
 use crate::tolerance::{LYAPUNOV_PD_RTOL, LYAPUNOV_RESIDUAL_MAX};
 
 /// Errors of the LTI layer.
@@ -41,6 +41,9 @@ pub enum LtiError {
     /// $j\omega$ is (numerically) an eigenvalue of $A$.
     #[error("G(jω) is undefined at ω = {omega}: jω is an eigenvalue of A")]
     PoleOnAxis { omega: f64 },
+    /// $G(j\omega)$ exists but an entry is beyond the range of double precision.
+    #[error("G(jω) at ω = {omega} overflows double precision (an entry above 1.8e308)")]
+    Overflow { omega: f64 },
     /// Bad simulation input.
     #[error("simulation input {name}: {reason}")]
     Signal { name: &'static str, reason: String },
@@ -293,6 +296,15 @@ impl StateSpace {
     }
 
     /// $G(j\omega) = C(j\omega I - A)^{-1}B + D$. `omega = ∞` gives $D$.
+    ///
+    /// The solve runs on data scaled by exact powers of two into $[1, 2)$ ($j\omega I - A$ by
+    /// $\max(|\omega|, \|A\|_{\max})$, $B$ and $C$ by their largest entries) and the scalings
+    /// are undone on $G$ alone, so no intermediate overflows where $G$ is representable.
+    ///
+    /// # Errors
+    /// [`LtiError::PoleOnAxis`] when the scaled $j\omega I - A$ is singular in floating point,
+    /// [`LtiError::Overflow`] when an entry of $G(j\omega)$ is not representable, and
+    /// [`LtiError::Signal`] for a NaN `omega`.
     pub fn freq_response(&self, omega: f64) -> Result<CMatrix, LtiError> {
         if omega.is_infinite() {
             return Ok(crate::linalg::to_complex(&self.d));
@@ -303,18 +315,29 @@ impl StateSpace {
                 reason: "is NaN".into(),
             });
         }
-        let n = self.n_x();
-        let mut m: CMatrix = self.a.map(|v| Complex::new(-v, 0.0));
-        for i in 0..n {
-            m[(i, i)] += Complex::new(0.0, omega);
+        let sigma = unit_pow2(max_abs(&self.a).max(omega.abs()));
+        let (beta, gamma) = (unit_pow2(max_abs(&self.b)), unit_pow2(max_abs(&self.c)));
+        let mut m: CMatrix = self.a.map(|v| Complex::new(-v * sigma, 0.0));
+        for i in 0..self.n_x() {
+            m[(i, i)] += Complex::new(0.0, omega * sigma);
         }
-        let rhs = crate::linalg::to_complex(&self.b);
-        let lu = m.lu();
-        let x = lu.solve(&rhs).ok_or(LtiError::PoleOnAxis { omega })?;
-        if !x.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+        let rhs = crate::linalg::to_complex(&(&self.b * beta));
+        let y = m.lu().solve(&rhs).ok_or(LtiError::PoleOnAxis { omega })?;
+        if !y.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
             return Err(LtiError::PoleOnAxis { omega });
         }
-        Ok(crate::linalg::to_complex(&self.c) * x + crate::linalg::to_complex(&self.d))
+        // (σ(jωI − A))·y = βB gives x = (σ/β)·y, and Cx = (σ/(βγ))·(γC)y.
+        let e = [sigma, beta, gamma].map(|p| exponent(p).unwrap_or(0));
+        let e = e[0] - e[1] - e[2];
+        let cy = crate::linalg::to_complex(&(&self.c * gamma)) * y;
+        let g = CMatrix::from_fn(self.n_y(), self.n_u(), |i, j| {
+            let z = cy[(i, j)];
+            Complex::new(ldexp(z.re, e), ldexp(z.im, e)) + self.d[(i, j)]
+        });
+        if !g.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+            return Err(LtiError::Overflow { omega });
+        }
+        Ok(g)
     }
 
     /// Exact zero-order-hold discretization $(A_d, B_d)$ on step $h > 0$.

@@ -141,11 +141,11 @@ impl Family<'_> {
     }
 
     /// $\bar t(\omega)$: the largest $t$ with $\Pi_0 + t\Pi_1 \succeq 0$ on the range of $-\Pi_1$
-    /// (`None` at a pole, or where $\Pi_1$ vanishes).
+    /// (`None` at a pole, where $G$ overflows, or where $\Pi_1$ vanishes).
     fn level_at(&self, omega: f64) -> Result<Option<f64>, KypError> {
         let g = match self.ev.response(omega) {
             Ok(g) => g,
-            Err(LtiError::PoleOnAxis { .. }) => return Ok(None),
+            Err(LtiError::PoleOnAxis { .. } | LtiError::Overflow { .. }) => return Ok(None),
             Err(e) => return Err(e.into()),
         };
         let pi0 = hermitian_embedding(&popov::popov_from_g(&g, &self.q0, &self.s0, &self.r0));

@@ -95,3 +95,26 @@ fn a_positive_definite_kyp_matrix_is_refused_on_a_large_system() {
     let bound = check.lmi_upper_bound.expect("a bound on a well-scaled M");
     assert!(bound >= 2.0 * (1.0 - 1e-12), "{check:?}");
 }
+
+/// The margin SDP caps its margin at the data scale ($t \le$ `data_scale`), so a supply whose
+/// margin is unbounded still has an optimum: for $\dot x = -x$, $y = x$ with the input
+/// decoupled ($B = 0$, $D = 0$) and $(Q, S, R) = (-100, 0, 0)$, $\hat R = 0$, the equality
+/// $(PB - \hat S)W = 0$ is void and the margin $\min(p,\, 2p - 100)$ of $p$ grows without
+/// bound. With the Riccati route off, the SDP alone proves the supply exactly ($p \ge 50$).
+/// Without the cap the solver reports the problem unbounded and returns its ray, a $p$ of
+/// order 1 whose KYP matrix is positive: no certificate.
+#[test]
+fn the_sdp_proves_a_supply_whose_margin_is_unbounded() {
+    let sys = ss(dmatrix![-1.0], dmatrix![0.0], dmatrix![1.0], dmatrix![0.0]);
+    let supply =
+        qsr_sched::SupplyRate::new(dmatrix![-100.0], dmatrix![0.0], dmatrix![0.0]).unwrap();
+    let settings = KypSettings {
+        riccati: false,
+        ..KypSettings::default()
+    };
+    let v = qsr_sched::kyp::verify(&sys, &supply, &settings).unwrap();
+    let qsr_sched::kyp::Verdict::Dissipative(c) = &v else {
+        panic!("{v:?}")
+    };
+    assert!(c.p[(0, 0)] >= 50.0 && c.p[(0, 0)].is_finite(), "{c:?}");
+}

@@ -69,29 +69,37 @@ fn invalid_systems_are_named_errors() {
     ));
 }
 
-/// A solve of $(j\omega I - A)x = B$ that overflows in one part only is not returned as a
-/// response: for $A = -0.1$, $B = 1.7\cdot10^{308}$ at $\omega = 2$ the division by
-/// $0.1 + 2j$ forms $2B$, which overflows in the imaginary part while the real part stays finite,
-/// and the answer is the error of a solve without finite values (`PoleOnAxis`); at $\omega = 1$
-/// nothing overflows and both parts are returned.
+/// $G(j\omega)$ is returned wherever it is representable, and refused by name where it is
+/// not, against closed forms:
+/// - $A = -0.1$, $B = 1.7\cdot10^{308}$, $C = 1$ at $\omega = 2$: $G = B(0.1 - 2j)/4.01$ has both
+///   parts finite, though a plain complex division by $0.1 + 2j$ forms $2B$, which overflows
+///   (it was once refused as a pole on the axis);
+/// - $1/(s + 1)$ at $\omega = 10^{300}$: $\operatorname{Im}G = -\omega/(1 + \omega^2)
+///   = -10^{-300}$, where $|0.1 + j\omega|^2$ overflows;
+/// - $A = -1$, $B = 10^{308}$, $C = 10$ at $\omega = 0$: $G = 10^{309}$ is `Overflow`, not a pole,
+///   here and by the Hessenberg evaluator of the frequency scans.
 #[test]
-fn a_response_with_one_part_overflowing_is_refused() {
-    let sys = StateSpace::new(
-        dmatrix![-0.1],
-        dmatrix![1.7e308],
-        dmatrix![1.0],
-        dmatrix![0.0],
-    )
-    .unwrap();
-    assert!(matches!(
-        sys.freq_response(2.0),
-        Err(LtiError::PoleOnAxis { .. })
-    ));
-    let g = sys.freq_response(1.0).unwrap();
-    assert!(
-        g.iter().all(|z| z.re.is_finite() && z.im.is_finite()),
-        "{g}"
-    );
+fn the_response_is_returned_where_representable_and_refused_by_name_elsewhere() {
+    let sys = |a: f64, b: f64, c: f64| {
+        StateSpace::new(dmatrix![a], dmatrix![b], dmatrix![c], dmatrix![0.0]).unwrap()
+    };
+    let g = sys(-0.1, 1.7e308, 1.0).freq_response(2.0).unwrap()[(0, 0)];
+    let (re, im) = (1.7e308 / 4.01 * 0.1, -(1.7e308 / 4.01) * 2.0);
+    assert!(relative_eq!(g.re, re, max_relative = 1e-15), "{g}");
+    assert!(relative_eq!(g.im, im, max_relative = 1e-15), "{g}");
+    let g = sys(-1.0, 1.0, 1.0).freq_response(1e300).unwrap()[(0, 0)];
+    assert!(relative_eq!(g.im, -1e-300, max_relative = 1e-15), "{g}");
+    assert!(g.re.abs() <= f64::MIN_POSITIVE, "{g}");
+    let big = sys(-1.0, 1e308, 10.0);
+    for g in [
+        big.freq_response(0.0),
+        qsr_sched::__kyp_pencil_testing::hessenberg_response(&big, 0.0),
+    ] {
+        assert!(
+            matches!(g, Err(LtiError::Overflow { omega }) if omega == 0.0),
+            "{g:?}"
+        );
+    }
 }
 
 /// A simulation needs at least two strictly increasing finite instants, one finite input of

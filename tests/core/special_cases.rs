@@ -8,7 +8,7 @@ use proptest::prelude::*;
 use proptest::test_runner::Config;
 use qsr_sched::scheduling::{SampledSchedule, Schedule};
 use qsr_sched::theorems::literature::*;
-use qsr_sched::theorems::special_cases::osp_theorem1_r;
+use qsr_sched::theorems::special_cases::{conic_r_bar, conic_r_bar_2, osp_theorem1_r};
 use qsr_sched::theorems::*;
 use qsr_sched::SupplyRate;
 use rand::Rng;
@@ -284,6 +284,27 @@ fn special_case_conic_matches_theorem1_and_the_base_case() {
     let concl = sc.theorem1.as_ref().unwrap().conclusion.clone().unwrap();
     assert!(close(concl.s()[(0, 0)], c));
     assert!(close(concl.r()[(0, 0)], r * r - c * c));
+}
+
+/// `eqn:QSR_conic_r_bar_2` case by case against `eqn:QSR_conic_r_bar`: at $c = 0 < r$ it is
+/// $\bar\sigma_y\bar\sigma_u r$ with the two norms different ($3 \cdot 5 \cdot 2 = 30$, where
+/// $\bar\sigma_y^2 r = 18$); at $0 \ne |c| < r$ with shared norms $\bar\sigma^2 r$; at
+/// $r \le |c|$ with shared norms $\bar\sigma\sqrt{\bar\nu^2 r^2 + (\bar\sigma^2 - \bar\nu^2)c^2}$.
+#[test]
+fn the_simplified_conic_radius_is_the_general_one_case_by_case() {
+    assert!(close(conic_r_bar_2(0.0, 2.0, 3.0, 5.0, 0.5), 30.0));
+    assert!(close(conic_r_bar(0.0, 2.0, 3.0, 5.0, 0.5), 30.0));
+    for (c, r) in [(0.5, 2.0), (-1.5, 1.0), (1.5, 1.5)] {
+        let (sigma, nu) = (3.0, 0.5);
+        let general = conic_r_bar(c, r, sigma, sigma, nu);
+        assert!(
+            close(conic_r_bar_2(c, r, sigma, sigma, nu), general),
+            "c = {c}, r = {r}"
+        );
+    }
+    assert!(close(conic_r_bar_2(0.5, 2.0, 3.0, 3.0, 0.5), 18.0));
+    let want = 3.0 * (0.25f64 * 1.0 + (9.0 - 0.25) * 2.25).sqrt();
+    assert!(close(conic_r_bar_2(-1.5, 1.0, 3.0, 3.0, 0.5), want));
 }
 
 /// A cone about a non-zero centre is no $\mathcal L_2$ supply ($S \ne 0$), even where its

@@ -113,11 +113,12 @@ fn supply_at(fam: &SupplyFamily, theta: f64) -> Result<SupplyRate, KypError> {
     )?)
 }
 
-/// Frequency-domain bound on $\theta$ at one frequency (`None`: no constraint there).
+/// Frequency-domain bound on $\theta$ at one frequency (`None`: no constraint there, as at a
+/// pole on the axis or where $G(j\omega)$ overflows).
 fn bound_at(sys: &StateSpace, f: &Family, omega: f64) -> Result<Option<f64>, KypError> {
     let g = match sys.freq_response(omega) {
         Ok(g) => g,
-        Err(LtiError::PoleOnAxis { .. }) => return Ok(None),
+        Err(LtiError::PoleOnAxis { .. } | LtiError::Overflow { .. }) => return Ok(None),
         Err(e) => return Err(e.into()),
     };
     let pi0 = hermitian_embedding(&popov::popov_from_g(&g, &f.fam.q0, &f.fam.s0, &f.fam.r0));

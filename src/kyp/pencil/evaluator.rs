@@ -44,13 +44,13 @@ impl<'a> Evaluator<'a> {
     }
 
     /// $G(j\omega)$; `omega = ∞` gives $D$; [`LtiError::PoleOnAxis`] when $j\omega I - H$ is
-    /// singular in floating point.
+    /// singular in floating point, [`LtiError::Overflow`] when an entry of $G$ is not finite.
     pub(crate) fn response(&self, omega: f64) -> Result<CMatrix, LtiError> {
         if !omega.is_finite() {
             return self.sys.freq_response(omega);
         }
         let x = self.solve(omega)?;
-        Ok(&self.cu * x + &self.d)
+        finite_response(&self.cu * x + &self.d, omega)
     }
 
     /// $G(j\omega)$ and the size of the terms it is summed from,
@@ -66,7 +66,7 @@ impl<'a> Evaluator<'a> {
         let x = self.solve(omega)?;
         let x_abs = x.map(|z| z.norm());
         let size = crate::linalg::max_abs(&(&self.cu_abs * x_abs + self.sys.d().abs()));
-        Ok((&self.cu * x + &self.d, size))
+        Ok((finite_response(&self.cu * x + &self.d, omega)?, size))
     }
 
     /// $X = (j\omega I - H)^{-1}U^\top B$ for finite `omega` ([`LtiError::PoleOnAxis`] when the
@@ -75,5 +75,15 @@ impl<'a> Evaluator<'a> {
         self.h
             .solve(omega, &self.ub)
             .ok_or(LtiError::PoleOnAxis { omega })
+    }
+}
+
+/// `g` itself when every entry is finite, else [`LtiError::Overflow`]: $X$ is finite, so an
+/// infinite or NaN entry of $CUX + D$ is an overflow of the product.
+fn finite_response(g: CMatrix, omega: f64) -> Result<CMatrix, LtiError> {
+    if g.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+        Ok(g)
+    } else {
+        Err(LtiError::Overflow { omega })
     }
 }

@@ -343,7 +343,8 @@ pub(crate) fn frequencies_from_crossings(crossings: &[Crossing]) -> Vec<f64> {
     w
 }
 
-/// $\lambda_{\min}(\Pi(j\omega))$ for the supply $(Q, S, R)$; `None` at a pole on the axis.
+/// $\lambda_{\min}(\Pi(j\omega))$ for the supply $(Q, S, R)$; `None` at a pole on the axis or
+/// where $G(j\omega)$ overflows (no sample, so no witness, from a value not computed).
 pub(crate) fn sample(
     ev: &Evaluator,
     q: &DMatrix<f64>,
@@ -354,7 +355,7 @@ pub(crate) fn sample(
 ) -> Result<Option<Sample>, KypError> {
     let (g, g_terms) = match ev.response_with_size(omega) {
         Ok(g) => g,
-        Err(LtiError::PoleOnAxis { .. }) => return Ok(None),
+        Err(LtiError::PoleOnAxis { .. } | LtiError::Overflow { .. }) => return Ok(None),
         Err(e) => return Err(e.into()),
     };
     let pi = popov::popov_from_g(&g, q, s, r);

@@ -282,36 +282,54 @@ impl<'a> RiccatiSearch<'a> {
             return Ok(out);
         }
         let up = self.first.iter().any(RiccatiCandidate::meets_margin);
-        let mut eta = self.eta0;
-        if !up && !hints.is_empty() {
-            let mu = margin_estimate(
-                self.sys,
-                &self.supply,
-                &self.bal,
-                &self.d,
-                hints,
-                MarginFrequencies::GridAndHints,
-            )?;
-            let hinted = RICCATI_ETA_FRACTION * mu;
-            // Start one tenfold step above the hinted value (the loop divides first).
-            if hinted > 0.0 && 10.0 * hinted < eta {
-                eta = 10.0 * hinted;
-            }
-        }
-        for eta in tightening_schedule(eta, up, self.cap) {
+        for eta in tightening_schedule(self.rest_start(up, hints)?, up, self.cap) {
             let (cands, taken) =
                 solve_tightened(self.sys, &self.supply, &self.bal, &self.d, eta, &mut accept)?;
-            let (works, clean) = (
-                cands.iter().any(RiccatiCandidate::works),
-                cands.iter().any(RiccatiCandidate::meets_margin),
-            );
+            let works = cands.iter().any(RiccatiCandidate::works);
+            let clean = cands.iter().any(RiccatiCandidate::meets_margin);
             out.extend(cands);
-            if taken || works || (up && !clean) {
+            if search_stops(taken, works, up, clean) {
                 break;
             }
         }
         Ok(out)
     }
+
+    /// Where [`rest_until`](Self::rest_until) starts: at $\eta_0$ going up or without hints;
+    /// going down, at [`hinted_start`] of [`RICCATI_ETA_FRACTION`] of the margin re-estimated
+    /// at the `hints`.
+    fn rest_start(&self, up: bool, hints: &[f64]) -> Result<f64, KypError> {
+        if up || hints.is_empty() {
+            return Ok(self.eta0);
+        }
+        let mu = margin_estimate(
+            self.sys,
+            &self.supply,
+            &self.bal,
+            &self.d,
+            hints,
+            MarginFrequencies::GridAndHints,
+        )?;
+        Ok(hinted_start(self.eta0, RICCATI_ETA_FRACTION * mu))
+    }
+}
+
+/// The downward search's start from the first tightening `eta0` and the `hinted` one: one
+/// tenfold step above `hinted` (the loop divides first) when $0 < 10\,$`hinted`$ < $`eta0`,
+/// else `eta0` (a hinted value that is not positive, or not below, is no better start).
+fn hinted_start(eta0: f64, hinted: f64) -> f64 {
+    if hinted > 0.0 && 10.0 * hinted < eta0 {
+        10.0 * hinted
+    } else {
+        eta0
+    }
+}
+
+/// Whether [`RiccatiSearch::rest_until`] stops after a tightening: a candidate was `taken`
+/// (accepted by the caller) or `works`, or, going `up`, no candidate is `clean` (meets the
+/// margin) any more, so larger tightenings only lose it further.
+fn search_stops(taken: bool, works: bool, up: bool, clean: bool) -> bool {
+    taken || works || (up && !clean)
 }
 
 /// The tightenings [`RiccatiSearch::rest_until`] tries after $\eta_0$, in order: up to

@@ -217,7 +217,7 @@ fn the_balancing_undoes_a_state_scaling() {
 /// $T_i$ the power of two nearest $\sqrt{s_i/s_{n+i}}$ for `dgebal`'s scalings $s$ of the
 /// $(2n + m)$-matrix $|\mathcal M| + \mathcal E$ of the $V$-scaled data, here recomputed with
 /// `dgebal` on that matrix, for $n = 3, m = 2$, for a 5-state, 1-input system and for a
-/// 3-state system with a weakly coupled slow state.
+/// 3-state system with a weakly coupled state, slow or at unit speed.
 #[test]
 fn the_balancing_is_the_stated_formula() {
     let five = {
@@ -237,7 +237,22 @@ fn the_balancing_is_the_stated_formula() {
         dmatrix![0.0],
     )
     .expect("valid");
-    for (sys, m) in [(three_state_example(), 2), (five, 1), (weak, 1)] {
+    // The same at unit speed: $|\mathcal M|$'s diagonal entry 1 meets $\mathcal E$'s 1, so
+    // $|\mathcal M| - \mathcal E$ would leave a zero there, and `dgebal`, which counts the
+    // diagonal in its norms, would see another matrix.
+    let weak_unit = StateSpace::new(
+        dmatrix![-1.0, 0.5, 1e-2; -0.3, -2.0, 1e-2; 1e-8, 1e-8, -1.0],
+        dmatrix![1.0; 1.0; 0.0],
+        dmatrix![1.0, 1.0, 0.0],
+        dmatrix![0.0],
+    )
+    .expect("valid");
+    for (sys, m) in [
+        (three_state_example(), 2),
+        (five, 1),
+        (weak, 1),
+        (weak_unit, 1),
+    ] {
         let supply = SupplyRate::l2_gain(m, m, 10.0).expect("valid");
         let data = data_of(&sys, &supply);
         let n = sys.n_x();
@@ -504,4 +519,68 @@ fn candidates_are_sorted_best_first() {
         .map(|c| (c.p[(0, 0)], c.p_unit_min_eig))
         .collect();
     assert_eq!(order, vec![(1.0, 1.0), (2.0, 1.0), (1.0, 0.5), (1.0, 0.1)]);
+}
+
+/// The search stops after a tightening exactly when a candidate was taken or works, or when,
+/// going up, none meets the margin any more (all sixteen cases).
+#[test]
+fn the_search_stops_on_a_taken_or_working_candidate_or_a_lost_margin() {
+    for bits in 0..16u8 {
+        let [taken, works, up, clean] = [0, 1, 2, 3].map(|k| bits & (1 << k) != 0);
+        let want = taken || works || (up && !clean);
+        assert_eq!(
+            search_stops(taken, works, up, clean),
+            want,
+            "taken {taken}, works {works}, up {up}, clean {clean}"
+        );
+    }
+}
+
+/// The downward start is one tenfold step above a hinted tightening that is positive and more
+/// than tenfold below $\eta_0 = 1$, and $\eta_0$ otherwise: a hinted value of 0, a negative or
+/// NaN one, one at $\eta_0/10$ exactly and one above it.
+#[test]
+fn the_downward_search_starts_above_a_smaller_positive_hint() {
+    assert_eq!(hinted_start(1.0, 0.01), 0.1);
+    assert_eq!(hinted_start(1.0, 0.0625), 0.625);
+    for hinted in [0.0, -0.01, f64::NAN, 0.1, 0.5, 2.0] {
+        assert_eq!(hinted_start(1.0, hinted), 1.0, "hinted {hinted}");
+    }
+}
+
+/// Where the rest of the search starts: at $\eta_0$ going up (whatever the hints) and without
+/// hints; going down with the peak of a narrow resonance as the hint ($\zeta = 10^{-3}$, L2
+/// supply $10^{-9}$ above the gain: the grid, which has the damped frequency $\omega_0\sqrt{1 - \zeta^2}$ but not the peak, overshoots), below $\eta_0$, at the hinted
+/// start of half the margin re-estimated there.
+#[test]
+fn the_search_restarts_from_the_margin_at_the_hints_only_going_down() {
+    let (zeta, w0) = (1e-3, 3.0);
+    let sys = StateSpace::new(
+        dmatrix![0.0, 1.0; -w0 * w0, -2.0 * zeta * w0],
+        dmatrix![0.0; 1.0],
+        dmatrix![w0 * w0, 0.0],
+        dmatrix![0.0],
+    )
+    .expect("valid");
+    let peak = w0 * (1.0 - 2.0 * zeta * zeta).sqrt();
+    let gain = 1.0 / (2.0 * zeta * (1.0 - zeta * zeta).sqrt());
+    let supply = SupplyRate::l2_gain(1, 1, gain * (1.0 + 1e-9)).expect("valid");
+    let search = RiccatiSearch::start(&sys, &supply, &[], |_| false)
+        .expect("runs")
+        .expect("the route applies");
+    let hints = [peak];
+    assert_eq!(search.rest_start(true, &hints).unwrap(), search.eta0);
+    assert_eq!(search.rest_start(false, &[]).unwrap(), search.eta0);
+    let mu = margin_estimate(
+        &sys,
+        &search.supply,
+        &search.bal,
+        &search.d,
+        &hints,
+        MarginFrequencies::GridAndHints,
+    )
+    .unwrap();
+    let down = search.rest_start(false, &hints).unwrap();
+    assert!(down < search.eta0, "{down} vs η₀ = {}", search.eta0);
+    assert_eq!(down, hinted_start(search.eta0, RICCATI_ETA_FRACTION * mu));
 }
