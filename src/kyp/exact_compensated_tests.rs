@@ -159,6 +159,37 @@ fn dot2_survives_cancellation() {
     assert_eq!(Dot2::default().result(), (0.0, 0.0));
 }
 
+/// Dot2's bound is the stated formula, term for term: for $K$ products with computed result
+/// $\mathrm{res}$ and computed mass $m = \mathrm{fl}(\sum_k|\mathrm{fl}(a_kb_k)|)$,
+/// $\mathrm{err} = (u|\mathrm{res}| + \gamma_K^2\,m(1 + \gamma_{K+2}))/(1 - u)\cdot(1 + 8u)$ plus
+/// the least normal float. On $3\cdot10^{16} - 3\cdot10^{16}$ (res $= 0$, so the mass term
+/// alone is seen, with its factor $1 + \gamma_{K+2}$) and on a sum without cancellation.
+#[test]
+fn dot2_bound_is_the_stated_formula() {
+    let u = f64::EPSILON / 2.0;
+    let gamma = |k: f64| k * u / (1.0 - k * u);
+    for products in [
+        vec![(1e16, 3.0), (-3e16, 1.0)],
+        vec![(1.5, 2.0), (0.25, 3.0), (7.0, 0.125)],
+    ] {
+        let mut d = Dot2::default();
+        for &(a, b) in &products {
+            Accumulator::add_product(&mut d, a, b);
+        }
+        let (res, err) = d.result();
+        let k = products.len() as f64;
+        let mass: f64 = products.iter().map(|(a, b)| (a * b).abs()).sum();
+        let want = (u * res.abs() + gamma(k).powi(2) * (mass * (1.0 + gamma(k + 2.0)))) / (1.0 - u)
+            * (1.0 + 8.0 * u)
+            + f64::MIN_POSITIVE;
+        // Within half an ulp: the factor $1 + \gamma_{K-2}$ for $1 + \gamma_{K+2}$ moves it by $4u$.
+        assert!(
+            approx::relative_eq!(err, want, epsilon = 0.0, max_relative = u),
+            "{products:?}: {err:e} vs {want:e}"
+        );
+    }
+}
+
 /// Two systems beyond the exact evaluation's size (seeds 31 and 32): 30 lightly damped modes
 /// (ζ down to 1e-4, 60 states) and 60 poles spread over five decades, each with the L2 supply
 /// $10^{-6}$ above its gain.

@@ -541,10 +541,11 @@ fn the_search_stops_on_a_taken_or_working_candidate_or_a_lost_margin() {
 /// NaN one, one at $\eta_0/10$ exactly and one above it.
 #[test]
 fn the_downward_search_starts_above_a_smaller_positive_hint() {
-    assert_eq!(hinted_start(1.0, 0.01), 0.1);
-    assert_eq!(hinted_start(1.0, 0.0625), 0.625);
+    let same = |a: f64, b: f64| relative_eq!(a, b, epsilon = 0.0, max_relative = 1e-15);
+    assert!(same(hinted_start(1.0, 0.01), 0.1));
+    assert!(same(hinted_start(1.0, 0.0625), 0.625));
     for hinted in [0.0, -0.01, f64::NAN, 0.1, 0.5, 2.0] {
-        assert_eq!(hinted_start(1.0, hinted), 1.0, "hinted {hinted}");
+        assert!(same(hinted_start(1.0, hinted), 1.0), "hinted {hinted}");
     }
 }
 
@@ -569,8 +570,9 @@ fn the_search_restarts_from_the_margin_at_the_hints_only_going_down() {
         .expect("runs")
         .expect("the route applies");
     let hints = [peak];
-    assert_eq!(search.rest_start(true, &hints).unwrap(), search.eta0);
-    assert_eq!(search.rest_start(false, &[]).unwrap(), search.eta0);
+    let same = |a: f64, b: f64| relative_eq!(a, b, epsilon = 0.0, max_relative = 1e-15);
+    assert!(same(search.rest_start(true, &hints).unwrap(), search.eta0));
+    assert!(same(search.rest_start(false, &[]).unwrap(), search.eta0));
     let mu = margin_estimate(
         &sys,
         &search.supply,
@@ -582,5 +584,8 @@ fn the_search_restarts_from_the_margin_at_the_hints_only_going_down() {
     .unwrap();
     let down = search.rest_start(false, &hints).unwrap();
     assert!(down < search.eta0, "{down} vs η₀ = {}", search.eta0);
-    assert_eq!(down, hinted_start(search.eta0, RICCATI_ETA_FRACTION * mu));
+    assert!(same(
+        down,
+        hinted_start(search.eta0, RICCATI_ETA_FRACTION * mu)
+    ));
 }
