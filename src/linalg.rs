@@ -134,6 +134,13 @@ pub(crate) fn all_finite(m: &DMatrix<f64>) -> bool {
     m.iter().all(|v| v.is_finite())
 }
 
+/// Both parts of every entry finite (one infinite part makes a complex value unusable).
+pub(crate) fn all_finite_complex<'a>(entries: impl IntoIterator<Item = &'a Complex<f64>>) -> bool {
+    entries
+        .into_iter()
+        .all(|z| z.re.is_finite() && z.im.is_finite())
+}
+
 /// $\tfrac12(M + M^\top)$.
 pub(crate) fn symmetrize(m: &DMatrix<f64>) -> DMatrix<f64> {
     (m + m.transpose()) * 0.5
@@ -560,7 +567,7 @@ pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
         return None;
     }
     if let Ok(e) = eigenvalues_dgeev(m) {
-        if e.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+        if all_finite_complex(&e) {
             return Some(e);
         }
     }

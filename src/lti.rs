@@ -13,7 +13,7 @@
 use nalgebra::{Complex, DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use crate::linalg::{all_finite, exponent, ldexp, max_abs, unit_pow2, CMatrix};
+use crate::linalg::{all_finite, all_finite_complex, exponent, ldexp, max_abs, unit_pow2, CMatrix};
 use crate::tolerance::{LYAPUNOV_PD_RTOL, LYAPUNOV_RESIDUAL_MAX};
 
 /// Errors of the LTI layer.
@@ -323,7 +323,7 @@ impl StateSpace {
         }
         let rhs = crate::linalg::to_complex(&(&self.b * beta));
         let y = m.lu().solve(&rhs).ok_or(LtiError::PoleOnAxis { omega })?;
-        if !y.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+        if !all_finite_complex(&y) {
             return Err(LtiError::PoleOnAxis { omega });
         }
         // (σ(jωI − A))·y = βB gives x = (σ/β)·y, and Cx = (σ/(βγ))·(γC)y.
@@ -334,7 +334,7 @@ impl StateSpace {
             let z = cy[(i, j)];
             Complex::new(ldexp(z.re, e), ldexp(z.im, e)) + self.d[(i, j)]
         });
-        if !g.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+        if !all_finite_complex(&g) {
             return Err(LtiError::Overflow { omega });
         }
         Ok(g)

@@ -31,3 +31,17 @@ fn norm2_and_singular_values_survive_extreme_entries() {
     assert!(vals.iter().all(|v| v.is_finite()), "{vals:?}");
     assert!(sym_eig(&DMatrix::from_row_slice(1, 1, &[f64::INFINITY])).0[0].is_nan());
 }
+
+/// A complex entry is finite only when both parts are: an infinite or NaN real part, or
+/// imaginary part, alone makes the matrix non-finite; finite entries (the largest floats
+/// included) and no entries at all do not.
+#[test]
+fn a_complex_entry_is_finite_only_when_both_parts_are() {
+    let z = |re: f64, im: f64| Complex::new(re, im);
+    assert!(all_finite_complex(&[z(1.0, -2.0), z(f64::MAX, -f64::MAX)]));
+    assert!(all_finite_complex(&[] as &[Complex<f64>]));
+    for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+        assert!(!all_finite_complex(&[z(1.0, 0.0), z(bad, 0.0)]), "re {bad}");
+        assert!(!all_finite_complex(&[z(0.0, bad), z(1.0, 0.0)]), "im {bad}");
+    }
+}

@@ -81,7 +81,7 @@ impl<'a> Evaluator<'a> {
 /// `g` itself when every entry is finite, else [`LtiError::Overflow`]: $X$ is finite, so an
 /// infinite or NaN entry of $CUX + D$ is an overflow of the product.
 fn finite_response(g: CMatrix, omega: f64) -> Result<CMatrix, LtiError> {
-    if g.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+    if crate::linalg::all_finite_complex(&g) {
         Ok(g)
     } else {
         Err(LtiError::Overflow { omega })
