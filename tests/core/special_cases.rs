@@ -514,7 +514,9 @@ fn corollary1_negative_from_a_certified_nu_bar() {
 /// -1)$, $c = (1, 2)$, and schedules $10^{-9}\mathbf 1$ (strongly active on every sample, so
 /// the case is `Negative`: δ < 0 in exact arithmetic) has
 /// $\delta = -10^{-307}\cdot 2\cdot10^{-18}$, which underflows to 0, so the claim δ < 0 is
-/// **not** consistent with the computed δ; with schedules $10^{-3}$ it is. The data are within
+/// **not** consistent with the computed δ; with schedules $10^{-3}$ it is. Case 1.1 the same
+/// with $R_i = \operatorname{diag}(10^{-307}c_i, -1)$ ($\lambda_{\max}(R_i) > 0$, `Positive`:
+/// δ > 0 claimed, $10^{-307}\cdot2\cdot2\cdot10^{-18}$ computed as 0). The data are within
 /// the theorems' magnitude range (largest entries 1 and $10^{-9}$); with $R_i = -10^{-307}c_i$
 /// alone they are not, and are refused, naming $R_0$.
 #[test]
@@ -522,30 +524,38 @@ fn corollary1_flags_a_strict_sign_lost_to_underflow() {
     let times = vec![0.0, 1.0, 2.0];
     let supply = |c: f64, n: usize| {
         let r = DMatrix::from_fn(n, n, |i, j| match (i, j) {
-            (0, 0) => -1e-307 * c,
+            (0, 0) => 1e-307 * c,
             (i, j) if i == j => -1.0,
             _ => 0.0,
         });
         SupplyRate::new(DMatrix::zeros(n, n), DMatrix::identity(n, n) * 0.5, r).unwrap()
     };
-    let at = |size: f64, n: usize| {
+    let at = |size: f64, sign: f64, n: usize| {
         let s = vec![vec![size, size], vec![size, size]];
         corollary1(
-            &scalar_subs(vec![supply(1.0, n), supply(2.0, n)], &s, &times, n),
+            &scalar_subs(vec![supply(sign, n), supply(2.0 * sign, n)], &s, &times, n),
             &st(),
         )
     };
-    let c = at(1e-9, 2).unwrap();
-    assert_eq!(c.case, CorollaryCase::Negative);
-    assert!(
-        approx::abs_diff_eq!(c.lemma3.delta, 0.0, epsilon = 0.0) && !c.consistent,
-        "{:?}",
-        c.lemma3.delta
-    );
-    let c = at(1e-3, 2).unwrap();
-    assert_eq!(c.case, CorollaryCase::Negative);
-    assert!(c.lemma3.delta < 0.0 && c.consistent);
-    match at(1e-3, 1) {
+    for (sign, case) in [
+        (-1.0, CorollaryCase::Negative),
+        (1.0, CorollaryCase::Positive),
+    ] {
+        let c = at(1e-9, sign, 2).unwrap();
+        assert_eq!(c.case, case);
+        assert!(
+            approx::abs_diff_eq!(c.lemma3.delta, 0.0, epsilon = 0.0) && !c.consistent,
+            "{case:?}: {:?}",
+            c.lemma3.delta
+        );
+        let c = at(1e-3, sign, 2).unwrap();
+        assert_eq!(c.case, case);
+        assert!(
+            c.lemma3.delta * sign > 0.0 && c.consistent,
+            "{case:?}: {c:?}"
+        );
+    }
+    match at(1e-3, -1.0, 1) {
         Err(TheoremError::Range {
             quantity,
             subsystem: Some(0),
