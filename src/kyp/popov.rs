@@ -112,4 +112,27 @@ mod tests {
                 .any(|x| approx::relative_eq!(*x, p, max_relative = 1e-12)));
         }
     }
+
+    /// The grid holds each complex pole's imaginary part beside its magnitude (the resonance
+    /// of a lightly damped mode lies near the former): for $s^2 + 2\zeta\omega_0 s + \omega_0^2$
+    /// with $\zeta = 0.3$, $\omega_0 = 2$, both $\omega_0$ and $\omega_0\sqrt{1 - \zeta^2}$.
+    #[test]
+    fn the_grid_holds_the_damped_frequency_of_a_complex_pole() {
+        let (zeta, w0) = (0.3, 2.0);
+        let sys = StateSpace::new(
+            dmatrix![0.0, 1.0; -w0 * w0, -2.0 * zeta * w0],
+            dmatrix![0.0; 1.0],
+            dmatrix![1.0, 0.0],
+            dmatrix![0.0],
+        )
+        .unwrap();
+        let w = frequency_grid(&sys, 5);
+        for p in [w0, w0 * (1.0f64 - zeta * zeta).sqrt()] {
+            assert!(
+                w.iter()
+                    .any(|x| approx::relative_eq!(*x, p, max_relative = 1e-12)),
+                "{p} not in {w:?}"
+            );
+        }
+    }
 }
