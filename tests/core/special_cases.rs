@@ -288,7 +288,8 @@ fn special_case_conic_matches_theorem1_and_the_base_case() {
 
 /// `eqn:QSR_conic_r_bar_2` case by case against `eqn:QSR_conic_r_bar`: at $c = 0 < r$ it is
 /// $\bar\sigma_y\bar\sigma_u r$ with the two norms different ($3 \cdot 5 \cdot 2 = 30$, where
-/// $\bar\sigma_y^2 r = 18$); at $0 \ne |c| < r$ with shared norms $\bar\sigma^2 r$; at
+/// $\bar\sigma_y^2 r = 18$); at $0 \ne |c| < r$ with shared norms $\bar\sigma^2 r$ (read from
+/// $\bar\sigma_y$); at
 /// $r \le |c|$ with shared norms $\bar\sigma\sqrt{\bar\nu^2 r^2 + (\bar\sigma^2 - \bar\nu^2)c^2}$.
 #[test]
 fn the_simplified_conic_radius_is_the_general_one_case_by_case() {
@@ -303,6 +304,8 @@ fn the_simplified_conic_radius_is_the_general_one_case_by_case() {
         );
     }
     assert!(close(conic_r_bar_2(0.5, 2.0, 3.0, 3.0, 0.5), 18.0));
+    // For $c \ne 0$ the shared norm is read from $\bar\sigma_y$, whatever $\bar\sigma_u$ says.
+    assert!(close(conic_r_bar_2(0.5, 2.0, 3.0, 5.0, 0.5), 18.0));
     let want = 3.0 * (0.25f64 * 1.0 + (9.0 - 0.25) * 2.25).sqrt();
     assert!(close(conic_r_bar_2(-1.5, 1.0, 3.0, 3.0, 0.5), want));
 }
