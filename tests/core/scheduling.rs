@@ -452,6 +452,44 @@ fn user_factors_must_reproduce_s_to_rounding() {
     }
 }
 
+/// The orthogonality test of user factors is strict at its tolerance: for
+/// $S = \begin{bmatrix}2 & 0\\0 & 0\\0 & 0\end{bmatrix}$ with $U = I_3$, $V = I_2$, tilting a
+/// column outside the rank by exactly the tolerance times the unit vector before it makes
+/// $\max|U^\top U - I|$ (or $V$'s) equal to the tolerance exactly (the cross term is the tilt
+/// itself, its square is below rounding of 1), which passes; the next float above is refused,
+/// naming the factor.
+#[test]
+fn user_factors_are_orthogonal_up_to_their_tolerance_inclusive() {
+    let mut g = rng(13);
+    let s = DMatrix::from_row_slice(3, 2, &[2.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let b = free_blocks(&mut g, 2, 3, 1, 1.0);
+    let exact = SvdFactors {
+        u: DMatrix::identity(3, 3),
+        sigma1: vec![2.0],
+        v: DMatrix::identity(2, 2),
+    };
+    assert!(construct(&s, &b, Some(&exact)).is_ok());
+    let orth_tol = 10.0 * qsr_sched::tolerance::scaled(qsr_sched::tolerance::RANK_RTOL, 1.0, 3);
+    for (name_want, from, to) in [("factors.u", 1, 2), ("factors.v", 0, 1)] {
+        for (eps, ok) in [(orth_tol, true), (orth_tol.next_up(), false)] {
+            let mut tilted = exact.clone();
+            let m = if name_want == "factors.u" {
+                &mut tilted.u
+            } else {
+                &mut tilted.v
+            };
+            m[(from, to)] = eps;
+            match construct(&s, &b, Some(&tilted)) {
+                Ok(_) => assert!(ok, "{name_want}: tilt {eps:e} accepted"),
+                Err(ScheduleError::Parameter { name, .. }) => {
+                    assert!(!ok && name == name_want, "tilt {eps:e} refused as {name}")
+                }
+                Err(e) => panic!("{e:?}"),
+            }
+        }
+    }
+}
+
 /// $\Sigma_1$ holds the $\varrho$ *positive* singular values: factors of a rank-1 $S$ that list a
 /// second value 0 reproduce $S$ exactly but claim rank 2, and are refused naming
 /// `factors.sigma1`, as are a negative and a NaN value.

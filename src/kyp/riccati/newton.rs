@@ -172,6 +172,22 @@ mod tests {
         res.norm()
     }
 
+    /// The Riccati terms of the scalar data at $p = 3$, by hand: $K = p/3.9$, the residual
+    /// $-2p + 1.1 + p^2/3.9$ and the relative residual over
+    /// $|\hat Q - \eta| + 2|ap| + p^2/3.9$ (the sum of the terms' norms, $A^\top P$ twice).
+    #[test]
+    fn the_riccati_terms_of_scalar_data_are_the_closed_forms() {
+        let (data, eta, _) = scalar();
+        let p = 3.0;
+        let (res, k, rel) = riccati_terms(&data, eta, &DMatrix::from_element(1, 1, p)).unwrap();
+        let want_res = -2.0 * p + 1.1 + p * p / 3.9;
+        let want_rel = want_res.abs() / (1.1 + 2.0 * p + p * p / 3.9);
+        let close = |a: f64, b: f64| approx::relative_eq!(a, b, max_relative = 1e-14);
+        assert!(close(k[(0, 0)], p / 3.9), "{k}");
+        assert!(close(res[(0, 0)], want_res), "{res}");
+        assert!(close(rel, want_rel), "{rel} vs {want_rel}");
+    }
+
     /// A candidate whose residual keeps all but [`RICCATI_NEWTON_MARGIN_FRACTION`] of the margin
     /// is returned as given, also where $\|E\|(1 + \|K\|)^2$ is above it (the gain does not enter
     /// the bound); one whose residual eats more (between the fraction of η and the fraction
