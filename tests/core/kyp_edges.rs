@@ -118,3 +118,18 @@ fn the_sdp_proves_a_supply_whose_margin_is_unbounded() {
     };
     assert!(c.p[(0, 0)] >= 50.0 && c.p[(0, 0)].is_finite(), "{c:?}");
 }
+
+/// A storage must be proved positive definite, not merely semidefinite: for $1/(s + 1)$ and
+/// the supply $(0, 0, 1)$, $P = 0$ gives $M(0) = \operatorname{diag}(0, -1) \preceq 0$ (and
+/// $w = u^2 \ge 0$, so the system is dissipative), but the proved lower bound on
+/// $\lambda_{\min}(P) = 0$ is not positive (it subtracts an underflow allowance): the check
+/// refuses it, and accepts $P = 1$ (where $M(1) = [-2, 1; 1, -1] \prec 0$).
+#[test]
+fn a_zero_storage_is_refused_even_where_the_kyp_matrix_is_semidefinite() {
+    let sys = ss(dmatrix![-1.0], dmatrix![1.0], dmatrix![1.0], dmatrix![0.0]);
+    let supply = qsr_sched::SupplyRate::new(dmatrix![0.0], dmatrix![0.0], dmatrix![1.0]).unwrap();
+    let zero = qsr_sched::kyp::check_certificate(&sys, &supply, &dmatrix![0.0]).unwrap();
+    assert!(!zero.accepted, "{zero:?}");
+    let one = qsr_sched::kyp::check_certificate(&sys, &supply, &dmatrix![1.0]).unwrap();
+    assert!(one.accepted, "{one:?}");
+}
