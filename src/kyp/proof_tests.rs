@@ -472,3 +472,36 @@ fn gershgorin_bounds_lambda_min_from_below() {
         );
     }
 }
+
+/// The factorization test is the proof, not the estimate: `shifted_bound` handed an
+/// estimate of $\lambda_{\min}$ far too high ($10$ for $\operatorname{diag}(1, 2)$) backs its
+/// shift off until the Cholesky factorization of $X - cI$ completes, so the bound it returns is
+/// still at most $\lambda_{\min} = 1$; with the right estimate it is within $10^{-11}$ of 1 (the
+/// first shift lies $10^{-12}|\hat\lambda|$ plus a few rounding bounds below the estimate).
+#[test]
+fn a_wrong_estimate_does_not_move_the_proved_bound_above_the_eigenvalue() {
+    let x = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![1.0, 2.0]));
+    let low = shifted_bound(&x, 0.0, 10.0).expect("a shift completes");
+    assert!(low <= 1.0, "{low}");
+    let tight = shifted_bound(&x, 0.0, 1.0).expect("a shift completes");
+    assert!(tight <= 1.0 && tight > 1.0 - 1e-11, "{tight}");
+}
+
+/// `cholesky_completes` is true exactly for the matrices whose plain Cholesky factorization
+/// runs with positive, finite pivots: a positive definite one; not a semidefinite one (a
+/// zero pivot), an indefinite one, one with a NaN, nor one whose off-diagonal quotient
+/// overflows (a pivot of $10^{-300}$ under an entry $10^{300}$).
+#[test]
+fn the_cholesky_test_completes_only_with_positive_finite_pivots() {
+    let m = |r: &[f64]| DMatrix::from_row_slice(2, 2, r);
+    assert!(cholesky_completes(&m(&[4.0, 1.0, 1.0, 3.0])));
+    for bad in [
+        m(&[1.0, 1.0, 1.0, 1.0]),
+        m(&[1.0, 2.0, 2.0, 1.0]),
+        m(&[1.0, f64::NAN, f64::NAN, 1.0]),
+        m(&[1e-300, 1e300, 1e300, 1.0]),
+        m(&[-1.0, 0.0, 0.0, 1.0]),
+    ] {
+        assert!(!cholesky_completes(&bad), "{bad}");
+    }
+}
