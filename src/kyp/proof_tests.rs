@@ -441,6 +441,11 @@ fn the_a_priori_bound_is_hopeless_only_below_its_error() {
     let dsc = DMatrix::from_diagonal(&nalgebra::dvector![1e-4, 1.0, 1.0, 1.0]);
     let (x, e) = (&dsc * minus_m(1e-2, 2.0) * &dsc, &dsc * &err * &dsc);
     assert!(!a_priori_hopeless(&(-x), &e, 3));
+    // The same with the first state scaled up (10⁴): its error row dominates unscaled, and the
+    // equilibration scales the error as it scales the matrix, D E D, so again not hopeless.
+    let dsc = DMatrix::from_diagonal(&nalgebra::dvector![1e4, 1.0, 1.0, 1.0]);
+    let (x, e) = (&dsc * minus_m(1e-2, 2.0) * &dsc, &dsc * &err * &dsc);
+    assert!(!a_priori_hopeless(&(-x), &e, 3));
     // Where it is hopeless the a-priori bound indeed proves nothing, and where it is not, it does.
     let proves = |delta: f64| {
         entrywise_bound_and_estimate(&minus_m(delta, 2.0), &err)

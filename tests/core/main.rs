@@ -29,6 +29,7 @@ mod registry;
 mod scale;
 mod scheduling;
 mod scheduling_bounds;
+mod special_case_kinds;
 mod special_cases;
 mod supply;
 mod theorems;

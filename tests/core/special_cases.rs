@@ -17,7 +17,7 @@ fn cfg(cases: u32) -> Config {
     qsr_sched::generators::proptest_config(cases, "proptest-regressions/special_cases.txt")
 }
 
-fn st() -> TheoremSettings {
+pub(crate) fn st() -> TheoremSettings {
     TheoremSettings::default()
 }
 
@@ -90,7 +90,7 @@ fn l2_gamma_base_case_and_forbes_damaren_neither_dominates() {
     );
 }
 
-fn scalar_subs(
+pub(crate) fn scalar_subs(
     supplies: Vec<SupplyRate>,
     s: &[Vec<f64>],
     times: &[f64],
@@ -120,7 +120,7 @@ fn same(a: &SupplyRate, b: &SupplyRate) -> bool {
 }
 
 /// The base case of Section V: three subsystems scalar-scheduled by $s_i$ on three intervals.
-fn base_case() -> (Vec<f64>, Vec<Vec<f64>>, usize) {
+pub(crate) fn base_case() -> (Vec<f64>, Vec<Vec<f64>>, usize) {
     let times = vec![0.0, 1.0, 2.5, 3.0];
     let s = vec![
         vec![1.0, 0.5, 0.0],
@@ -130,7 +130,7 @@ fn base_case() -> (Vec<f64>, Vec<Vec<f64>>, usize) {
     (times, s, 2)
 }
 
-fn close(a: f64, b: f64) -> bool {
+pub(crate) fn close(a: f64, b: f64) -> bool {
     relative_eq!(a, b, epsilon = 1e-12, max_relative = 1e-12)
 }
 
@@ -308,24 +308,6 @@ fn the_simplified_conic_radius_is_the_general_one_case_by_case() {
     assert!(close(conic_r_bar_2(0.5, 2.0, 3.0, 5.0, 0.5), 18.0));
     let want = 3.0 * (0.25f64 * 1.0 + (9.0 - 0.25) * 2.25).sqrt();
     assert!(close(conic_r_bar_2(-1.5, 1.0, 3.0, 3.0, 0.5), want));
-}
-
-/// A cone about a non-zero centre is no $\mathcal L_2$ supply ($S \ne 0$), even where its
-/// $R = r^2 - c^2 > 0$: three cones about $c = 1/2$ are classified as conic, with their centres
-/// and radii, not as finite gains $\sqrt R$.
-#[test]
-fn a_cone_off_the_origin_is_not_a_finite_gain() {
-    let (times, s, n) = base_case();
-    let rs = [1.0, 2.0, 1.5];
-    let supplies = rs.map(|r| SupplyRate::conic_cr(n, 0.5, r).unwrap());
-    let sc = special_cases(&scalar_subs(supplies.to_vec(), &s, &times, n), &st()).unwrap();
-    match &sc.kind {
-        SpecialCaseKind::Conic { centres, radii } => {
-            assert!(centres.iter().all(|c| close(*c, 0.5)), "{centres:?}");
-            assert!(radii.iter().zip(rs).all(|(a, b)| close(*a, b)), "{radii:?}");
-        }
-        other => panic!("expected the conic case, got {other:?}"),
-    }
 }
 
 /// Strong activity on the samples is not enough for the strict case: ISP subsystems scheduled
