@@ -334,10 +334,7 @@ impl StateSpace {
             let z = cy[(i, j)];
             Complex::new(ldexp(z.re, e), ldexp(z.im, e)) + self.d[(i, j)]
         });
-        if !all_finite_complex(&g) {
-            return Err(LtiError::Overflow { omega });
-        }
-        Ok(g)
+        representable(g, omega)
     }
 
     /// Exact zero-order-hold discretization $(A_d, B_d)$ on step $h > 0$.
@@ -432,6 +429,17 @@ impl StateSpace {
         outputs.push(&self.c * &x + &self.d * last);
         states.push(x);
         Ok(Trajectory { states, outputs })
+    }
+}
+
+/// A computed response $G(j\omega)$ itself when every entry is finite, else
+/// [`LtiError::Overflow`]: the solve behind it was finite, so a non-finite entry is an overflow
+/// of the product (shared by [`StateSpace::freq_response`] and the Hessenberg evaluator).
+pub(crate) fn representable(g: CMatrix, omega: f64) -> Result<CMatrix, LtiError> {
+    if all_finite_complex(&g) {
+        Ok(g)
+    } else {
+        Err(LtiError::Overflow { omega })
     }
 }
 

@@ -50,7 +50,7 @@ impl<'a> Evaluator<'a> {
             return self.sys.freq_response(omega);
         }
         let x = self.solve(omega)?;
-        finite_response(&self.cu * x + &self.d, omega)
+        crate::lti::representable(&self.cu * x + &self.d, omega)
     }
 
     /// $G(j\omega)$ and the size of the terms it is summed from,
@@ -66,7 +66,10 @@ impl<'a> Evaluator<'a> {
         let x = self.solve(omega)?;
         let x_abs = x.map(|z| z.norm());
         let size = crate::linalg::max_abs(&(&self.cu_abs * x_abs + self.sys.d().abs()));
-        Ok((finite_response(&self.cu * x + &self.d, omega)?, size))
+        Ok((
+            crate::lti::representable(&self.cu * x + &self.d, omega)?,
+            size,
+        ))
     }
 
     /// $X = (j\omega I - H)^{-1}U^\top B$ for finite `omega` ([`LtiError::PoleOnAxis`] when the
@@ -75,15 +78,5 @@ impl<'a> Evaluator<'a> {
         self.h
             .solve(omega, &self.ub)
             .ok_or(LtiError::PoleOnAxis { omega })
-    }
-}
-
-/// `g` itself when every entry is finite, else [`LtiError::Overflow`]: $X$ is finite, so an
-/// infinite or NaN entry of $CUX + D$ is an overflow of the product.
-fn finite_response(g: CMatrix, omega: f64) -> Result<CMatrix, LtiError> {
-    if crate::linalg::all_finite_complex(&g) {
-        Ok(g)
-    } else {
-        Err(LtiError::Overflow { omega })
     }
 }
